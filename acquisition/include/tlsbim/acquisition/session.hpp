@@ -1,0 +1,83 @@
+// The session directory (DESIGN.md, "Session directory"): session.json, the manifest, and
+// scans/NNN.pcd in the scanner frame. A scan file appears only when complete, and the
+// manifest is rewritten atomically after every station, so a crash loses nothing finished.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tlsbim/common/error.hpp"
+#include "tlsbim/common/point_cloud.hpp"
+#include "tlsbim/common/pose.hpp"
+
+namespace tlsbim::acq {
+
+struct ScannerProgram {
+  double horizontal_step_deg = 0.2;
+  double vertical_step_deg = 0.2;
+  double vertical_fov_min_deg = -60.0;
+  double vertical_fov_max_deg = 90.0;
+  double max_range = 40.0;
+};
+
+struct TagRead {
+  std::string tag;  // EPC or UID, hexadecimal
+  double rssi_dbm = 0.0;
+  int antenna = 1;
+  double time_s = 0.0;  // since the session started
+};
+
+struct StationRecord {
+  int index = 0;
+  std::string scan_file;   // relative to the session directory, e.g. "scans/003.pcd"
+  std::size_t points = 0;
+  Pose T_world_scan_odometry = Pose::Identity();  // the prior: odometry pose of the scanner
+  std::vector<TagRead> tag_reads;
+  std::string status = "done";
+};
+
+struct SessionManifest {
+  std::string format = "tlsbim-session/1";
+  std::string scene;
+  std::uint64_t seed = 0;
+  std::string created_utc;
+  std::string acquisition = "direct-simulation";  // or "devices"
+  ScannerProgram scanner;
+  Pose T_base_scanner = Pose::Identity();
+  std::vector<Eigen::Vector3d> plan;  // x, y, yaw_deg (NaN yaw = heading of arrival)
+  std::vector<StationRecord> stations;
+};
+
+// The scan file name of station `index`: "scans/007.pcd".
+std::string scan_file_name(int index);
+
+class SessionWriter {
+ public:
+  // Creates dir and dir/scans. Refuses a directory that already holds a session.
+  static Result<SessionWriter> create(const std::filesystem::path& dir, SessionManifest manifest);
+
+  // Writes the station's scan (scanner frame) and then the updated manifest.
+  Status add_station(StationRecord record, const PointCloud& cloud_scanner);
+
+  const SessionManifest& manifest() const { return manifest_; }
+  const std::filesystem::path& dir() const { return dir_; }
+
+ private:
+  SessionWriter(std::filesystem::path dir, SessionManifest manifest) : dir_(std::move(dir)), manifest_(std::move(manifest)) {}
+  Status write_manifest() const;
+
+  std::filesystem::path dir_;
+  SessionManifest manifest_;
+};
+
+// Reads and checks DIR/session.json (every scan it lists must exist).
+Result<SessionManifest> read_session(const std::filesystem::path& dir);
+
+// Current UTC time as ISO 8601, e.g. "2026-12-12T07:30:00Z".
+std::string utc_now_iso8601();
+
+}  // namespace tlsbim::acq

@@ -1,0 +1,5 @@
+add_executable(tlsbim src/main.cpp src/demo.cpp src/scene_commands.cpp)
+target_link_libraries(tlsbim PRIVATE
+  tlsbim::common tlsbim::devices tlsbim::simulators tlsbim::acquisition tlsbim::registration
+  tlsbim::processing tlsbim::fmdb tlsbim::furniture tlsbim::evaluation CLI11::CLI11)
+tlsbim_target_defaults(tlsbim)

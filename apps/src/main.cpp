@@ -1,0 +1,55 @@
+// tlsbim: the station's command-line program. Exceptions stop here.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "commands.hpp"
+#include "tlsbim/common/log.hpp"
+
+int main(int argc, char** argv) {
+  using namespace tlsbim::app;
+  CLI::App app{"tlsbim: laser scanning + RFID to a semantic building model (Valero, Adan & Bosche)"};
+  app.require_subcommand(1);
+  GlobalOptions global;
+  app.add_flag("-q,--quiet", global.quiet, "Only warnings and errors; no progress bar");
+  app.add_flag("-v,--verbose", global.verbose, "Debug messages");
+  app.add_option("-j,--threads", global.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+
+  auto* scenes = app.add_subcommand("scenes", "List the built-in scenes");
+
+  std::string check_file;
+  auto* check = app.add_subcommand("check-scene", "Validate a scene file and summarise it");
+  check->add_option("file", check_file, "Scene name or path to a .yaml file")->required();
+
+  SimulateScanOptions scan;
+  auto* simulate = app.add_subcommand("simulate-scan", "Ray-cast one TLS scan of a scene into a PCD file (scanner frame)");
+  simulate->add_option("--scene", scan.scene, "Scene name or .yaml path")->capture_default_str();
+  simulate->add_option("--at", scan.at, "Optical centre x,y,z in world metres, optional yaw in degrees: x,y,z[,yaw_deg]")->required();
+  simulate->add_option("--out", scan.out, "Output .pcd file")->required();
+  simulate->add_option("--seed", scan.seed, "Random seed (default: the scene's)");
+
+  DemoOptions demo;
+  auto* demo_cmd = app.add_subcommand("demo", "Run a simulated scanning session of a scene end to end");
+  demo_cmd->add_option("--scene", demo.scene, "Scene name or .yaml path")->capture_default_str();
+  demo_cmd->add_option("--out", demo.out, "Output directory (default: tlsbim-demo-<scene>)");
+  demo_cmd->add_option("--seed", demo.seed, "Random seed (default: the scene's)");
+  demo_cmd->add_flag("--overwrite", demo.overwrite, "Replace a session already stored in the output directory");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  try {
+    tlsbim::init_logging({global.quiet, global.verbose});
+    if (*scenes) return run_scenes(global);
+    if (*check) return run_check_scene(global, check_file);
+    if (*simulate) return run_simulate_scan(global, scan);
+    if (*demo_cmd) return run_demo(global, demo);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tlsbim: error: %s\n", e.what());
+    return 2;
+  }
+  return 1;
+}

@@ -1,0 +1,19 @@
+# Every third-party library comes from Debian 12 packages (scripts/setup.sh installs them).
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(embree 3 REQUIRED)
+# PCL: only the components the project uses, to keep configure and link lean.
+# Debian's VTK (pulled in by PCL io) refers to MPI::MPI_C without finding MPI itself.
+find_package(MPI COMPONENTS C)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+endif()
+if(TLSBIM_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+endif()

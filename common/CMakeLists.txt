@@ -1,0 +1,17 @@
+tlsbim_library(common
+  SOURCES
+    src/error.cpp
+    src/file_io.cpp
+    src/log.cpp
+    src/mesh.cpp
+    src/pcd_io.cpp
+    src/pcl_conversion.cpp
+    src/point_cloud.cpp
+    src/pose.cpp
+    src/pose_json.cpp
+    src/progress.cpp
+  DEPS Eigen3::Eigen spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE_DEPS ${PCL_LIBRARIES})
+# PCL's headers (and their Boost/Eigen warnings) stay private to the two .cpp files using them.
+target_include_directories(tlsbim_common SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(tlsbim_common PRIVATE ${PCL_DEFINITIONS})

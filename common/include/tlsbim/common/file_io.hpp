@@ -1,0 +1,24 @@
+// File helpers: atomic writes (temporary name, fsync, rename) and JSON documents.
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json_fwd.hpp>
+#include <string>
+#include <string_view>
+
+#include "tlsbim/common/error.hpp"
+
+namespace tlsbim {
+
+// Writes `bytes` to `path` so that `path` is either absent/old or complete, never partial.
+Status write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
+
+Status write_json(const std::filesystem::path& path, const nlohmann::json& doc);
+Result<nlohmann::json> read_json(const std::filesystem::path& path);
+
+Result<std::string> read_text_file(const std::filesystem::path& path);
+
+// Creates `dir` and its parents; a clear error when that fails.
+Status ensure_directory(const std::filesystem::path& dir);
+
+}  // namespace tlsbim

@@ -1,0 +1,2 @@
+# Facilities-management database.
+tlsbim_stage(fmdb DEPS tlsbim::common)

@@ -1,0 +1,29 @@
+// Internal to the scene loader: the semantic checks that run after parsing.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/simulators/scene_loader.hpp"
+
+namespace tlsbim::sim {
+
+// Thrown inside the loader only; parse_scene turns it into an Error value.
+struct SceneException {
+  SceneErrc code;
+  std::string message;
+};
+
+// Source lines (0-based) of each element, so that semantic errors point into the file.
+struct SceneLines {
+  std::vector<int> rooms, openings, columns, furniture, clutter, stations;
+  int robot_start = -1;
+};
+
+// Clearance the robot base needs around a station.
+constexpr double kStationClearance = 0.20;
+
+void validate_scene(const Scene& scene, const SceneLines& lines);
+
+}  // namespace tlsbim::sim

@@ -1,0 +1,250 @@
+#include "tlsbim/simulators/tls_simulator.hpp"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <thread>
+
+#include "tlsbim/common/pose.hpp"
+#include "tlsbim/common/random.hpp"
+#include "tlsbim/simulators/scene_mesh.hpp"
+
+namespace tlsbim::sim {
+namespace {
+
+// Closest range a TLS measures (Faro Focus/Photon class instruments: about 0.6 m).
+constexpr float kMinRange = 0.3f;
+// A depth jump larger than this between neighbouring samples is an edge the beam straddles.
+constexpr float kEdgeJump = 0.05f;
+// Share of edge samples that come back as mixed pixels.
+constexpr double kMixedPixelProbability = 0.5;
+
+constexpr float kNoReturn = -1.0f;
+
+class EmbreeTls final : public TlsSimulator {
+ public:
+  EmbreeTls(RTCDevice device, RTCScene scene, std::vector<std::uint8_t> materials, const ScannerModel& scanner,
+            const ScanPattern& pattern)
+      : device_(device), scene_(scene), materials_(std::move(materials)), scanner_(scanner), pattern_(pattern) {
+    for (int c = 0; c < pattern_.cols; ++c) {
+      const double e = pattern_.elevation_min_rad + c * pattern_.vertical_step_rad;
+      cos_elevation_.push_back(std::cos(e));
+      sin_elevation_.push_back(std::sin(e));
+    }
+  }
+  ~EmbreeTls() override {
+    rtcReleaseScene(scene_);
+    rtcReleaseDevice(device_);
+  }
+  EmbreeTls(const EmbreeTls&) = delete;
+  EmbreeTls& operator=(const EmbreeTls&) = delete;
+
+  const ScanPattern& pattern() const override { return pattern_; }
+
+  std::optional<RayHit> cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction) const override {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRayHit rh = make_ray(origin.cast<float>(), direction.normalized().cast<float>());
+    rtcIntersect1(scene_, &context, &rh);
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+    RayHit hit;
+    hit.range = rh.ray.tfar;
+    Eigen::Vector3d n(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+    n.normalize();
+    if (n.dot(direction) > 0) n = -n;
+    hit.normal_world = n;
+    hit.material = static_cast<Material>(materials_[rh.hit.primID]);
+    return hit;
+  }
+
+  PointCloud scan(const Eigen::Isometry3d& T_world_scanner, const ScanOptions& options, ScanStats* stats) const override {
+    const auto t_start = std::chrono::steady_clock::now();
+    const auto rows = static_cast<std::size_t>(pattern_.rows), cols = static_cast<std::size_t>(pattern_.cols);
+    // Pass 1: noiseless range and intensity per sample, parallel over rows.
+    std::vector<float> range(rows * cols), intensity(rows * cols);
+    const Eigen::Matrix3f R_world_scanner = T_world_scanner.linear().cast<float>();
+    const Eigen::Vector3f origin_world = T_world_scanner.translation().cast<float>();
+    parallel_rows(options, [&](std::size_t r) {
+      const double azimuth = static_cast<double>(r) * pattern_.horizontal_step_rad;
+      const float ca = static_cast<float>(std::cos(azimuth)), sa = static_cast<float>(std::sin(azimuth));
+      RTCIntersectContext context;
+      rtcInitIntersectContext(&context);
+      context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+      for (std::size_t c = 0; c < cols; ++c) {
+        const auto ce = static_cast<float>(cos_elevation_[c]), se = static_cast<float>(sin_elevation_[c]);
+        const Eigen::Vector3f d_world = R_world_scanner * Eigen::Vector3f(ce * ca, ce * sa, se);
+        RTCRayHit rh = make_ray(origin_world, d_world);
+        rtcIntersect1(scene_, &context, &rh);
+        const std::size_t k = r * cols + c;
+        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
+          range[k] = kNoReturn;
+          continue;
+        }
+        const Eigen::Vector3f ng(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+        const float cos_incidence = std::abs(ng.dot(d_world)) / std::max(ng.norm(), 1e-20f);
+        range[k] = rh.ray.tfar;
+        intensity[k] = intensity_of(static_cast<Material>(materials_[rh.hit.primID]), cos_incidence, rh.ray.tfar);
+      }
+      if (options.on_rays_done) options.on_rays_done(cols);
+    });
+
+    // Pass 2: noise and mixed pixels, with one random stream per row.
+    std::vector<PointCloud> per_row(rows);
+    std::atomic<std::size_t> mixed{0};
+    ScanOptions quiet = options;
+    quiet.on_rays_done = nullptr;
+    parallel_rows(quiet, [&](std::size_t r) {
+      Rng rng(derive_seed(options.seed, r));
+      const double azimuth = static_cast<double>(r) * pattern_.horizontal_step_rad;
+      const float ca = static_cast<float>(std::cos(azimuth)), sa = static_cast<float>(std::sin(azimuth));
+      PointCloud& out = per_row[r];
+      out.reserve(cols);
+      std::size_t row_mixed = 0;
+      for (std::size_t c = 0; c < cols; ++c) {
+        const std::size_t k = r * cols + c;
+        float rho = range[k];
+        if (rho == kNoReturn) continue;
+        if (scanner_.mixed_pixels) {
+          const float next_in_row = c + 1 < cols ? range[k + 1] : kNoReturn;
+          const float next_row = range[((r + 1) % rows) * cols + c];
+          const float far = std::max(next_in_row, next_row);
+          if (far != kNoReturn && far - rho > kEdgeJump && rng.uniform() < kMixedPixelProbability) {
+            rho += static_cast<float>(rng.uniform()) * (far - rho);
+            ++row_mixed;
+          }
+        }
+        const double sigma = scanner_.range_noise + scanner_.range_noise_per_m * rho;
+        rho += static_cast<float>(sigma * rng.normal());
+        if (rho < kMinRange || rho > scanner_.max_range) continue;
+        const auto ce = static_cast<float>(cos_elevation_[c]), se = static_cast<float>(sin_elevation_[c]);
+        const float i = std::clamp(intensity[k] + static_cast<float>(0.01 * rng.normal()), 0.0f, 1.0f);
+        out.push_back(rho * Eigen::Vector3f(ce * ca, ce * sa, se), i);
+      }
+      mixed.fetch_add(row_mixed, std::memory_order_relaxed);
+    });
+
+    PointCloud cloud_scanner;
+    std::size_t total = 0;
+    for (const auto& row : per_row) total += row.size();
+    cloud_scanner.reserve(total);
+    for (const auto& row : per_row) {
+      cloud_scanner.points.insert(cloud_scanner.points.end(), row.points.begin(), row.points.end());
+      cloud_scanner.intensity.insert(cloud_scanner.intensity.end(), row.intensity.begin(), row.intensity.end());
+    }
+    if (stats != nullptr) {
+      stats->rays = rows * cols;
+      stats->returns = total;
+      stats->mixed_pixels = mixed.load();
+      stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    }
+    return cloud_scanner;
+  }
+
+ private:
+  RTCRayHit make_ray(const Eigen::Vector3f& o, const Eigen::Vector3f& d) const {
+    RTCRayHit rh;
+    rh.ray.org_x = o.x();
+    rh.ray.org_y = o.y();
+    rh.ray.org_z = o.z();
+    rh.ray.dir_x = d.x();
+    rh.ray.dir_y = d.y();
+    rh.ray.dir_z = d.z();
+    rh.ray.tnear = kMinRange;
+    rh.ray.tfar = static_cast<float>(scanner_.max_range);
+    rh.ray.time = 0.0f;
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.ray.id = 0;
+    rh.ray.flags = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    return rh;
+  }
+
+  // Reflectivity times a Lambertian-like incidence term, with mild range fall-off.
+  static float intensity_of(Material m, float cos_incidence, float r) {
+    const float falloff = 1.0f / (1.0f + (r / 30.0f) * (r / 30.0f));
+    return std::clamp(reflectivity(m) * (0.25f + 0.75f * cos_incidence) * falloff, 0.0f, 1.0f);
+  }
+
+  template <class Fn>
+  void parallel_rows(const ScanOptions& options, Fn&& fn) const {
+    const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int threads = std::clamp(options.threads > 0 ? options.threads : hw, 1, pattern_.rows);
+    std::atomic<std::size_t> next{0};
+    const auto rows = static_cast<std::size_t>(pattern_.rows);
+    const auto work = [&] {
+      for (std::size_t r = next.fetch_add(1); r < rows; r = next.fetch_add(1)) fn(r);
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
+  }
+
+  RTCDevice device_;
+  RTCScene scene_;
+  std::vector<std::uint8_t> materials_;
+  ScannerModel scanner_;
+  ScanPattern pattern_;
+  std::vector<double> cos_elevation_, sin_elevation_;
+};
+
+}  // namespace
+
+Result<ScanPattern> make_scan_pattern(const ScannerModel& s) {
+  if (!(s.horizontal_step_deg > 0) || !(s.vertical_step_deg > 0) || !(s.vertical_fov_min_deg < s.vertical_fov_max_deg)) {
+    return make_error(Errc::invalid_argument, "scanner program: steps must be positive and the vertical field of view min < max");
+  }
+  ScanPattern p;
+  p.rows = static_cast<int>(std::lround(360.0 / s.horizontal_step_deg));
+  p.cols = static_cast<int>(std::floor((s.vertical_fov_max_deg - s.vertical_fov_min_deg) / s.vertical_step_deg + 1e-9)) + 1;
+  p.horizontal_step_rad = deg_to_rad(360.0 / p.rows);
+  p.vertical_step_rad = deg_to_rad(s.vertical_step_deg);
+  p.elevation_min_rad = deg_to_rad(s.vertical_fov_min_deg);
+  if (p.rays() > 200'000'000) return make_error(Errc::invalid_argument, "scanner program: more than 200 M rays per scan");
+  return p;
+}
+
+Result<std::unique_ptr<TlsSimulator>> TlsSimulator::create(const TriangleMesh& mesh, const ScannerModel& scanner) {
+  auto pattern = make_scan_pattern(scanner);
+  if (!pattern) return std::move(pattern).error();
+  if (mesh.empty()) return make_error(Errc::invalid_argument, "TLS simulator: the scene mesh has no triangles");
+  if (mesh.materials.size() != mesh.triangles.size()) {
+    return make_error(Errc::invalid_argument, "TLS simulator: the scene mesh needs one material per triangle");
+  }
+  RTCDevice device = rtcNewDevice(nullptr);
+  if (device == nullptr) return make_error(Errc::io_error, "TLS simulator: Embree device creation failed");
+  RTCScene scene = rtcNewScene(device);
+  rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                               3 * sizeof(float), mesh.vertices.size()));
+  auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                 3 * sizeof(unsigned), mesh.triangles.size()));
+  if (vertices == nullptr || indices == nullptr) {
+    rtcReleaseGeometry(geometry);
+    rtcReleaseScene(scene);
+    rtcReleaseDevice(device);
+    return make_error(Errc::io_error, "TLS simulator: Embree could not allocate the geometry buffers");
+  }
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) std::memcpy(vertices + 3 * i, mesh.vertices[i].data(), 3 * sizeof(float));
+  for (std::size_t i = 0; i < mesh.triangles.size(); ++i) {
+    for (int k = 0; k < 3; ++k) indices[3 * i + static_cast<std::size_t>(k)] = static_cast<unsigned>(mesh.triangles[i][k]);
+  }
+  rtcCommitGeometry(geometry);
+  rtcAttachGeometry(scene, geometry);
+  rtcReleaseGeometry(geometry);
+  rtcCommitScene(scene);
+  if (rtcGetDeviceError(device) != RTC_ERROR_NONE) {
+    rtcReleaseScene(scene);
+    rtcReleaseDevice(device);
+    return make_error(Errc::io_error, "TLS simulator: Embree failed to build the scene");
+  }
+  return std::unique_ptr<TlsSimulator>(new EmbreeTls(device, scene, mesh.materials, scanner, pattern.value()));
+}
+
+}  // namespace tlsbim::sim

@@ -1,0 +1,28 @@
+include(GoogleTest)
+
+# tlsbim_test(<name> SOURCES ... DEPS ...): one GoogleTest binary, its tests discovered by ctest.
+function(tlsbim_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    TLSBIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    TLSBIM_SCENE_DIR="${TLSBIM_SCENE_DIR}"
+    TLSBIM_EXE="$<TARGET_FILE:tlsbim>")
+  tlsbim_target_defaults(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+tlsbim_test(test_common
+  SOURCES test_result.cpp test_pose.cpp test_point_cloud_io.cpp test_progress.cpp test_random.cpp
+  DEPS tlsbim::common)
+tlsbim_test(test_scene
+  SOURCES test_scene_validation.cpp test_builtin_scenes.cpp test_building.cpp
+  DEPS tlsbim::simulators)
+tlsbim_test(test_tls
+  SOURCES test_tls_simulator.cpp test_odometry.cpp
+  DEPS tlsbim::simulators)
+tlsbim_test(test_cli
+  SOURCES test_cli.cpp
+  DEPS tlsbim::acquisition tlsbim::common)
+add_dependencies(test_cli tlsbim)

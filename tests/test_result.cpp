@@ -1,0 +1,34 @@
+#include <gtest/gtest.h>
+
+#include "tlsbim/common/error.hpp"
+
+namespace tlsbim {
+namespace {
+
+Result<int> half(int x) {
+  if (x % 2 != 0) return make_error(Errc::invalid_argument, "half: " + std::to_string(x) + " is odd");
+  return x / 2;
+}
+
+TEST(Result, CarriesValueOrError) {
+  const auto ok = half(4);
+  ASSERT_TRUE(ok.ok());
+  EXPECT_EQ(ok.value(), 2);
+  const auto bad = half(3);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().code, Errc::invalid_argument);
+  EXPECT_EQ(bad.error().message, "half: 3 is odd");
+  EXPECT_STREQ(bad.error().code.category().name(), "tlsbim");
+  EXPECT_EQ(bad.error().code.message(), "invalid argument");
+}
+
+TEST(Status, DefaultIsSuccess) {
+  const Status s;
+  EXPECT_TRUE(s.ok());
+  const Status f = make_error(Errc::io_error, "disk full");
+  EXPECT_FALSE(f.ok());
+  EXPECT_EQ(f.error().code, make_error_code(Errc::io_error));
+}
+
+}  // namespace
+}  // namespace tlsbim
