@@ -93,6 +93,14 @@ TEST(PcdIo, BadInputGetsAClearError) {
   ASSERT_FALSE(garbage.ok());
   EXPECT_NE(garbage.error().message.find("garbage.pcd"), std::string::npos);
 
+  // A real header over a file cut short, as after a crash mid-write.
+  ASSERT_TRUE(write_pcd(dir / "whole.pcd", sample_cloud(false)).ok());
+  const std::string whole = read_text_file(dir / "whole.pcd").value();
+  std::ofstream(dir / "cut.pcd", std::ios::binary) << whole.substr(0, whole.size() / 2);
+  auto cut = read_pcd(dir / "cut.pcd");
+  ASSERT_FALSE(cut.ok());
+  EXPECT_NE(cut.error().message.find("truncated"), std::string::npos) << cut.error().message;
+
   EXPECT_FALSE(write_pcd(dir / "empty.pcd", PointCloud{}).ok());
   EXPECT_FALSE(fs::exists(dir / "empty.pcd"));
   fs::remove_all(dir);

@@ -46,7 +46,7 @@ columns:
   - {id: K1, shape: circle, center: [2.5, 2.0], radius: 0.15}
 furniture:
   - {fm_id: T1, model: table-120x80, room: living, pose: [1.2, 3.0, 0], tag: E28011700000020A1B2C3D41}
-  - {fm_id: WR1, model: wardrobe-100, room: kitchen, pose: [7.65, 3.55, 90], tag: E28011700000020A1B2C3D43}
+  - {fm_id: WR1, model: wardrobe-100, room: kitchen, pose: [7.65, 3.45, 90], tag: E28011700000020A1B2C3D43}
 clutter:
   - {type: box, room: living, center: [4.0, 0.6, 0.40], size: [1.4, 0.8, 0.80], yaw_deg: 0}
   - {type: curtain, opening: W1, cover: 0.35}
@@ -99,33 +99,33 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         BadScene{"syntax", "scene: [unclosed\nrooms: {", SceneErrc::syntax, "bad.yaml:", {"not valid YAML"}},
         BadScene{"unknown_top_key", with("seed: 7\n", "seed: 7\ncolour: red\n"), SceneErrc::unknown_key, "bad.yaml:4:", {"colour", "unknown key"}},
-        BadScene{"unknown_nested_key", with("    width: 0.82\n", "    widht: 0.82\n"), SceneErrc::unknown_key, "bad.yaml:", {"openings[0]"}},
+        BadScene{"unknown_nested_key", with("    width: 0.82\n", "    widht: 0.82\n"), SceneErrc::unknown_key, "bad.yaml:20:", {"openings[0].widht", "did you mean 'width'"}},
         BadScene{"missing_field", with("    ceiling: 2.60\n    outline: [[0,0]", "    outline: [[0,0]"), SceneErrc::missing_key, "bad.yaml:6:", {"rooms[0].ceiling", "missing"}},
-        BadScene{"polygon_not_simple", with("[[0,0], [5.0,0], [5.0,4.0], [0,4.0]]", "[[0,0], [5.0,4.0], [5.0,0], [0,4.0]]"), SceneErrc::bad_outline, "bad.yaml:6:", {"rooms[0].outline", "not simple"}},
-        BadScene{"clockwise_outline", with("[[0,0], [5.0,0], [5.0,4.0], [0,4.0]]", "[[0,0], [0,4.0], [5.0,4.0], [5.0,0]]"), SceneErrc::bad_outline, "bad.yaml:6:", {"counter-clockwise"}},
+        BadScene{"polygon_not_simple", with("[[0,0], [5.0,0], [5.0,4.0], [0,4.0]]", "[[0,0], [5.0,4.0], [5.0,0], [0,4.0]]"), SceneErrc::bad_outline, "bad.yaml:9:", {"rooms[0].outline", "not simple"}},
+        BadScene{"clockwise_outline", with("[[0,0], [5.0,0], [5.0,4.0], [0,4.0]]", "[[0,0], [0,4.0], [5.0,4.0], [5.0,0]]"), SceneErrc::bad_outline, "bad.yaml:9:", {"counter-clockwise"}},
         BadScene{"opening_wider_than_wall", with("    width: 0.82\n", "    width: 3.5\n"), SceneErrc::bad_opening, "bad.yaml:15:", {"openings[0] (D1)", "wider than its wall", "4 m long"}},
-        BadScene{"openings_overlap", with("    room: living\n    edge: 0\n    offset: 1.50\n", "    room: living\n    edge: 1\n    offset: 1.50\n"), SceneErrc::bad_opening, "bad.yaml:26:", {"openings[1] (W1) overlaps openings[0] (D1)", "living/w1"}},
-        BadScene{"opening_higher_than_room", with("    sill: 0.90\n", "    sill: 1.50\n"), SceneErrc::bad_opening, "bad.yaml:26:", {"higher than the room"}},
+        BadScene{"openings_overlap", with("    room: living\n    edge: 0\n    offset: 1.50\n", "    room: living\n    edge: 1\n    offset: 1.50\n"), SceneErrc::bad_opening, "bad.yaml:25:", {"openings[1] (W1) overlaps openings[0] (D1)", "living/w1"}},
+        BadScene{"opening_higher_than_room", with("    sill: 0.90\n", "    sill: 1.50\n"), SceneErrc::bad_opening, "bad.yaml:25:", {"higher than the room"}},
         BadScene{"window_without_sill", with("    sill: 0.90\n", ""), SceneErrc::missing_key, "bad.yaml:", {"openings[1].sill", "needs a sill"}},
         BadScene{"edge_out_of_range", with("    edge: 1\n", "    edge: 4\n"), SceneErrc::bad_value, "bad.yaml:15:", {"edge: 4 is out of range"}},
-        BadScene{"furniture_through_wall", with("pose: [1.2, 3.0, 0]", "pose: [0.5, 3.0, 0]"), SceneErrc::intersection, "bad.yaml:40:", {"furniture[0] (T1)", "intersects a wall of room 'living'"}},
-        BadScene{"furniture_through_furniture", with("  - {fm_id: WR1,", "  - {fm_id: T2, model: table-120x80, room: living, pose: [1.5, 2.8, 30], tag: E28011700000020A1B2C3D99}\n  - {fm_id: WR1,"), SceneErrc::intersection, "bad.yaml:41:", {"furniture[1] (T2) intersects furniture[0] (T1)"}},
-        BadScene{"furniture_through_column", with("pose: [1.2, 3.0, 0]", "pose: [2.5, 2.3, 0]"), SceneErrc::intersection, "bad.yaml:40:", {"intersects columns[0] (K1)"}},
-        BadScene{"duplicate_fm_id", with("{fm_id: WR1,", "{fm_id: T1,"), SceneErrc::duplicate, "bad.yaml:41:", {"fm_id", "'T1' is already used"}},
-        BadScene{"duplicate_tag", with("E28011700000020A1B2C3D43", "e28011700000020a1b2c3d41"), SceneErrc::duplicate, "bad.yaml:41:", {"tag", "already on furniture[0] (T1)"}},
-        BadScene{"duplicate_id", with("id: K1,", "id: D1,"), SceneErrc::duplicate, "bad.yaml:38:", {"'D1' is already used by openings[0]"}},
-        BadScene{"station_outside", with("  - [6.5, 1.0]\n", "  - [5.07, 1.0]\n"), SceneErrc::bad_station, "bad.yaml:48:", {"stations[1]", "outside every room"}},
-        BadScene{"station_in_furniture", with("  - [6.5, 1.0]\n", "  - [1.2, 3.0]\n"), SceneErrc::bad_station, "bad.yaml:48:", {"stations[1]", "furniture[0] (T1)"}},
-        BadScene{"non_positive_size", with("radius: 0.15", "radius: 0"), SceneErrc::bad_value, "bad.yaml:38:", {"columns[0].radius", "must be positive"}},
+        BadScene{"furniture_through_wall", with("pose: [1.2, 3.0, 0]", "pose: [0.5, 3.0, 0]"), SceneErrc::intersection, "bad.yaml:38:", {"furniture[0] (T1)", "intersects a wall of room 'living'"}},
+        BadScene{"furniture_through_furniture", with("  - {fm_id: WR1,", "  - {fm_id: T2, model: table-120x80, room: living, pose: [1.5, 2.8, 30], tag: E28011700000020A1B2C3D99}\n  - {fm_id: WR1,"), SceneErrc::intersection, "bad.yaml:39:", {"furniture[1] (T2) intersects furniture[0] (T1)"}},
+        BadScene{"furniture_through_column", with("pose: [1.2, 3.0, 0]", "pose: [2.5, 2.3, 0]"), SceneErrc::intersection, "bad.yaml:38:", {"intersects columns[0] (K1)"}},
+        BadScene{"duplicate_fm_id", with("{fm_id: WR1,", "{fm_id: T1,"), SceneErrc::duplicate, "bad.yaml:39:", {"fm_id", "'T1' is already used"}},
+        BadScene{"duplicate_tag", with("E28011700000020A1B2C3D43", "e28011700000020a1b2c3d41"), SceneErrc::duplicate, "bad.yaml:39:", {"tag", "already on furniture[0] (T1)"}},
+        BadScene{"duplicate_id", with("id: K1,", "id: D1,"), SceneErrc::duplicate, "bad.yaml:36:", {"'D1' is already used by openings[0]"}},
+        BadScene{"station_outside", with("  - [6.5, 1.0]\n", "  - [5.07, 1.0]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"stations[1]", "outside every room"}},
+        BadScene{"station_in_furniture", with("  - [6.5, 1.0]\n", "  - [1.2, 3.0]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"stations[1]", "furniture[0] (T1)"}},
+        BadScene{"non_positive_size", with("radius: 0.15", "radius: 0"), SceneErrc::bad_value, "bad.yaml:36:", {"columns[0].radius", "must be positive"}},
         BadScene{"not_a_number", with("    height: 2.03\n", "    height: tall\n"), SceneErrc::bad_value, "bad.yaml:21:", {"openings[0].height", "expected a number"}},
-        BadScene{"unknown_model", with("model: table-120x80", "model: table-999"), SceneErrc::bad_reference, "bad.yaml:40:", {"no model 'table-999'"}},
+        BadScene{"unknown_model", with("model: table-120x80", "model: table-999"), SceneErrc::bad_reference, "bad.yaml:38:", {"no model 'table-999'"}},
         BadScene{"unknown_room", with("    room: living\n    edge: 1\n", "    room: attic\n    edge: 1\n"), SceneErrc::bad_reference, "bad.yaml:15:", {"no room 'attic'"}},
-        BadScene{"column_through_wall", with("center: [2.5, 2.0]", "center: [4.9, 2.0]"), SceneErrc::intersection, "bad.yaml:38:", {"columns[0] (K1)", "intersects a wall"}},
-        BadScene{"clutter_through_wall", with("center: [4.0, 0.6, 0.40]", "center: [4.5, 0.6, 0.40]"), SceneErrc::intersection, "bad.yaml:43:", {"clutter[0] (box)", "intersects a wall"}},
-        BadScene{"curtain_unknown_opening", with("opening: W1", "opening: W9"), SceneErrc::bad_reference, "bad.yaml:44:", {"no opening 'W9'"}},
+        BadScene{"column_through_wall", with("center: [2.5, 2.0]", "center: [4.9, 2.0]"), SceneErrc::intersection, "bad.yaml:36:", {"columns[0] (K1)", "intersects a wall"}},
+        BadScene{"clutter_through_wall", with("center: [4.0, 0.6, 0.40]", "center: [4.5, 0.6, 0.40]"), SceneErrc::intersection, "bad.yaml:41:", {"clutter[0] (box)", "intersects a wall"}},
+        BadScene{"curtain_unknown_opening", with("opening: W1", "opening: W9"), SceneErrc::bad_reference, "bad.yaml:42:", {"no opening 'W9'"}},
         BadScene{"bad_scene_name", with("scene: two-rooms", "scene: Two Rooms"), SceneErrc::bad_value, "bad.yaml:1:", {"[a-z0-9-]+"}},
         BadScene{"door_without_state", with("    state: open\n    leaf_angle_deg: 75\n", ""), SceneErrc::missing_key, "bad.yaml:", {"openings[0].state"}}),
-    [](const ::testing::TestParamInfo<BadScene>& info) { return std::string(info.param.name); });
+    [](const ::testing::TestParamInfo<BadScene>& param_info) { return std::string(param_info.param.name); });
 
 // An opening declared on one room's face is cut through the neighbour's face too, so a
 // second opening there, overlapping it, is rejected.

@@ -21,6 +21,7 @@ struct SimulateScanOptions {
   std::string at;  // "x,y,z[,yaw_deg]"
   std::string out;
   std::optional<std::uint64_t> seed;
+  std::optional<double> step_deg;  // overrides the scene's horizontal and vertical step
 };
 
 struct DemoOptions {
@@ -28,6 +29,7 @@ struct DemoOptions {
   std::string out;  // default: tlsbim-demo-<scene>
   std::optional<std::uint64_t> seed;
   bool overwrite = false;
+  std::optional<double> step_deg;
 };
 
 int run_scenes(const GlobalOptions& global);

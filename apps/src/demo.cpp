@@ -44,6 +44,7 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   auto scene = sim::load_scene(path.value());
   if (!scene) return fail(scene.error());
   const std::uint64_t seed = options.seed.value_or(scene->seed);
+  if (options.step_deg) scene->scanner.horizontal_step_deg = scene->scanner.vertical_step_deg = *options.step_deg;
   const fs::path out = options.out.empty() ? fs::path("tlsbim-demo-" + scene->name) : fs::path(options.out);
   const fs::path session_dir = out / "session", truth_dir = out / "ground_truth";
 

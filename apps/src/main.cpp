@@ -27,12 +27,16 @@ int main(int argc, char** argv) {
   simulate->add_option("--at", scan.at, "Optical centre x,y,z in world metres, optional yaw in degrees: x,y,z[,yaw_deg]")->required();
   simulate->add_option("--out", scan.out, "Output .pcd file")->required();
   simulate->add_option("--seed", scan.seed, "Random seed (default: the scene's)");
+  simulate->add_option("--step", scan.step_deg, "Angular step in degrees, horizontal and vertical (default: the scene's scanner)")
+      ->check(CLI::Range(0.01, 45.0));
 
   DemoOptions demo;
   auto* demo_cmd = app.add_subcommand("demo", "Run a simulated scanning session of a scene end to end");
   demo_cmd->add_option("--scene", demo.scene, "Scene name or .yaml path")->capture_default_str();
   demo_cmd->add_option("--out", demo.out, "Output directory (default: tlsbim-demo-<scene>)");
   demo_cmd->add_option("--seed", demo.seed, "Random seed (default: the scene's)");
+  demo_cmd->add_option("--step", demo.step_deg, "Angular step in degrees, horizontal and vertical (default: the scene's scanner)")
+      ->check(CLI::Range(0.01, 45.0));
   demo_cmd->add_flag("--overwrite", demo.overwrite, "Replace a session already stored in the output directory");
 
   try {

@@ -88,6 +88,7 @@ int run_simulate_scan(const GlobalOptions& global, const SimulateScanOptions& op
   if (scene->room_at((*at)[0], (*at)[1]) < 0) {
     spdlog::warn("--at ({}, {}) is outside every room of scene '{}'", (*at)[0], (*at)[1], scene->name);
   }
+  if (options.step_deg) scene->scanner.horizontal_step_deg = scene->scanner.vertical_step_deg = *options.step_deg;
   auto simulator = sim::TlsSimulator::create(sim::build_scene_mesh(*scene), scene->scanner);
   if (!simulator) return fail(simulator.error());
   const Pose T_world_scanner = pose_from_xyz_yaw((*at)[0], (*at)[1], (*at)[2], deg_to_rad(at->size() > 3 ? (*at)[3] : 0.0));

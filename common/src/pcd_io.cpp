@@ -9,6 +9,10 @@
 #include <pcl/point_types.h>
 
 #include <algorithm>
+#include <cctype>
+#include <fstream>
+#include <map>
+#include <sstream>
 
 #include "tlsbim/common/pcl_conversion.hpp"
 
@@ -36,6 +40,62 @@ Status fsync_and_rename(const std::filesystem::path& tmp, const std::filesystem:
   return {};
 }
 
+// PCL's reader trusts the header and can crash on a malformed one, so the header is checked
+// here first: every key present, field lists of one length, and enough data for binary files.
+Status check_pcd_header(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return make_error(Errc::not_found, path.string() + ": cannot open");
+  std::map<std::string, std::vector<std::string>> header;
+  std::string line;
+  std::size_t header_bytes = 0;
+  while (header.count("DATA") == 0 && std::getline(in, line)) {
+    header_bytes += line.size() + 1;
+    if (header_bytes > 65536) break;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream words(line);
+    std::string key, value;
+    words >> key;
+    if (key.empty() || !std::all_of(key.begin(), key.end(), [](unsigned char c) { return std::isupper(c) || c == '_'; })) {
+      return make_error(Errc::parse_error, path.string() + ": not a PCD file (bad header line '" + line.substr(0, 40) + "')");
+    }
+    auto& values = header[key];
+    while (words >> value) values.push_back(value);
+  }
+  for (const char* key : {"FIELDS", "SIZE", "TYPE", "WIDTH", "HEIGHT", "POINTS", "DATA"}) {
+    if (header.count(key) == 0) return make_error(Errc::parse_error, path.string() + ": not a PCD file (no " + key + " in the header)");
+  }
+  const std::size_t fields = header["FIELDS"].size();
+  if (fields == 0 || header["SIZE"].size() != fields || header["TYPE"].size() != fields ||
+      (header.count("COUNT") && header["COUNT"].size() != fields)) {
+    return make_error(Errc::parse_error, path.string() + ": PCD header FIELDS/SIZE/TYPE/COUNT lengths disagree");
+  }
+  std::size_t record = 0, width = 0, height = 0, points = 0;
+  try {
+    for (std::size_t i = 0; i < fields; ++i) {
+      const std::size_t count = header.count("COUNT") ? std::stoul(header["COUNT"][i]) : 1;
+      record += std::stoul(header["SIZE"][i]) * count;
+    }
+    width = std::stoul(header["WIDTH"].at(0));
+    height = std::stoul(header["HEIGHT"].at(0));
+    points = std::stoul(header["POINTS"].at(0));
+  } catch (const std::exception&) {
+    return make_error(Errc::parse_error, path.string() + ": PCD header has a non-numeric SIZE, COUNT, WIDTH, HEIGHT or POINTS");
+  }
+  if (points != width * height) return make_error(Errc::parse_error, path.string() + ": PCD header POINTS is not WIDTH x HEIGHT");
+  const std::string data = header["DATA"].empty() ? "" : header["DATA"][0];
+  if (data != "ascii" && data != "binary" && data != "binary_compressed") {
+    return make_error(Errc::parse_error, path.string() + ": PCD DATA must be ascii, binary or binary_compressed");
+  }
+  if (data == "binary") {
+    const auto size = std::filesystem::file_size(path);
+    if (size < header_bytes + points * record) {
+      return make_error(Errc::parse_error, path.string() + ": PCD file is truncated (" + std::to_string(size) + " bytes, header promises " +
+                                               std::to_string(header_bytes + points * record) + ")");
+    }
+  }
+  return {};
+}
+
 }  // namespace
 
 Status write_pcd(const std::filesystem::path& path, const PointCloud& cloud) {
@@ -57,6 +117,7 @@ Status write_pcd(const std::filesystem::path& path, const PointCloud& cloud) {
 
 Result<PointCloud> read_pcd(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) return make_error(Errc::not_found, path.string() + ": no such file");
+  if (Status header = check_pcd_header(path); !header) return header.error();
   pcl::PCLPointCloud2 blob;
   pcl::PCDReader reader;
   if (reader.read(path.string(), blob) != 0) return make_error(Errc::parse_error, path.string() + ": not a readable PCD file");

@@ -43,6 +43,21 @@ class SceneCategory final : public std::error_category {
   }
 };
 
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
 std::string where(const std::string& source, int line) {
   return line >= 0 ? source + ":" + std::to_string(line + 1) : source;
 }
@@ -71,7 +86,16 @@ class MapReader {
   }
 
   YAML::Node node(const char* key) {
-    if (!has(key)) fail_at(node_, SceneErrc::missing_key, path(key), "required key is missing");
+    if (!has(key)) {
+      // A misspelt key is the likelier story than a forgotten one: say so.
+      for (const auto& kv : node_) {
+        const std::string present = kv.first.Scalar();
+        if (!used_.count(present) && edit_distance(present, key) <= 2) {
+          fail_at(kv.first, SceneErrc::unknown_key, path(present), std::string("unknown key (did you mean '") + key + "'?)");
+        }
+      }
+      fail_at(node_, SceneErrc::missing_key, path(key), "required key is missing");
+    }
     return lookup(key);
   }
 

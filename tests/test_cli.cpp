@@ -1,0 +1,171 @@
+// The tlsbim program as a user runs it: help, scene listing, one-line errors, a scan to
+// PCD, and the demo's session layout.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "tlsbim/acquisition/session.hpp"
+#include "tlsbim/common/file_io.hpp"
+#include "tlsbim/common/pcd_io.hpp"
+#include "tlsbim/common/pose_json.hpp"
+
+namespace tlsbim {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+CliRun run(const std::string& args) {
+  const std::string command = std::string(TLSBIM_EXE) + " " + args + " 2>&1";
+  CliRun r;
+  std::FILE* pipe = ::popen(command.c_str(), "r");
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buf{};
+  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe)) r.output.append(buf.data(), n);
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("tlsbim-cli-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+const std::string kBoxRoom = std::string(TLSBIM_TEST_DATA) + "/box-room.yaml";
+
+TEST(Cli, HelpOnEveryCommand) {
+  const CliRun top = run("--help");
+  EXPECT_EQ(top.exit_code, 0);
+  for (const char* cmd : {"scenes", "check-scene", "simulate-scan", "demo"}) {
+    EXPECT_NE(top.output.find(cmd), std::string::npos) << cmd;
+    const CliRun sub = run(std::string(cmd) + " --help");
+    EXPECT_EQ(sub.exit_code, 0) << cmd << ": " << sub.output;
+    EXPECT_NE(sub.output.find("Usage"), std::string::npos) << cmd;
+  }
+}
+
+TEST(Cli, ScenesListsTheBuiltInOnes) {
+  const CliRun r = run("scenes");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("living-room"), std::string::npos);
+  EXPECT_NE(r.output.find("school-floor"), std::string::npos);
+  EXPECT_EQ(r.output.find("INVALID"), std::string::npos) << r.output;
+}
+
+TEST(Cli, BadSceneGivesOneLineAndNonZeroExit) {
+  const fs::path dir = fresh_dir("bad");
+  std::ofstream(dir / "bad.yaml") << "scene: bad\nrooms:\n  - {id: r, floor: 0, ceiling: 2, outline: [[0,0],[1,0]]}\nstations: [[0.5, 0.5]]\n";
+  const CliRun r = run("check-scene " + (dir / "bad.yaml").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(r.output.rfind("tlsbim: error: " + (dir / "bad.yaml").string() + ":3:", 0), 0u) << r.output;
+  EXPECT_NE(r.output.find("at least 3 vertices"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+
+  const CliRun unknown = run("demo --scene no-such-scene --out " + (dir / "x").string());
+  EXPECT_NE(unknown.exit_code, 0);
+  EXPECT_NE(unknown.output.find("no scene named 'no-such-scene'"), std::string::npos) << unknown.output;
+  const CliRun bad_at = run("simulate-scan --scene " + kBoxRoom + " --at 1,two --out " + (dir / "x.pcd").string());
+  EXPECT_NE(bad_at.exit_code, 0);
+  EXPECT_NE(bad_at.output.find("--at: 'two' is not a number"), std::string::npos) << bad_at.output;
+  EXPECT_FALSE(fs::exists(dir / "x.pcd"));
+  fs::remove_all(dir);
+}
+
+TEST(Cli, SimulateScanWritesAPcdInTheScannerFrame) {
+  const fs::path dir = fresh_dir("scan");
+  const CliRun r = run("--quiet simulate-scan --scene " + kBoxRoom + " --at 2.5,2,1.2,30 --out " + (dir / "s.pcd").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto cloud = read_pcd(dir / "s.pcd");
+  ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+  EXPECT_GT(cloud->size(), 200000u);
+  // Scanner frame: the floor is 1.2 m below the origin. Only mixed pixels (on rays that
+  // graze the door threshold) fall below it.
+  const auto on_floor = std::count_if(cloud->points.begin(), cloud->points.end(), [](const auto& p) { return std::abs(p.z() + 1.2f) < 0.01f; });
+  const auto below = std::count_if(cloud->points.begin(), cloud->points.end(), [](const auto& p) { return p.z() < -1.26f; });
+  EXPECT_GT(static_cast<double>(on_floor), 0.10 * static_cast<double>(cloud->size()));
+  EXPECT_LT(static_cast<double>(below), 0.005 * static_cast<double>(cloud->size()));
+  fs::remove_all(dir);
+}
+
+TEST(Cli, DemoWritesTheSessionLayout) {
+  const fs::path out = fresh_dir("demo");
+  const CliRun r = run("--quiet demo --scene " + kBoxRoom + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("2 stations"), std::string::npos) << r.output;
+
+  auto manifest = acq::read_session(out / "session");
+  ASSERT_TRUE(manifest.ok()) << manifest.error().message;
+  EXPECT_EQ(manifest->scene, "box-room");
+  EXPECT_EQ(manifest->seed, 11u);
+  ASSERT_EQ(manifest->stations.size(), 2u);
+  auto truth = read_json(out / "ground_truth" / "poses.json");
+  ASSERT_TRUE(truth.ok());
+  ASSERT_EQ(truth.value()["stations"].size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& s = manifest->stations[i];
+    EXPECT_EQ(s.scan_file, acq::scan_file_name(static_cast<int>(i)));
+    auto cloud = read_pcd(out / "session" / s.scan_file);
+    ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+    EXPECT_EQ(cloud->size(), s.points);
+    auto T_true = pose_from_json(truth.value()["stations"][i], "T_world_scan", "poses.json");
+    ASSERT_TRUE(T_true.ok());
+    // The prior is odometry: near the truth, not equal to it (the first leg has length 0).
+    const double offset = (s.T_world_scan_odometry.translation() - T_true->translation()).norm();
+    EXPECT_LT(offset, 0.5);
+    if (i == 1) {
+      EXPECT_GT(offset, 1e-6);
+    }
+  }
+  EXPECT_TRUE(fs::is_regular_file(out / "ground_truth" / "ground_truth.json"));
+  EXPECT_TRUE(fs::is_regular_file(out / "ground_truth" / "scene.ply"));
+  for (const auto& e : fs::recursive_directory_iterator(out)) {
+    EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << "temporary left behind: " << e.path();
+  }
+
+  // A second run must not overwrite what was acquired unless asked to.
+  const auto before = fs::last_write_time(out / "session" / "scans" / "000.pcd");
+  const CliRun again = run("--quiet demo --scene " + kBoxRoom + " --out " + out.string());
+  EXPECT_NE(again.exit_code, 0);
+  EXPECT_NE(again.output.find("already holds a session"), std::string::npos) << again.output;
+  EXPECT_EQ(fs::last_write_time(out / "session" / "scans" / "000.pcd"), before);
+  const CliRun overwrite = run("--quiet demo --scene " + kBoxRoom + " --out " + out.string() + " --overwrite");
+  EXPECT_EQ(overwrite.exit_code, 0) << overwrite.output;
+  fs::remove_all(out);
+}
+
+// The built-in scenes end to end: 5 scans for the living room at the default density, 30
+// for the school floor (at a coarser step to keep the suite quick).
+TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
+  const fs::path out = fresh_dir("builtin");
+  const CliRun living = run("--quiet demo --scene living-room --out " + (out / "living").string());
+  ASSERT_EQ(living.exit_code, 0) << living.output;
+  auto lm = acq::read_session(out / "living" / "session");
+  ASSERT_TRUE(lm.ok()) << lm.error().message;
+  EXPECT_EQ(lm->stations.size(), 5u);
+  for (const auto& s : lm->stations) EXPECT_GT(s.points, 1'000'000u) << s.scan_file;
+
+  const CliRun school = run("--quiet demo --scene school-floor --step 1.0 --out " + (out / "school").string());
+  ASSERT_EQ(school.exit_code, 0) << school.output;
+  auto sm = acq::read_session(out / "school" / "session");
+  ASSERT_TRUE(sm.ok()) << sm.error().message;
+  EXPECT_EQ(sm->stations.size(), 30u);
+  std::size_t files = 0;
+  for (const auto& e : fs::directory_iterator(out / "school" / "session" / "scans")) files += e.path().extension() == ".pcd";
+  EXPECT_EQ(files, 30u);
+  fs::remove_all(out);
+}
+
+}  // namespace
+}  // namespace tlsbim
