@@ -1,1 +1,5 @@
-# bench
+# Benchmarks (Google Benchmark): speed targets live here, never in timed unit tests.
+add_executable(bench_raycast bench_raycast.cpp)
+target_link_libraries(bench_raycast PRIVATE tlsbim::simulators benchmark::benchmark)
+target_compile_definitions(bench_raycast PRIVATE TLSBIM_SCENE_DIR="${TLSBIM_SCENE_DIR}")
+tlsbim_target_defaults(bench_raycast)

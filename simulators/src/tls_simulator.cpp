@@ -24,6 +24,8 @@ constexpr float kEdgeJump = 0.05f;
 constexpr double kMixedPixelProbability = 0.5;
 
 constexpr float kNoReturn = -1.0f;
+// Rows a worker takes at a time (it casts one extra look-ahead row per block).
+constexpr std::size_t kRowsPerBlock = 24;
 
 class EmbreeTls final : public TlsSimulator {
  public:
@@ -64,77 +66,42 @@ class EmbreeTls final : public TlsSimulator {
   PointCloud scan(const Eigen::Isometry3d& T_world_scanner, const ScanOptions& options, ScanStats* stats) const override {
     const auto t_start = std::chrono::steady_clock::now();
     const auto rows = static_cast<std::size_t>(pattern_.rows), cols = static_cast<std::size_t>(pattern_.cols);
-    // Pass 1: noiseless range and intensity per sample, parallel over rows.
-    std::vector<float> range(rows * cols), intensity(rows * cols);
-    const Eigen::Matrix3f R_world_scanner = T_world_scanner.linear().cast<float>();
-    const Eigen::Vector3f origin_world = T_world_scanner.translation().cast<float>();
-    parallel_rows(options, [&](std::size_t r) {
-      const double azimuth = static_cast<double>(r) * pattern_.horizontal_step_rad;
-      const float ca = static_cast<float>(std::cos(azimuth)), sa = static_cast<float>(std::sin(azimuth));
-      RTCIntersectContext context;
-      rtcInitIntersectContext(&context);
-      context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-      for (std::size_t c = 0; c < cols; ++c) {
-        const auto ce = static_cast<float>(cos_elevation_[c]), se = static_cast<float>(sin_elevation_[c]);
-        const Eigen::Vector3f d_world = R_world_scanner * Eigen::Vector3f(ce * ca, ce * sa, se);
-        RTCRayHit rh = make_ray(origin_world, d_world);
-        rtcIntersect1(scene_, &context, &rh);
-        const std::size_t k = r * cols + c;
-        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
-          range[k] = kNoReturn;
-          continue;
-        }
-        const Eigen::Vector3f ng(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
-        const float cos_incidence = std::abs(ng.dot(d_world)) / std::max(ng.norm(), 1e-20f);
-        range[k] = rh.ray.tfar;
-        intensity[k] = intensity_of(static_cast<Material>(materials_[rh.hit.primID]), cos_incidence, rh.ray.tfar);
-      }
-      if (options.on_rays_done) options.on_rays_done(cols);
-    });
-
-    // Pass 2: noise and mixed pixels, with one random stream per row.
-    std::vector<PointCloud> per_row(rows);
-    std::atomic<std::size_t> mixed{0};
-    ScanOptions quiet = options;
-    quiet.on_rays_done = nullptr;
-    parallel_rows(quiet, [&](std::size_t r) {
-      Rng rng(derive_seed(options.seed, r));
-      const double azimuth = static_cast<double>(r) * pattern_.horizontal_step_rad;
-      const float ca = static_cast<float>(std::cos(azimuth)), sa = static_cast<float>(std::sin(azimuth));
-      PointCloud& out = per_row[r];
-      out.reserve(cols);
-      std::size_t row_mixed = 0;
-      for (std::size_t c = 0; c < cols; ++c) {
-        const std::size_t k = r * cols + c;
-        float rho = range[k];
-        if (rho == kNoReturn) continue;
-        if (scanner_.mixed_pixels) {
-          const float next_in_row = c + 1 < cols ? range[k + 1] : kNoReturn;
-          const float next_row = range[((r + 1) % rows) * cols + c];
-          const float far = std::max(next_in_row, next_row);
-          if (far != kNoReturn && far - rho > kEdgeJump && rng.uniform() < kMixedPixelProbability) {
-            rho += static_cast<float>(rng.uniform()) * (far - rho);
-            ++row_mixed;
-          }
-        }
-        const double sigma = scanner_.range_noise + scanner_.range_noise_per_m * rho;
-        rho += static_cast<float>(sigma * rng.normal());
-        if (rho < kMinRange || rho > scanner_.max_range) continue;
-        const auto ce = static_cast<float>(cos_elevation_[c]), se = static_cast<float>(sin_elevation_[c]);
-        const float i = std::clamp(intensity[k] + static_cast<float>(0.01 * rng.normal()), 0.0f, 1.0f);
-        out.push_back(rho * Eigen::Vector3f(ce * ca, ce * sa, se), i);
-      }
-      mixed.fetch_add(row_mixed, std::memory_order_relaxed);
-    });
-
+    // Each row writes its returns into its own slot of the output; the slots are compacted
+    // at the end. Workers take blocks of rows and cast one row ahead, which the mixed-pixel
+    // test needs (the neighbour in the next row); a block's first look-ahead row is cast twice.
     PointCloud cloud_scanner;
+    cloud_scanner.points.resize(rows * cols);
+    cloud_scanner.intensity.resize(rows * cols);
+    std::vector<std::size_t> returns(rows, 0);
+    std::atomic<std::size_t> mixed{0};
+    const Frame frame{T_world_scanner.linear().cast<float>(), T_world_scanner.translation().cast<float>()};
+    const std::size_t blocks = (rows + kRowsPerBlock - 1) / kRowsPerBlock;
+    parallel_for(blocks, options.threads, [&](std::size_t block) {
+      RowSamples current(cols), next(cols);
+      const std::size_t r0 = block * kRowsPerBlock, r1 = std::min(rows, r0 + kRowsPerBlock);
+      cast_row(frame, r0, current);
+      std::size_t block_mixed = 0;
+      for (std::size_t r = r0; r < r1; ++r) {
+        cast_row(frame, (r + 1) % rows, next);
+        returns[r] = finish_row(r, current, next, options.seed, cloud_scanner, block_mixed);
+        std::swap(current, next);
+        if (options.on_rays_done) options.on_rays_done(cols);
+      }
+      mixed.fetch_add(block_mixed, std::memory_order_relaxed);
+    });
     std::size_t total = 0;
-    for (const auto& row : per_row) total += row.size();
-    cloud_scanner.reserve(total);
-    for (const auto& row : per_row) {
-      cloud_scanner.points.insert(cloud_scanner.points.end(), row.points.begin(), row.points.end());
-      cloud_scanner.intensity.insert(cloud_scanner.intensity.end(), row.intensity.begin(), row.intensity.end());
+    for (std::size_t r = 0; r < rows; ++r) {
+      const std::size_t from = r * cols;
+      if (from != total) {
+        std::copy_n(cloud_scanner.points.begin() + static_cast<std::ptrdiff_t>(from), returns[r],
+                    cloud_scanner.points.begin() + static_cast<std::ptrdiff_t>(total));
+        std::copy_n(cloud_scanner.intensity.begin() + static_cast<std::ptrdiff_t>(from), returns[r],
+                    cloud_scanner.intensity.begin() + static_cast<std::ptrdiff_t>(total));
+      }
+      total += returns[r];
     }
+    cloud_scanner.points.resize(total);
+    cloud_scanner.intensity.resize(total);
     if (stats != nullptr) {
       stats->rays = rows * cols;
       stats->returns = total;
@@ -170,14 +137,78 @@ class EmbreeTls final : public TlsSimulator {
     return std::clamp(reflectivity(m) * (0.25f + 0.75f * cos_incidence) * falloff, 0.0f, 1.0f);
   }
 
-  template <class Fn>
-  void parallel_rows(const ScanOptions& options, Fn&& fn) const {
+  struct Frame {
+    Eigen::Matrix3f R_world_scanner;
+    Eigen::Vector3f origin_world;
+  };
+  // Noiseless range (kNoReturn for none) and intensity of every sample in one row.
+  struct RowSamples {
+    explicit RowSamples(std::size_t n) : range(n), intensity(n) {}
+    std::vector<float> range, intensity;
+  };
+
+  void cast_row(const Frame& frame, std::size_t r, RowSamples& out) const {
+    const double azimuth = static_cast<double>(r) * pattern_.horizontal_step_rad;
+    const float ca = static_cast<float>(std::cos(azimuth)), sa = static_cast<float>(std::sin(azimuth));
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    for (std::size_t c = 0; c < out.range.size(); ++c) {
+      const auto ce = static_cast<float>(cos_elevation_[c]), se = static_cast<float>(sin_elevation_[c]);
+      const Eigen::Vector3f d_world = frame.R_world_scanner * Eigen::Vector3f(ce * ca, ce * sa, se);
+      RTCRayHit rh = make_ray(frame.origin_world, d_world);
+      rtcIntersect1(scene_, &context, &rh);
+      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
+        out.range[c] = kNoReturn;
+        continue;
+      }
+      const Eigen::Vector3f ng(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+      const float cos_incidence = std::abs(ng.dot(d_world)) / std::max(ng.norm(), 1e-20f);
+      out.range[c] = rh.ray.tfar;
+      out.intensity[c] = intensity_of(static_cast<Material>(materials_[rh.hit.primID]), cos_incidence, rh.ray.tfar);
+    }
+  }
+
+  // Noise and mixed pixels for row r, written to its slot of the output; one random stream
+  // per row so that results do not depend on threads. Returns the number of returns.
+  std::size_t finish_row(std::size_t r, const RowSamples& row, const RowSamples& next_row, std::uint64_t seed,
+                         PointCloud& out, std::size_t& mixed) const {
+    Rng rng(derive_seed(seed, r));
+    const std::size_t cols = row.range.size();
+    const double azimuth = static_cast<double>(r) * pattern_.horizontal_step_rad;
+    const float ca = static_cast<float>(std::cos(azimuth)), sa = static_cast<float>(std::sin(azimuth));
+    Eigen::Vector3f* points = out.points.data() + r * cols;
+    float* intensity = out.intensity.data() + r * cols;
+    std::size_t n = 0;
+    for (std::size_t c = 0; c < cols; ++c) {
+      float rho = row.range[c];
+      if (rho == kNoReturn) continue;
+      if (scanner_.mixed_pixels) {
+        // The beam straddles a depth edge: the return mixes the near and the far surface.
+        const float next_in_row = c + 1 < cols ? row.range[c + 1] : kNoReturn;
+        const float far = std::max(next_in_row, next_row.range[c]);
+        if (far != kNoReturn && far - rho > kEdgeJump && rng.uniform() < kMixedPixelProbability) {
+          rho += static_cast<float>(rng.uniform()) * (far - rho);
+          ++mixed;
+        }
+      }
+      const double sigma = scanner_.range_noise + scanner_.range_noise_per_m * rho;
+      rho += static_cast<float>(sigma * rng.normal());
+      if (rho < kMinRange || rho > scanner_.max_range) continue;
+      const auto ce = static_cast<float>(cos_elevation_[c]), se = static_cast<float>(sin_elevation_[c]);
+      points[n] = rho * Eigen::Vector3f(ce * ca, ce * sa, se);
+      intensity[n] = std::clamp(row.intensity[c] + static_cast<float>(0.01 * rng.normal()), 0.0f, 1.0f);
+      ++n;
+    }
+    return n;
+  }
+
+  static void parallel_for(std::size_t count, int requested_threads, const std::function<void(std::size_t)>& fn) {
     const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    const int threads = std::clamp(options.threads > 0 ? options.threads : hw, 1, pattern_.rows);
+    const int threads = std::clamp(requested_threads > 0 ? requested_threads : hw, 1, static_cast<int>(std::max<std::size_t>(count, 1)));
     std::atomic<std::size_t> next{0};
-    const auto rows = static_cast<std::size_t>(pattern_.rows);
     const auto work = [&] {
-      for (std::size_t r = next.fetch_add(1); r < rows; r = next.fetch_add(1)) fn(r);
+      for (std::size_t i = next.fetch_add(1); i < count; i = next.fetch_add(1)) fn(i);
     };
     std::vector<std::thread> pool;
     for (int t = 1; t < threads; ++t) pool.emplace_back(work);
