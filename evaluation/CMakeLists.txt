@@ -1,2 +1,4 @@
-# The paper's metrics against ground truth (issue 3 onwards).
-tlsbim_stage(evaluation DEPS tlsbim::common tlsbim::processing tlsbim::simulators)
+# The paper's metrics against ground truth.
+tlsbim_library(evaluation
+  SOURCES src/metrics_file.cpp
+  DEPS tlsbim::common tlsbim::processing tlsbim::simulators)

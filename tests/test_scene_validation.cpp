@@ -81,6 +81,9 @@ struct BadScene {
   std::vector<std::string> says;
 };
 
+// Short names in test listings (ctest shows the parameter).
+void PrintTo(const BadScene& c, std::ostream* os) { *os << c.name; }
+
 class BadSceneTest : public ::testing::TestWithParam<BadScene> {};
 
 TEST_P(BadSceneTest, IsRejectedWithItsReason) {
