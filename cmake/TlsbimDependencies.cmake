@@ -9,7 +9,15 @@ find_package(embree 3 REQUIRED)
 # PCL: only the components the project uses, to keep configure and link lean.
 # Debian's VTK (pulled in by PCL io) refers to MPI::MPI_C without finding MPI itself.
 find_package(MPI COMPONENTS C)
-find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+# kdtree search filters features registration: the PCL baselines in bench_registration.
+find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search filters features registration)
+# Ceres: the registration pose graph on SE(3) (registration/src/pose_graph.cpp).
+if(NOT TARGET Ceres::ceres)
+  find_package(Ceres 2.1 REQUIRED)
+endif()
+
+# OpenCV: top-view images in processing/, error-map images in evaluation/.
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)

@@ -1,2 +1,16 @@
-# Scan registration (issue 4).
-tlsbim_stage(registration DEPS tlsbim::common)
+# Scan registration (issue 4): multi-scale point-to-plane ICP, overlap graph, pose graph.
+tlsbim_library(registration
+  SOURCES
+    src/kdtree.cpp
+    src/voxel_grid.cpp
+    src/normals.cpp
+    src/icp.cpp
+    src/overlap_graph.cpp
+    src/pose_graph.cpp
+    src/register_session.cpp
+    src/poses_file.cpp
+  DEPS tlsbim::common
+  PRIVATE_DEPS Ceres::ceres)
+# TEMPORARY
+add_executable(reg_scratch scratch/reg_scratch.cpp)
+target_link_libraries(reg_scratch PRIVATE tlsbim::registration tlsbim::acquisition tlsbim::evaluation)

@@ -3,8 +3,10 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "tlsbim/common/error.hpp"
 
@@ -32,10 +34,57 @@ struct DemoOptions {
   std::optional<double> step_deg;
 };
 
+struct RegisterOptions {
+  std::string session;          // session directory
+  std::string out;              // default: the session's parent directory
+  std::string truth;            // default: SESSION/../ground_truth/poses.json when present
+  double voxel_size = 0.0;      // registered.pcd grid, m; 0 = reg::RegistrationConfig's default
+};
+
+// What the registration stage did, for the command's and the demo's summaries.
+struct RegistrationSummary {
+  std::size_t stations = 0, registered = 0, edges = 0, dropped_edges = 0, cloud_points = 0;
+  std::filesystem::path cloud_path, poses_path;
+  bool evaluated = false;  // ground truth was found and metrics.json's block written
+  double rot_err_deg_max = 0.0, trans_err_mm_max = 0.0, rot_err_deg_mean = 0.0, trans_err_mm_mean = 0.0;
+  double seconds = 0.0;
+};
+
+// Registers session_dir into out_dir: registered.pcd, poses.json, and with an existing
+// truth_file the "registration" block and stage time of out_dir/metrics.json.
+Result<RegistrationSummary> run_registration_stage(const GlobalOptions& global, const std::filesystem::path& session_dir,
+                                                   const std::filesystem::path& out_dir, const std::filesystem::path& truth_file,
+                                                   double voxel_size);
+
+struct ModelOptions {
+  std::string dir;    // holds registered.pcd and poses.json
+  std::string scene;  // ground truth for metrics.json; default: the scene of DIR/session/session.json
+};
+
+// What the structure stage found, for the command's and the demo's summaries.
+struct ModelSummary {
+  std::size_t rooms = 0, walls = 0, columns = 0, volumetric_walls = 0, points = 0;
+  std::vector<std::string> notes;
+  bool evaluated = false;
+  std::size_t gt_walls = 0, matched_walls = 0, missed_walls = 0, false_walls = 0;
+  std::size_t gt_rooms = 0, matched_rooms = 0, gt_columns = 0, matched_columns = 0, false_columns = 0;
+  double delta_cm = 0.0, alpha_deg = 0.0, dh_cm = 0.0, dw_cm = 0.0;
+  double seconds = 0.0;
+};
+
+// Models DIR/registered.pcd (stations from DIR/poses.json) into DIR/model.json and
+// DIR/model.obj; with a known scene also DIR/metrics.json's structure blocks and DIR/error_maps/.
+Result<ModelSummary> run_model_stage(const GlobalOptions& global, const std::filesystem::path& dir, const std::string& scene);
+
+// Prints the wall metrics beside the paper's Table 2 means.
+void print_model_summary(const ModelSummary& summary);
+
 int run_scenes(const GlobalOptions& global);
 int run_check_scene(const GlobalOptions& global, const std::string& file);
 int run_simulate_scan(const GlobalOptions& global, const SimulateScanOptions& options);
 int run_demo(const GlobalOptions& global, const DemoOptions& options);
+int run_register(const GlobalOptions& global, const RegisterOptions& options);
+int run_model(const GlobalOptions& global, const ModelOptions& options);
 
 // Prints "tlsbim: error: <message>" and returns exit code 1.
 int fail(const Error& error);

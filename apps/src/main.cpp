@@ -39,6 +39,18 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.01, 45.0));
   demo_cmd->add_flag("--overwrite", demo.overwrite, "Replace a session already stored in the output directory");
 
+  RegisterOptions reg;
+  auto* register_cmd = app.add_subcommand("register", "Register a session's scans: registered.pcd and poses.json (ICP + pose graph)");
+  register_cmd->add_option("session", reg.session, "Session directory (holding session.json)")->required()->check(CLI::ExistingDirectory);
+  register_cmd->add_option("--out", reg.out, "Output directory (default: the session's parent directory)");
+  register_cmd->add_option("--truth", reg.truth, "Ground-truth poses.json (default: SESSION/../ground_truth/poses.json when present)");
+  register_cmd->add_option("--voxel", reg.voxel_size, "Voxel size of registered.pcd in metres (default 0.004)")->check(CLI::Range(0.0005, 1.0));
+
+  ModelOptions model;
+  auto* model_cmd = app.add_subcommand("model", "Model the room structure of DIR/registered.pcd: model.json, model.obj (and metrics.json)");
+  model_cmd->add_option("dir", model.dir, "Directory holding registered.pcd and poses.json")->required()->check(CLI::ExistingDirectory);
+  model_cmd->add_option("--scene", model.scene, "Scene for the ground truth (default: the one named in DIR/session/session.json)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -51,6 +63,8 @@ int main(int argc, char** argv) {
     if (*check) return run_check_scene(global, check_file);
     if (*simulate) return run_simulate_scan(global, scan);
     if (*demo_cmd) return run_demo(global, demo);
+    if (*register_cmd) return run_register(global, reg);
+    if (*model_cmd) return run_model(global, model);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tlsbim: error: %s\n", e.what());
     return 2;

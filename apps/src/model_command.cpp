@@ -1,0 +1,149 @@
+// tlsbim model DIR: the structure stage on a registered cloud.
+#include <chrono>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "tlsbim/common/file_io.hpp"
+#include "tlsbim/common/log.hpp"
+#include "tlsbim/common/pcd_io.hpp"
+#include "tlsbim/common/pose_json.hpp"
+#include "tlsbim/evaluation/error_maps.hpp"
+#include "tlsbim/evaluation/metrics_file.hpp"
+#include "tlsbim/evaluation/structure_metrics.hpp"
+#include "tlsbim/processing/model_io.hpp"
+#include "tlsbim/processing/structure.hpp"
+#include "tlsbim/simulators/scene_loader.hpp"
+
+namespace tlsbim::app {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Scanner positions of the registered stations in DIR/poses.json.
+Result<std::vector<Eigen::Vector3d>> read_stations(const fs::path& path) {
+  auto doc = read_json(path);
+  if (!doc) return std::move(doc).error();
+  if (!doc->contains("stations") || !(*doc)["stations"].is_array()) {
+    return make_error(Errc::invalid_data, path.string() + ": no 'stations' list");
+  }
+  std::vector<Eigen::Vector3d> stations;
+  const auto& list = (*doc)["stations"];
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    if (list[i].contains("registered") && !list[i]["registered"].get<bool>()) continue;
+    auto T = pose_from_json(list[i], "T_world_scan", path.string() + " stations[" + std::to_string(i) + "]");
+    if (!T) return std::move(T).error();
+    stations.push_back(T->translation());
+  }
+  if (stations.empty()) return make_error(Errc::invalid_data, path.string() + ": no registered station");
+  return stations;
+}
+
+// The scene to evaluate against: given, or named by the session next to the cloud.
+std::string scene_of(const fs::path& dir, const std::string& given) {
+  if (!given.empty()) return given;
+  auto session = read_json(dir / "session" / "session.json");
+  if (session && session->contains("scene") && (*session)["scene"].is_string()) return (*session)["scene"].get<std::string>();
+  return "";
+}
+
+// T_truth_model from the anchor station (the first registered one): its pose in poses.json
+// and in the ground truth. Identity when either is missing.
+Eigen::Isometry3d truth_from_model(const fs::path& dir) {
+  auto estimated = read_json(dir / "poses.json");
+  auto truth = read_json(dir / "ground_truth" / "poses.json");
+  if (!estimated || !truth) return Eigen::Isometry3d::Identity();
+  const auto& est = (*estimated)["stations"];
+  const auto& gt = (*truth)["stations"];
+  for (std::size_t i = 0; i < est.size() && i < gt.size(); ++i) {
+    if (est[i].contains("registered") && !est[i]["registered"].get<bool>()) continue;
+    auto T_est = pose_from_json(est[i], "T_world_scan", "poses.json");
+    auto T_gt = pose_from_json(gt[i], "T_world_scan", "ground_truth/poses.json");
+    if (T_est && T_gt) return T_gt.value() * T_est->inverse();
+    break;
+  }
+  return Eigen::Isometry3d::Identity();
+}
+
+}  // namespace
+
+Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path& dir, const std::string& scene_name) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto cloud = read_pcd(dir / "registered.pcd");
+  if (!cloud) return std::move(cloud).error();
+  auto stations = read_stations(dir / "poses.json");
+  if (!stations) return std::move(stations).error();
+  proc::StructureConfig config;
+  (void)global;
+  auto model = proc::extract_structure(cloud.value(), stations.value(), config);
+  if (!model) return Error{model.error().code, (dir / "registered.pcd").string() + ": " + model.error().message};
+  if (Status s = proc::write_model_json(dir / "model.json", *model); !s) return s.error();
+  if (Status s = proc::write_model_obj(dir / "model.obj", *model); !s) return s.error();
+  ModelSummary summary;
+  summary.points = cloud->size();
+  summary.rooms = model->rooms.size();
+  summary.walls = model->walls.size();
+  summary.columns = model->columns.size();
+  summary.volumetric_walls = model->volumetric_walls.size();
+  summary.notes = model->notes;
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  const std::string name = scene_of(dir, scene_name);
+  if (!name.empty()) {
+    auto path = sim::find_scene(name);
+    auto scene = path ? sim::load_scene(path.value()) : Result<sim::Scene>(path.error());
+    if (!scene) {
+      spdlog::warn("no metrics: scene '{}': {}", name, scene.error().message);
+    } else {
+      // The registered world is the anchor station's frame as the robot believed it; lay it
+      // over the true world through that station's true pose (DIR/ground_truth/poses.json).
+      const Eigen::Isometry3d T_truth_model = truth_from_model(dir);
+      const eval::StructureMetrics m = eval::evaluate_structure(proc::transformed(*model, T_truth_model), *scene);
+      const fs::path metrics = dir / "metrics.json";
+      for (const auto& [block, value] : {std::pair{"rooms", eval::rooms_block(m)}, std::pair{"walls", eval::walls_block(m)},
+                                         std::pair{"columns", eval::columns_block(m)}}) {
+        if (Status s = eval::update_metrics(metrics, scene->name, block, value); !s) return s.error();
+      }
+      if (Status s = eval::record_stage_time(metrics, "structure", summary.seconds); !s) return s.error();
+      auto maps = eval::write_error_maps(dir / "error_maps", *model, cloud.value());
+      if (!maps) return std::move(maps).error();
+      summary.evaluated = true;
+      summary.gt_walls = m.walls.gt;
+      summary.matched_walls = m.walls.matched;
+      summary.missed_walls = m.walls.missed;
+      summary.false_walls = m.walls.false_positive;
+      summary.gt_rooms = m.rooms.gt;
+      summary.matched_rooms = m.rooms.matched;
+      summary.gt_columns = m.columns.gt;
+      summary.matched_columns = m.columns.matched;
+      summary.false_columns = m.columns.false_positive;
+      summary.delta_cm = m.delta_cm_mean;
+      summary.alpha_deg = m.alpha_deg_mean;
+      summary.dh_cm = m.dh_cm_mean;
+      summary.dw_cm = m.dw_cm_mean;
+    }
+  }
+  return summary;
+}
+
+void print_model_summary(const ModelSummary& s) {
+  std::printf("  structure     %zu rooms, %zu walls, %zu columns, %zu volumetric walls from %zu points in %.2f s\n", s.rooms, s.walls,
+              s.columns, s.volumetric_walls, s.points, s.seconds);
+  for (const auto& n : s.notes) std::printf("                note: %s\n", n.c_str());
+  if (!s.evaluated) return;
+  std::printf("  vs truth      rooms %zu/%zu, walls %zu/%zu matched (%zu missed, %zu false), columns %zu/%zu (%zu false)\n",
+              s.matched_rooms, s.gt_rooms, s.matched_walls, s.gt_walls, s.missed_walls, s.false_walls, s.matched_columns,
+              s.gt_columns, s.false_columns);
+  std::printf("  wall means    delta %.2f cm   alpha %.2f deg   d_h %.2f cm   d_w %.2f cm\n", s.delta_cm, s.alpha_deg, s.dh_cm, s.dw_cm);
+  std::printf("  paper Table 2 delta 0.84 cm   alpha 0.77 deg   d_h 0.80 cm   d_w 1.29 cm\n");
+}
+
+int run_model(const GlobalOptions& global, const ModelOptions& options) {
+  auto summary = run_model_stage(global, options.dir, options.scene);
+  if (!summary) return fail(summary.error());
+  std::printf("tlsbim model: %s\n", options.dir.c_str());
+  print_model_summary(summary.value());
+  return 0;
+}
+
+}  // namespace tlsbim::app

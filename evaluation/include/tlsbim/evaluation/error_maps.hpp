@@ -1,0 +1,23 @@
+// Per-wall error maps like the paper's Fig. 18: every point near a wall plane drawn at its
+// (u, v) position on the wall, coloured by its signed distance to the plane.
+#pragma once
+
+#include <filesystem>
+
+#include "tlsbim/common/error.hpp"
+#include "tlsbim/common/point_cloud.hpp"
+#include "tlsbim/processing/model.hpp"
+
+namespace tlsbim::eval {
+
+struct ErrorMapOptions {
+  double pixel = 0.01;   // m
+  double range = 0.02;   // m: colours run from -range (blue) to +range (red)
+  double reach = 0.05;   // points farther from the plane are left out
+};
+
+// Writes DIR/<room>_w<i>.png for every wall, plus DIR/legend.txt. Returns the files written.
+Result<std::size_t> write_error_maps(const std::filesystem::path& dir, const proc::BuildingModel& model,
+                                     const PointCloud& cloud_world, const ErrorMapOptions& options = {});
+
+}  // namespace tlsbim::eval

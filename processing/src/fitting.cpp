@@ -1,0 +1,146 @@
+#include "tlsbim/processing/fitting.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace tlsbim::proc {
+namespace {
+
+// Width x height of the points' bounding box in a frame turned by `yaw`, between the 1st
+// and 99th percentiles so that a few stray points (mixed pixels) do not widen it.
+double bounding_area(const std::vector<Eigen::Vector2d>& points, double yaw) {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  std::vector<double> us, vs;
+  us.reserve(points.size());
+  vs.reserve(points.size());
+  for (const auto& p : points) {
+    us.push_back(c * p.x() + s * p.y());
+    vs.push_back(-s * p.x() + c * p.y());
+  }
+  const auto span = [](std::vector<double>& v) {
+    const auto lo = static_cast<std::ptrdiff_t>(0.01 * static_cast<double>(v.size() - 1));
+    const auto hi = static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(v.size() - 1));
+    std::nth_element(v.begin(), v.begin() + lo, v.end());
+    const double a = v[static_cast<std::size_t>(lo)];
+    std::nth_element(v.begin(), v.begin() + hi, v.end());
+    return v[static_cast<std::size_t>(hi)] - a;
+  };
+  return span(us) * span(vs);
+}
+
+}  // namespace
+
+PlaneFit fit_plane(const std::vector<Eigen::Vector3d>& points) {
+  PlaneFit fit;
+  if (points.size() < 3) return fit;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) cov += (p - mean) * (p - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  const Eigen::Vector3d n = eig.eigenvectors().col(0);
+  fit.plane << n, -n.dot(mean);
+  fit.rms = std::sqrt(std::max(0.0, eig.eigenvalues()(0)) / static_cast<double>(points.size()));
+  fit.ok = eig.eigenvalues()(1) > 1e-12;
+  return fit;
+}
+
+CircleFit fit_circle_kasa(const std::vector<Eigen::Vector2d>& points) {
+  CircleFit fit;
+  if (points.size() < 3) return fit;
+  // Centre the data for conditioning, solve [x y 1] [D E F]^T = -(x^2 + y^2).
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : points) mean += p;
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
+  for (const auto& p : points) {
+    const Eigen::Vector2d q = p - mean;
+    const Eigen::Vector3d a(q.x(), q.y(), 1.0);
+    AtA += a * a.transpose();
+    Atb += a * -(q.squaredNorm());
+  }
+  const Eigen::Vector3d x = AtA.ldlt().solve(Atb);
+  const Eigen::Vector2d c(-x(0) / 2, -x(1) / 2);
+  const double r2 = c.squaredNorm() - x(2);
+  if (!(r2 > 0) || !x.allFinite()) return fit;
+  fit.center = c + mean;
+  fit.radius = std::sqrt(r2);
+  double sum2 = 0.0;
+  for (const auto& p : points) {
+    const double e = (p - fit.center).norm() - fit.radius;
+    sum2 += e * e;
+  }
+  fit.rms = std::sqrt(sum2 / static_cast<double>(points.size()));
+  fit.ok = true;
+  return fit;
+}
+
+RectangleFit fit_rectangle(const std::vector<Eigen::Vector2d>& points) {
+  RectangleFit fit;
+  if (points.size() < 4) return fit;
+  // Orientation of the minimum-area bounding rectangle: coarse scan, then refine.
+  double best = 0.0, best_area = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 180; ++i) {
+    const double yaw = M_PI_2 * i / 180.0;
+    const double a = bounding_area(points, yaw);
+    if (a < best_area) {
+      best_area = a;
+      best = yaw;
+    }
+  }
+  for (double step = M_PI_2 / 360.0; step > 1e-5; step /= 4) {
+    for (const double yaw : {best - step, best + step}) {
+      const double a = bounding_area(points, yaw);
+      if (a < best_area) {
+        best_area = a;
+        best = yaw;
+      }
+    }
+  }
+  const double c = std::cos(best), s = std::sin(best);
+  std::vector<Eigen::Vector2d> uv;
+  uv.reserve(points.size());
+  double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  double hi[2] = {-lo[0], -lo[1]};
+  for (const auto& p : points) uv.emplace_back(c * p.x() + s * p.y(), -s * p.x() + c * p.y());
+  for (int k = 0; k < 2; ++k) {
+    std::vector<double> v;
+    for (const auto& q : uv) v.push_back(q(k));
+    std::sort(v.begin(), v.end());
+    lo[k] = v[static_cast<std::size_t>(0.01 * static_cast<double>(v.size() - 1))];
+    hi[k] = v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))];
+  }
+  // Each side by least squares over the points nearest to it (the extremes carry the noise).
+  for (int iteration = 0; iteration < 3; ++iteration) {
+    double sum[4] = {0, 0, 0, 0};
+    int count[4] = {0, 0, 0, 0};
+    for (const auto& q : uv) {
+      const double d[4] = {std::abs(q.x() - lo[0]), std::abs(q.x() - hi[0]), std::abs(q.y() - lo[1]), std::abs(q.y() - hi[1])};
+      const int side = static_cast<int>(std::min_element(d, d + 4) - d);
+      sum[side] += side < 2 ? q.x() : q.y();
+      ++count[side];
+    }
+    if (count[0]) lo[0] = sum[0] / count[0];
+    if (count[1]) hi[0] = sum[1] / count[1];
+    if (count[2]) lo[1] = sum[2] / count[2];
+    if (count[3]) hi[1] = sum[3] / count[3];
+  }
+  double sum2 = 0.0;
+  for (const auto& q : uv) {
+    const double d = std::min({std::abs(q.x() - lo[0]), std::abs(q.x() - hi[0]), std::abs(q.y() - lo[1]), std::abs(q.y() - hi[1])});
+    sum2 += d * d;
+  }
+  const Eigen::Vector2d centre_uv(0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
+  fit.center = {c * centre_uv.x() - s * centre_uv.y(), s * centre_uv.x() + c * centre_uv.y()};
+  fit.size = {hi[0] - lo[0], hi[1] - lo[1]};
+  fit.yaw = best;
+  fit.rms = std::sqrt(sum2 / static_cast<double>(points.size()));
+  fit.ok = fit.size.minCoeff() > 0;
+  return fit;
+}
+
+}  // namespace tlsbim::proc

@@ -1,0 +1,143 @@
+#include "tlsbim/processing/model_io.hpp"
+
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+
+#include "tlsbim/common/file_io.hpp"
+
+namespace tlsbim::proc {
+namespace {
+
+using nlohmann::json;
+
+json vec(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
+json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+json vec(const Eigen::Vector4d& v) { return json::array({v.x(), v.y(), v.z(), v.w()}); }
+
+json brep_json(const BRep& b) {
+  json vertices = json::array(), edges = json::array(), faces = json::array();
+  for (const auto& v : b.vertices) vertices.push_back(vec(v));
+  for (const auto& e : b.edges) edges.push_back({{"vertices", {e.v0, e.v1}}, {"faces", {e.face_a, e.face_b}}});
+  for (const auto& f : b.faces) {
+    json loops = json::array();
+    for (const auto& loop : f.loops) {
+      json uses = json::array();
+      // An edge use is the edge index, negated (-(e+1)) when traversed from v1 to v0.
+      for (const auto& u : loop) uses.push_back(u.forward ? u.edge : -(u.edge + 1));
+      loops.push_back(uses);
+    }
+    faces.push_back({{"kind", to_string(f.kind)}, {"element", f.element}, {"plane", vec(f.plane)}, {"loops", loops}});
+  }
+  return {{"vertices", vertices}, {"edges", edges}, {"faces", faces}};
+}
+
+// Ear clipping in the face's plane (outer loop only: inner loops are covered by the faces
+// of the column that fills them).
+void triangulate_face(const BRep& b, const BRep::Face& f, TriangleMesh& mesh, std::uint8_t material) {
+  if (f.loops.empty()) return;
+  std::vector<Eigen::Vector3d> poly;
+  for (const auto& u : f.loops[0]) {
+    const auto& e = b.edges[static_cast<std::size_t>(u.edge)];
+    poly.push_back(b.vertices[static_cast<std::size_t>(u.forward ? e.v0 : e.v1)]);
+  }
+  const Eigen::Vector3d n = f.plane.head<3>();
+  const Eigen::Vector3d ax = (std::abs(n.z()) < 0.9 ? Eigen::Vector3d::UnitZ().cross(n) : Eigen::Vector3d::UnitX().cross(n)).normalized();
+  const Eigen::Vector3d ay = n.cross(ax);
+  std::vector<Eigen::Vector2d> q;
+  for (const auto& p : poly) q.emplace_back(p.dot(ax), p.dot(ay));
+  std::vector<int> idx(q.size());
+  for (std::size_t i = 0; i < q.size(); ++i) idx[i] = static_cast<int>(i);
+  const auto cross = [&](int a, int bb, int c) {
+    const auto& A = q[static_cast<std::size_t>(a)];
+    const auto& B = q[static_cast<std::size_t>(bb)];
+    const auto& C = q[static_cast<std::size_t>(c)];
+    return (B - A).x() * (C - A).y() - (B - A).y() * (C - A).x();
+  };
+  const auto emit = [&](int a, int bb, int c) {
+    mesh.add_triangle(poly[static_cast<std::size_t>(a)].cast<float>(), poly[static_cast<std::size_t>(bb)].cast<float>(),
+                      poly[static_cast<std::size_t>(c)].cast<float>(), material);
+  };
+  for (std::size_t guard = 0; idx.size() > 3 && guard < 100000; ++guard) {
+    bool clipped = false;
+    for (std::size_t i = 0; i < idx.size() && !clipped; ++i) {
+      const int a = idx[(i + idx.size() - 1) % idx.size()], c0 = idx[i], c = idx[(i + 1) % idx.size()];
+      if (cross(a, c0, c) <= 1e-12) continue;
+      bool inside = false;
+      for (const int k : idx) {
+        if (k == a || k == c0 || k == c) continue;
+        if (cross(a, c0, k) >= 0 && cross(c0, c, k) >= 0 && cross(c, a, k) >= 0) inside = true;
+      }
+      if (inside) continue;
+      emit(a, c0, c);
+      idx.erase(idx.begin() + static_cast<std::ptrdiff_t>(i));
+      clipped = true;
+    }
+    if (!clipped) break;
+  }
+  if (idx.size() == 3) emit(idx[0], idx[1], idx[2]);
+}
+
+}  // namespace
+
+json to_json(const BuildingModel& m) {
+  json walls = json::array();
+  for (const auto& w : m.walls) {
+    walls.push_back({{"id", w.id}, {"room", w.room}, {"plane", vec(w.plane)}, {"start", vec(w.start)}, {"end", vec(w.end)},
+                     {"width", w.width}, {"height", w.height}, {"inliers", w.inliers}, {"delta", w.delta}, {"rms", w.rms},
+                     {"previous", w.previous}, {"next", w.next}});
+  }
+  json columns = json::array();
+  for (const auto& c : m.columns) {
+    json item = {{"id", c.id}, {"room", c.room}, {"center", vec(c.center)}, {"z0", c.z0}, {"z1", c.z1},
+                 {"fit_rms", c.fit_rms}, {"points", c.points}};
+    if (c.shape == Column::Shape::circle) {
+      item["shape"] = "circle";
+      item["radius"] = c.radius;
+    } else {
+      item["shape"] = "box";
+      item["size"] = vec(c.size);
+      item["yaw_deg"] = c.yaw * 180.0 / M_PI;
+    }
+    columns.push_back(item);
+  }
+  json volumetric = json::array();
+  for (const auto& v : m.volumetric_walls) {
+    volumetric.push_back({{"id", v.id}, {"faces", {v.face_a, v.face_b}}, {"thickness", v.thickness}, {"overlap", v.overlap}});
+  }
+  json rooms = json::array();
+  for (const auto& r : m.rooms) {
+    json outline = json::array(), wall_ids = json::array(), column_ids = json::array();
+    for (const auto& p : r.outline) outline.push_back(vec(p));
+    for (const int k : r.walls) wall_ids.push_back(m.walls[static_cast<std::size_t>(k)].id);
+    for (const int k : r.columns) column_ids.push_back(m.columns[static_cast<std::size_t>(k)].id);
+    rooms.push_back({{"id", r.id}, {"floor_plane", vec(r.floor_plane)}, {"ceiling_plane", vec(r.ceiling_plane)},
+                     {"floor_z", r.floor_z}, {"ceiling_z", r.ceiling_z}, {"area_m2", r.area}, {"outline", outline},
+                     {"walls", wall_ids}, {"columns", column_ids}, {"stations", r.stations}, {"brep", brep_json(r.brep)}});
+  }
+  return {{"format", "tlsbim-model/1"},
+          {"voxel_size", m.voxel_size},
+          {"noise_sigma", m.noise_sigma},
+          {"levels", json::array({{{"id", "level-0"}, {"rooms", rooms}}})},
+          {"walls", walls},
+          {"volumetric_walls", volumetric},
+          {"columns", columns},
+          {"notes", m.notes}};
+}
+
+Status write_model_json(const std::filesystem::path& path, const BuildingModel& model) {
+  return write_json(path, to_json(model));
+}
+
+TriangleMesh model_mesh(const BuildingModel& model) {
+  TriangleMesh mesh;
+  for (const auto& room : model.rooms) {
+    for (const auto& f : room.brep.faces) triangulate_face(room.brep, f, mesh, static_cast<std::uint8_t>(f.kind));
+  }
+  return mesh;
+}
+
+Status write_model_obj(const std::filesystem::path& path, const BuildingModel& model) {
+  return write_obj(path, model_mesh(model));
+}
+
+}  // namespace tlsbim::proc

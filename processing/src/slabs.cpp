@@ -1,0 +1,150 @@
+// Floor and ceiling slabs (paper: "Floor and ceiling segmentation"). The voxel space's size
+// epsilon and origin are chosen together with the slabs: epsilon is fitted to the noise seen
+// across the floor, then adjusted so that floor and ceiling both fall in one voxel layer of
+// height epsilon (the thin parallelepipeds M_f and M_c), i.e. (ceiling - floor) = k epsilon.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "structure_internal.hpp"
+#include "tlsbim/processing/fitting.hpp"
+
+namespace tlsbim::proc::detail {
+namespace {
+
+constexpr double kBin = 0.002;  // z histogram bin
+constexpr double kMinStoreyHeight = 1.5;
+
+struct Peak {
+  double z = 0.0;
+  double mass = 0.0;
+};
+
+template <class Fn>
+void for_each_index(const PointCloud& cloud, const std::vector<std::size_t>& subset, Fn&& fn) {
+  if (subset.empty()) {
+    for (std::size_t i = 0; i < cloud.size(); ++i) fn(i);
+  } else {
+    for (const std::size_t i : subset) fn(i);
+  }
+}
+
+// Plane through the points within `half` of `plane`, refitted twice; normal kept on the side of `up`.
+Eigen::Vector4d refit_slab(const PointCloud& cloud, const std::vector<std::size_t>& subset, Eigen::Vector4d plane,
+                           double half, const Eigen::Vector3d& up, std::size_t& count) {
+  for (int iteration = 0; iteration < 3; ++iteration) {
+    std::vector<Eigen::Vector3d> slab;
+    for_each_index(cloud, subset, [&](std::size_t i) {
+      if (std::abs(height_above(plane, cloud.points[i])) < half) slab.push_back(cloud.points[i].cast<double>());
+    });
+    count = slab.size();
+    const PlaneFit fit = fit_plane(slab);
+    if (!fit.ok) break;
+    plane = fit.plane;
+    if (plane.head<3>().dot(up) < 0) plane = -plane;
+  }
+  return plane;
+}
+
+}  // namespace
+
+double height_above(const Eigen::Vector4d& plane, const Eigen::Vector3f& p) {
+  return plane.head<3>().dot(p.cast<double>()) + plane.w();
+}
+
+Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>& subset, double fixed_epsilon,
+                         const Slabs* hint) {
+  const std::size_t n = subset.empty() ? cloud.size() : subset.size();
+  if (n < 1000) return make_error(Errc::invalid_data, "too few points (" + std::to_string(n) + ") to find a floor and a ceiling");
+  double z_lo = std::numeric_limits<double>::infinity(), z_hi = -z_lo;
+  for_each_index(cloud, subset, [&](std::size_t i) {
+    z_lo = std::min(z_lo, static_cast<double>(cloud.points[i].z()));
+    z_hi = std::max(z_hi, static_cast<double>(cloud.points[i].z()));
+  });
+  if (hint != nullptr) {
+    z_lo = std::max(z_lo, hint->floor_z - 0.5);
+    z_hi = std::min(z_hi, hint->ceiling_z + 0.5);
+  }
+  const auto bins = static_cast<std::size_t>(std::clamp((z_hi - z_lo) / kBin, 1.0, 200000.0)) + 1;
+  std::vector<double> hist(bins, 0.0);
+  for_each_index(cloud, subset, [&](std::size_t i) {
+    const double z = cloud.points[i].z();
+    if (z < z_lo || z > z_hi) return;
+    hist[std::min(bins - 1, static_cast<std::size_t>((z - z_lo) / kBin))] += 1.0;
+  });
+  // Mass within +-1 cm of each bin; horizontal surfaces stand out as peaks.
+  std::vector<double> mass(bins, 0.0);
+  const std::size_t w = 5;
+  double window = 0.0;
+  for (std::size_t i = 0; i < bins + w; ++i) {
+    if (i < bins) window += hist[i];
+    if (i >= 2 * w + 1) window -= hist[i - 2 * w - 1];
+    if (i >= w && i - w < bins) mass[i - w] = window;
+  }
+  std::vector<Peak> peaks;
+  for (std::size_t i = 1; i + 1 < bins; ++i) {
+    if (mass[i] >= mass[i - 1] && mass[i] > mass[i + 1] && mass[i] > 0.005 * static_cast<double>(n)) {
+      peaks.push_back({z_lo + (static_cast<double>(i) + 0.5) * kBin, mass[i]});
+    }
+  }
+  std::sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) { return a.mass > b.mass; });
+  const Peak* floor_peak = nullptr;
+  const Peak* ceiling_peak = nullptr;
+  if (hint != nullptr) {
+    for (const auto& p : peaks) {
+      if (floor_peak == nullptr && std::abs(p.z - hint->floor_z) < 0.15) floor_peak = &p;
+      if (ceiling_peak == nullptr && std::abs(p.z - hint->ceiling_z) < 0.15) ceiling_peak = &p;
+    }
+  } else if (!peaks.empty()) {
+    const Peak* first = &peaks[0];
+    for (const auto& p : peaks) {
+      if (std::abs(p.z - first->z) > kMinStoreyHeight) {
+        floor_peak = p.z < first->z ? &p : first;
+        ceiling_peak = p.z < first->z ? first : &p;
+        break;
+      }
+    }
+  }
+  if (floor_peak == nullptr || ceiling_peak == nullptr) {
+    std::string found = peaks.empty() ? "none" : "";
+    for (std::size_t i = 0; i < std::min<std::size_t>(3, peaks.size()); ++i) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%sz = %.2f m (%.0f points)", i ? ", " : "", peaks[i].z, peaks[i].mass);
+      found += buf;
+    }
+    return make_error(Errc::invalid_data, "no floor and ceiling found: need two horizontal surfaces at least " +
+                                              std::to_string(kMinStoreyHeight).substr(0, 3) + " m apart; horizontal surfaces seen: " + found);
+  }
+
+  Slabs s;
+  // Noise across the floor slab: 1.4826 x median absolute deviation of z within +-3 cm.
+  std::vector<float> dz;
+  for_each_index(cloud, subset, [&](std::size_t i) {
+    const double d = cloud.points[i].z() - floor_peak->z;
+    if (std::abs(d) < 0.03) dz.push_back(static_cast<float>(d));
+  });
+  auto median = [](std::vector<float> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return static_cast<double>(v[v.size() / 2]);
+  };
+  const double centre = median(dz);
+  for (auto& d : dz) d = static_cast<float>(std::abs(d - centre));
+  s.sigma = std::max(1e-4, 1.4826 * median(dz));
+  const double height = ceiling_peak->z - floor_peak->z;
+  const double epsilon = fixed_epsilon > 0 ? fixed_epsilon : std::clamp(6.0 * s.sigma, 0.005, 0.05);
+  const double layers = std::max(1.0, std::round(height / epsilon));
+  s.epsilon = height / layers;
+
+  const Eigen::Vector4d floor_guess(0, 0, 1, -(floor_peak->z + centre));
+  const Eigen::Vector4d ceiling_guess(0, 0, -1, ceiling_peak->z);
+  s.floor_plane = refit_slab(cloud, subset, floor_guess, 0.5 * s.epsilon, Eigen::Vector3d::UnitZ(), s.floor_points);
+  s.ceiling_plane = refit_slab(cloud, subset, ceiling_guess, 0.5 * s.epsilon, -Eigen::Vector3d::UnitZ(), s.ceiling_points);
+  if (s.floor_plane.z() < std::cos(0.1) || -s.ceiling_plane.z() < std::cos(0.1)) {
+    return make_error(Errc::invalid_data, "floor or ceiling slab is not horizontal (tilted by more than 5.7 deg)");
+  }
+  s.floor_z = -s.floor_plane.w() / s.floor_plane.z();
+  s.ceiling_z = -s.ceiling_plane.w() / s.ceiling_plane.z();
+  return s;
+}
+
+}  // namespace tlsbim::proc::detail

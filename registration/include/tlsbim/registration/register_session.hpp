@@ -1,0 +1,83 @@
+// The registration stage: scans in scanner frame + odometry priors -> T_world_scan per
+// station. Stations are added in driving order, each registered against already registered
+// neighbours from the prior carried along the path (so a drifting odometry is trusted only
+// over one leg); then every other overlapping pair becomes an edge, and the pose graph over
+// all edges, first registered station fixed, gives the final poses. A scan that overlaps
+// nothing is reported unregistered, never forced into place.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "tlsbim/common/error.hpp"
+#include "tlsbim/common/point_cloud.hpp"
+#include "tlsbim/common/pose.hpp"
+#include "tlsbim/common/progress.hpp"
+#include "tlsbim/registration/icp.hpp"
+#include "tlsbim/registration/overlap_graph.hpp"
+#include "tlsbim/registration/pose_graph.hpp"
+
+namespace tlsbim::reg {
+
+struct StationInput {
+  int index = 0;                              // the session's station index
+  Pose T_world_scan_prior = Pose::Identity();  // odometry
+  std::string name;                           // for messages, e.g. "station 3 (scans/003.pcd)"
+};
+
+// Loads station k's scan (position k in the input vector), scanner frame. Called once per
+// station while registering, and again by merge_registered.
+using ScanLoader = std::function<Result<PointCloud>(std::size_t k)>;
+
+struct RegistrationConfig {
+  IcpConfig icp;
+  OverlapConfig overlap;
+  PoseGraphConfig graph;
+  double yaw_search_deg = 30.0;       // coarse yaw hypotheses around the prior of a new station
+  double yaw_search_step_deg = 5.0;
+  std::size_t max_candidates = 3;     // registered neighbours tried for a new station
+  // ICP gates (IcpConfig::gate_m, gate_rel) for a new station, whose guess is the odometry
+  // over one leg, and for loop closures, whose guess comes from registered poses.
+  double new_station_gate_m = 0.5, new_station_gate_rel = 0.10;
+  double loop_gate_m = 0.2, loop_gate_rel = 0.02;
+  std::size_t loop_first_level = 1;   // loop-closure pairs skip the coarsest ICP level
+  double merge_voxel_m = 0.004;       // registered.pcd grid
+  int threads = 0;                    // 0 = all cores
+};
+
+struct StationResult {
+  int index = 0;
+  std::string name;
+  bool registered = false;
+  Pose T_world_scan = Pose::Identity();        // meaningful only when registered
+  Pose T_world_scan_prior = Pose::Identity();
+  std::size_t points = 0;
+  std::string reason;                          // why not registered
+};
+
+struct EdgeResult {
+  int from = 0, to = 0;  // station indices; T_from_to = icp.T_target_source
+  OverlapEdge edge;      // ICP result and free-space check
+  EdgeResidual residual;  // after the pose graph; residual.kept = false: dropped as contradicted
+};
+
+struct SessionRegistration {
+  std::vector<StationResult> stations;
+  std::vector<EdgeResult> edges;         // the pose graph's edges
+  std::vector<OverlapEdge> rejected;     // pairs tried and rejected, with the reason (station indices)
+  int anchor = -1;                       // station index fixed as the world frame
+  PoseGraphResult graph;
+  double seconds = 0.0;
+  std::size_t registered_count() const;
+};
+
+Result<SessionRegistration> register_stations(const std::vector<StationInput>& stations, const ScanLoader& load,
+                                              const RegistrationConfig& config, const ProgressOptions& progress = {});
+
+// Every registered scan in the world frame, merged and voxel-filtered (centroids).
+Result<PointCloud> merge_registered(const SessionRegistration& registration, const ScanLoader& load, double voxel_size,
+                                    const ProgressOptions& progress = {});
+
+}  // namespace tlsbim::reg

@@ -1,0 +1,331 @@
+#include "tlsbim/registration/register_session.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <set>
+#include <string>
+#include <utility>
+
+#include "tlsbim/registration/voxel_grid.hpp"
+
+namespace tlsbim::reg {
+namespace {
+
+struct Work {
+  ScanPyramid pyramid;
+  RangeImage view;
+  bool loaded = false;
+  bool registered = false;
+  Pose T_world = Pose::Identity();
+};
+
+class Registrar {
+ public:
+  Registrar(const std::vector<StationInput>& stations, const RegistrationConfig& config) : in_(stations), config_(config) {
+    work_.resize(stations.size());
+    out_.stations.resize(stations.size());
+    for (std::size_t k = 0; k < stations.size(); ++k) {
+      out_.stations[k].index = stations[k].index;
+      out_.stations[k].name = stations[k].name;
+      out_.stations[k].T_world_scan_prior = stations[k].T_world_scan_prior;
+    }
+    config_.icp.threads = config.threads;
+  }
+
+  // Loads and prepares station k; false (with the reason recorded) when it cannot be used.
+  bool prepare(std::size_t k, const ScanLoader& load) {
+    StationResult& s = out_.stations[k];
+    auto cloud = load(k);
+    if (!cloud) {
+      s.reason = cloud.error().message;
+      return false;
+    }
+    s.points = cloud->size();
+    if (cloud->empty()) {
+      s.reason = s.name + ": the scan is empty";
+      return false;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    auto pyramid = build_pyramid(*cloud, config_.icp);
+    spdlog::debug("registration: {}: pyramid in {:.3f} s", s.name, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (!pyramid) {
+      s.reason = s.name + ": " + pyramid.error().message;
+      return false;
+    }
+    work_[k].pyramid = std::move(pyramid.value());
+    work_[k].view = make_range_image(work_[k].pyramid.finest().points(), config_.overlap.range_image_step_deg);
+    work_[k].loaded = true;
+    return true;
+  }
+
+  void set_anchor(std::size_t k) {
+    work_[k].registered = true;
+    work_[k].T_world = in_[k].T_world_scan_prior;
+    out_.anchor = static_cast<int>(k);
+  }
+  bool has_anchor() const { return out_.anchor >= 0; }
+
+  // Registers station j against registered neighbours, from its prior carried along the
+  // path from the registered station nearest in driving order.
+  bool add_station(std::size_t j) {
+    std::size_t k = j;
+    std::size_t best_gap = work_.size() + 1;
+    for (std::size_t i = 0; i < work_.size(); ++i) {
+      if (!work_[i].registered || i == j) continue;
+      const std::size_t gap = i < j ? j - i : i - j;
+      if (gap < best_gap || (gap == best_gap && i < j)) {
+        best_gap = gap;
+        k = i;
+      }
+    }
+    if (k == j) return false;
+    const Pose T_pred = work_[k].T_world * in_[k].T_world_scan_prior.inverse() * in_[j].T_world_scan_prior;
+    std::vector<std::pair<double, std::size_t>> candidates;
+    for (std::size_t i = 0; i < work_.size(); ++i) {
+      if (!work_[i].registered || i == j) continue;
+      const double d = (work_[i].T_world.translation() - T_pred.translation()).norm();
+      if (d <= config_.overlap.max_pair_distance_m) candidates.emplace_back(d, i);
+    }
+    // The station the prediction came from first (its relative prior is the most reliable),
+    // then the nearest others.
+    std::sort(candidates.begin(), candidates.end(), [k](const auto& a, const auto& b) {
+      return (a.second == k) != (b.second == k) ? a.second == k : a < b;
+    });
+    if (candidates.size() > config_.max_candidates) candidates.resize(config_.max_candidates);
+    IcpConfig icp = config_.icp;
+    icp.yaw_search_deg = config_.yaw_search_deg;
+    icp.yaw_search_step_deg = config_.yaw_search_step_deg;
+    icp.gate_m = config_.new_station_gate_m;
+    icp.gate_rel = config_.new_station_gate_rel;
+    std::string best_reason;
+    for (const auto& [d, i] : candidates) {
+      OverlapEdge edge = try_pair(i, j, work_[i].T_world.inverse() * T_pred, icp, 0);
+      if (edge.accepted) {
+        work_[j].registered = true;
+        work_[j].T_world = work_[i].T_world * edge.icp.T_target_source;
+        accept(edge);
+        return true;
+      }
+      if (best_reason.empty()) best_reason = "against " + out_.stations[i].name + ": " + edge.reason;
+      reject(edge);
+    }
+    out_.stations[j].reason = candidates.empty() ? "no registered station within " + std::to_string(config_.overlap.max_pair_distance_m) + " m"
+                                                 : "overlaps no registered station (" + best_reason + ")";
+    return false;
+  }
+
+  // Every other pair of registered stations whose scans overlap at the current poses.
+  void close_loops(ProgressReporter& progress) {
+    std::vector<std::pair<std::size_t, std::size_t>> pairs;
+    for (std::size_t i = 0; i < work_.size(); ++i) {
+      for (std::size_t j = i + 1; j < work_.size(); ++j) {
+        if (!work_[i].registered || !work_[j].registered || tried_.count({i, j}) > 0) continue;
+        if ((work_[i].T_world.translation() - work_[j].T_world.translation()).norm() > config_.overlap.max_pair_distance_m) continue;
+        const Pose T_ij = work_[i].T_world.inverse() * work_[j].T_world;
+        const std::size_t level = std::min<std::size_t>(config_.loop_first_level, work_[i].pyramid.levels.size() - 1);
+        const double distance = 2.0 * work_[i].pyramid.levels[level].voxel_size;
+        const double ov = std::max(predicted_overlap(work_[i].pyramid.levels[level].tree, work_[j].pyramid.levels[level].tree.points(), T_ij, distance),
+                                   predicted_overlap(work_[j].pyramid.levels[level].tree, work_[i].pyramid.levels[level].tree.points(), T_ij.inverse(), distance));
+        if (ov >= config_.overlap.min_predicted_overlap) pairs.emplace_back(i, j);
+      }
+    }
+    progress.set_label("overlap graph");
+    IcpConfig icp = config_.icp;
+    icp.gate_m = config_.loop_gate_m;
+    icp.gate_rel = config_.loop_gate_rel;
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      const auto [i, j] = pairs[p];
+      OverlapEdge edge = try_pair(i, j, work_[i].T_world.inverse() * work_[j].T_world, icp, config_.loop_first_level);
+      if (edge.accepted) {
+        accept(edge);
+      } else {
+        reject(edge);
+      }
+      progress.advance();
+    }
+  }
+
+  std::size_t loop_pairs_bound() const { return work_.size() * (work_.size() - 1) / 2; }
+
+  Status optimise() {
+    std::vector<Pose> initial(work_.size());
+    for (std::size_t k = 0; k < work_.size(); ++k) initial[k] = work_[k].registered ? work_[k].T_world : in_[k].T_world_scan_prior;
+    std::vector<PoseGraphEdge> edges;
+    for (const OverlapEdge& e : accepted_) {
+      edges.push_back({e.from, e.to, e.icp.T_target_source, e.icp.information});
+    }
+    if (out_.anchor < 0) return {};
+    auto graph = optimise_pose_graph(initial, edges, out_.anchor, config_.graph);
+    if (!graph) return graph.error();
+    out_.graph = std::move(graph.value());
+    for (std::size_t e = 0; e < accepted_.size(); ++e) {
+      EdgeResult r;
+      r.from = in_[static_cast<std::size_t>(accepted_[e].from)].index;
+      r.to = in_[static_cast<std::size_t>(accepted_[e].to)].index;
+      r.edge = accepted_[e];
+      r.edge.from = r.from;
+      r.edge.to = r.to;
+      r.residual = out_.graph.residuals[e];
+      if (!r.residual.kept) {
+        spdlog::info("registration: edge {}-{} dropped: residual {:.3f} deg, {:.1f} mm contradicts the other edges", r.from, r.to,
+                     r.residual.rotation_deg, r.residual.translation_mm);
+      }
+      out_.edges.push_back(std::move(r));
+    }
+    for (std::size_t k = 0; k < work_.size(); ++k) {
+      StationResult& s = out_.stations[k];
+      if (!work_[k].registered) continue;
+      if (out_.graph.connected[k]) {
+        s.registered = true;
+        s.T_world_scan = out_.graph.T_world_node[k];
+      } else {
+        s.reason = s.name + ": every edge to it was dropped as inconsistent with the rest";
+      }
+    }
+    out_.anchor = in_[static_cast<std::size_t>(out_.anchor)].index;
+    return {};
+  }
+
+  SessionRegistration take() { return std::move(out_); }
+  StationResult& station(std::size_t k) { return out_.stations[k]; }
+  bool loaded(std::size_t k) const { return work_[k].loaded; }
+  bool registered(std::size_t k) const { return work_[k].registered; }
+
+ private:
+  OverlapEdge try_pair(std::size_t i, std::size_t j, const Pose& T_guess, const IcpConfig& icp, std::size_t first_level) {
+    tried_.insert({std::min(i, j), std::max(i, j)});
+    OverlapEdge edge;
+    edge.from = static_cast<int>(i);
+    edge.to = static_cast<int>(j);
+    auto result = align(work_[i].pyramid, work_[j].pyramid, T_guess, icp, first_level);
+    if (!result) {
+      edge.reason = result.error().message;
+      return edge;
+    }
+    edge.icp = std::move(result.value());
+    // Free space both ways, on the middle level's points.
+    const std::size_t level = std::min<std::size_t>(1, work_[i].pyramid.levels.size() - 1);
+    const OverlapConfig& o = config_.overlap;
+    const FreeSpaceCheck a = check_free_space(work_[i].view, work_[j].pyramid.levels[level].tree.points(), edge.icp.T_target_source,
+                                              o.free_space_tolerance_m, o.free_space_tolerance_rel);
+    const FreeSpaceCheck b = check_free_space(work_[j].view, work_[i].pyramid.levels[level].tree.points(),
+                                              edge.icp.T_target_source.inverse(), o.free_space_tolerance_m, o.free_space_tolerance_rel);
+    edge.free_space_violation = std::max(a.ratio(), b.ratio());
+    judge_edge(edge, o);
+    spdlog::debug("registration: pair {}-{}: {} after {} iterations, overlap {:.3f}, rmse {:.2f} mm, inliers {}, free-space {:.3f}, "
+                  "condition {:.2e}{}{}",
+                  in_[i].index, in_[j].index, edge.accepted ? "accepted" : "rejected", edge.icp.iterations, edge.icp.overlap,
+                  edge.icp.rmse * 1e3, edge.icp.inliers, edge.free_space_violation, edge.icp.condition, edge.accepted ? "" : ": ",
+                  edge.reason);
+    return edge;
+  }
+
+  void accept(const OverlapEdge& edge) { accepted_.push_back(edge); }
+  void reject(OverlapEdge edge) {
+    edge.from = in_[static_cast<std::size_t>(edge.from)].index;
+    edge.to = in_[static_cast<std::size_t>(edge.to)].index;
+    out_.rejected.push_back(std::move(edge));
+  }
+
+  const std::vector<StationInput>& in_;
+  RegistrationConfig config_;
+  std::vector<Work> work_;
+  std::vector<OverlapEdge> accepted_;  // node positions, not station indices
+  std::set<std::pair<std::size_t, std::size_t>> tried_;
+  SessionRegistration out_;
+};
+
+}  // namespace
+
+std::size_t SessionRegistration::registered_count() const {
+  return static_cast<std::size_t>(std::count_if(stations.begin(), stations.end(), [](const StationResult& s) { return s.registered; }));
+}
+
+Result<SessionRegistration> register_stations(const std::vector<StationInput>& stations, const ScanLoader& load,
+                                              const RegistrationConfig& config, const ProgressOptions& progress_options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (stations.empty()) return make_error(Errc::invalid_argument, "registration: no stations");
+  if (!load) return make_error(Errc::invalid_argument, "registration: no scan loader");
+  const std::size_t n = stations.size();
+  Registrar registrar(stations, config);
+  ProgressOptions options = progress_options;
+  options.unit = "stations";
+  {
+    ProgressReporter progress("station 1/" + std::to_string(n), n, options);
+    for (std::size_t k = 0; k < n; ++k) {
+      progress.set_label("station " + std::to_string(k + 1) + "/" + std::to_string(n));
+      const auto ts = std::chrono::steady_clock::now();
+      if (registrar.prepare(k, load)) {
+        const auto tp = std::chrono::steady_clock::now();
+        if (!registrar.has_anchor()) {
+          registrar.set_anchor(k);
+        } else {
+          registrar.add_station(k);
+        }
+        spdlog::debug("registration: {} prepared in {:.3f} s, registered in {:.3f} s", stations[k].name,
+                      std::chrono::duration<double>(tp - ts).count(),
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
+      }
+      progress.advance();
+    }
+    progress.finish();
+  }
+  // A second chance for stations whose neighbours were registered only after them.
+  for (bool progressed = true; progressed;) {
+    progressed = false;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (registrar.loaded(k) && !registrar.registered(k) && registrar.add_station(k)) {
+        registrar.station(k).reason.clear();
+        progressed = true;
+      }
+    }
+  }
+  const auto t_loops = std::chrono::steady_clock::now();
+  {
+    options.unit = "pairs";
+    ProgressReporter progress("overlap graph", registrar.loop_pairs_bound(), options);
+    registrar.close_loops(progress);
+    progress.finish();
+  }
+  const auto t_graph = std::chrono::steady_clock::now();
+  if (Status s = registrar.optimise(); !s) return s.error();
+  spdlog::debug("registration: loop closures {:.3f} s, pose graph {:.3f} s", std::chrono::duration<double>(t_graph - t_loops).count(),
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t_graph).count());
+  SessionRegistration out = registrar.take();
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+Result<PointCloud> merge_registered(const SessionRegistration& registration, const ScanLoader& load, double voxel_size,
+                                    const ProgressOptions& progress_options) {
+  std::size_t total = 0, count = 0;
+  for (const StationResult& s : registration.stations) {
+    if (s.registered) {
+      total += s.points;
+      ++count;
+    }
+  }
+  PointCloud world;
+  world.reserve(total);
+  ProgressOptions options = progress_options;
+  options.unit = "scans";
+  ProgressReporter progress("merging", count, options);
+  for (std::size_t k = 0; k < registration.stations.size(); ++k) {
+    const StationResult& s = registration.stations[k];
+    if (!s.registered) continue;
+    auto cloud = load(k);
+    if (!cloud) return std::move(cloud).error();
+    const Eigen::Matrix3f R = s.T_world_scan.linear().cast<float>();
+    const Eigen::Vector3f t = s.T_world_scan.translation().cast<float>();
+    const bool has_intensity = cloud->intensity.size() == cloud->size();
+    for (std::size_t i = 0; i < cloud->size(); ++i) world.push_back(R * cloud->points[i] + t, has_intensity ? cloud->intensity[i] : 0.0f);
+    progress.advance();
+  }
+  progress.finish();
+  return voxel_downsample(world, voxel_size);
+}
+
+}  // namespace tlsbim::reg
