@@ -22,6 +22,12 @@ tlsbim_test(test_scene
 tlsbim_test(test_tls
   SOURCES test_tls_simulator.cpp test_odometry.cpp
   DEPS tlsbim::simulators)
+tlsbim_test(test_structure
+  SOURCES test_fitting.cpp test_brep.cpp test_structure_input.cpp
+  DEPS tlsbim::processing)
+tlsbim_test(test_structure_accuracy
+  SOURCES test_structure_accuracy.cpp
+  DEPS tlsbim::processing tlsbim::evaluation tlsbim::simulators)
 tlsbim_test(test_cli
   SOURCES test_cli.cpp
   DEPS tlsbim::acquisition tlsbim::common)

@@ -114,20 +114,26 @@ RectangleFit fit_rectangle(const std::vector<Eigen::Vector2d>& points) {
     lo[k] = v[static_cast<std::size_t>(0.01 * static_cast<double>(v.size() - 1))];
     hi[k] = v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))];
   }
-  // Each side by least squares over the points nearest to it (the extremes carry the noise).
-  for (int iteration = 0; iteration < 3; ++iteration) {
+  // Each side by least squares over the points near it, away from the corners (where the
+  // adjacent side's points and mixed pixels sit) and within 1.5 cm of the current estimate.
+  for (int iteration = 0; iteration < 4; ++iteration) {
     double sum[4] = {0, 0, 0, 0};
     int count[4] = {0, 0, 0, 0};
+    const double margin_u = 0.15 * (hi[0] - lo[0]), margin_v = 0.15 * (hi[1] - lo[1]);
     for (const auto& q : uv) {
-      const double d[4] = {std::abs(q.x() - lo[0]), std::abs(q.x() - hi[0]), std::abs(q.y() - lo[1]), std::abs(q.y() - hi[1])};
+      const bool inner_v = q.y() > lo[1] + margin_v && q.y() < hi[1] - margin_v;
+      const bool inner_u = q.x() > lo[0] + margin_u && q.x() < hi[0] - margin_u;
+      const double d[4] = {inner_v ? std::abs(q.x() - lo[0]) : 1e9, inner_v ? std::abs(q.x() - hi[0]) : 1e9,
+                           inner_u ? std::abs(q.y() - lo[1]) : 1e9, inner_u ? std::abs(q.y() - hi[1]) : 1e9};
       const int side = static_cast<int>(std::min_element(d, d + 4) - d);
+      if (d[side] > 0.015) continue;
       sum[side] += side < 2 ? q.x() : q.y();
       ++count[side];
     }
-    if (count[0]) lo[0] = sum[0] / count[0];
-    if (count[1]) hi[0] = sum[1] / count[1];
-    if (count[2]) lo[1] = sum[2] / count[2];
-    if (count[3]) hi[1] = sum[3] / count[3];
+    if (count[0] >= 10) lo[0] = sum[0] / count[0];
+    if (count[1] >= 10) hi[0] = sum[1] / count[1];
+    if (count[2] >= 10) lo[1] = sum[2] / count[2];
+    if (count[3] >= 10) hi[1] = sum[3] / count[3];
   }
   double sum2 = 0.0;
   for (const auto& q : uv) {

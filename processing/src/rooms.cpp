@@ -39,8 +39,33 @@ std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid,
   const int radius = std::max(1, static_cast<int>(std::lround(0.04 / grid.pixel)));
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
   cv::morphologyEx(ceiling, ceiling, cv::MORPH_CLOSE, kernel);
+  // Stray slab points inside a wall (mixed pixels at the lintel of a door) can bridge two
+  // rooms by a thin neck: label the regions after an erosion that breaks necks thinner than
+  // a wall, then grow the labels back over the closed slab.
+  const int neck = std::max(1, static_cast<int>(std::lround(0.05 / grid.pixel)));
+  cv::Mat core;
+  cv::erode(ceiling, core, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * neck + 1, 2 * neck + 1)));
   cv::Mat labels;
-  const int count = cv::connectedComponents(ceiling, labels, 8, CV_32S);
+  const int count = cv::connectedComponents(core, labels, 8, CV_32S);
+  for (int step = 0; step < neck + 1; ++step) {
+    cv::Mat grown = labels.clone();
+    for (int r = 0; r < labels.rows; ++r) {
+      for (int c = 0; c < labels.cols; ++c) {
+        if (labels.at<int>(r, c) != 0 || ceiling.at<std::uint8_t>(r, c) == 0) continue;
+        for (int dr = -1; dr <= 1 && grown.at<int>(r, c) == 0; ++dr) {
+          for (int dc = -1; dc <= 1; ++dc) {
+            const int rr = r + dr, cc = c + dc;
+            if (rr < 0 || cc < 0 || rr >= labels.rows || cc >= labels.cols) continue;
+            if (labels.at<int>(rr, cc) > 0) {
+              grown.at<int>(r, c) = labels.at<int>(rr, cc);
+              break;
+            }
+          }
+        }
+      }
+    }
+    labels = grown;
+  }
 
   std::map<int, std::vector<int>> stations_of_label;
   for (std::size_t s = 0; s < stations.size(); ++s) {

@@ -7,7 +7,7 @@
 #include <numeric>
 
 #include "structure_internal.hpp"
-#include "tlsbim/processing/fitting.hpp"
+#include <Eigen/Eigenvalues>
 
 namespace tlsbim::proc::detail {
 namespace {
@@ -29,19 +29,35 @@ void for_each_index(const PointCloud& cloud, const std::vector<std::size_t>& sub
   }
 }
 
-// Plane through the points within `half` of `plane`, refitted twice; normal kept on the side of `up`.
+// Plane through the points within `half` of `plane`, refitted twice from first and second
+// moments (PCA) without copying the points; normal kept on the side of `up`.
 Eigen::Vector4d refit_slab(const PointCloud& cloud, const std::vector<std::size_t>& subset, Eigen::Vector4d plane,
                            double half, const Eigen::Vector3d& up, std::size_t& count) {
-  for (int iteration = 0; iteration < 3; ++iteration) {
-    std::vector<Eigen::Vector3d> slab;
+  for (int iteration = 0; iteration < 2; ++iteration) {
+    const Eigen::Vector3f n = plane.head<3>().cast<float>();
+    const auto d = static_cast<float>(plane.w()), h = static_cast<float>(half);
+    // Moments about a point on the plane keep the sums well conditioned.
+    const Eigen::Vector3f origin = (-plane.w() * plane.head<3>()).cast<float>();
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+    std::size_t k = 0;
     for_each_index(cloud, subset, [&](std::size_t i) {
-      if (std::abs(height_above(plane, cloud.points[i])) < half) slab.push_back(cloud.points[i].cast<double>());
+      const Eigen::Vector3f& p = cloud.points[i];
+      if (std::abs(n.dot(p) + d) >= h) return;
+      const Eigen::Vector3d q = (p - origin).cast<double>();
+      sum += q;
+      outer += q * q.transpose();
+      ++k;
     });
-    count = slab.size();
-    const PlaneFit fit = fit_plane(slab);
-    if (!fit.ok) break;
-    plane = fit.plane;
-    if (plane.head<3>().dot(up) < 0) plane = -plane;
+    count = k;
+    if (k < 3) break;
+    const Eigen::Vector3d mean = sum / static_cast<double>(k);
+    const Eigen::Matrix3d cov = outer / static_cast<double>(k) - mean * mean.transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+    Eigen::Vector3d normal = eig.eigenvectors().col(0);
+    if (normal.dot(up) < 0) normal = -normal;
+    const Eigen::Vector3d centroid = mean + origin.cast<double>();
+    plane << normal, -normal.dot(centroid);
   }
   return plane;
 }
@@ -65,6 +81,8 @@ Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>
     z_lo = std::max(z_lo, hint->floor_z - 0.5);
     z_hi = std::min(z_hi, hint->ceiling_z + 0.5);
   }
+  z_lo -= 0.05;  // room for a peak at either end
+  z_hi += 0.05;
   const auto bins = static_cast<std::size_t>(std::clamp((z_hi - z_lo) / kBin, 1.0, 200000.0)) + 1;
   std::vector<double> hist(bins, 0.0);
   for_each_index(cloud, subset, [&](std::size_t i) {
@@ -84,7 +102,13 @@ Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>
   std::vector<Peak> peaks;
   for (std::size_t i = 1; i + 1 < bins; ++i) {
     if (mass[i] >= mass[i - 1] && mass[i] > mass[i + 1] && mass[i] > 0.005 * static_cast<double>(n)) {
-      peaks.push_back({z_lo + (static_cast<double>(i) + 0.5) * kBin, mass[i]});
+      // The window's mass is flat across a thin layer: place the peak at the layer's centroid.
+      double weighted = 0.0, total = 0.0;
+      for (std::size_t j = i - std::min(i, w); j <= std::min(bins - 1, i + w); ++j) {
+        weighted += hist[j] * (static_cast<double>(j) + 0.5);
+        total += hist[j];
+      }
+      peaks.push_back({z_lo + weighted / total * kBin, mass[i]});
     }
   }
   std::sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) { return a.mass > b.mass; });
@@ -140,7 +164,8 @@ Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>
   s.floor_plane = refit_slab(cloud, subset, floor_guess, 0.5 * s.epsilon, Eigen::Vector3d::UnitZ(), s.floor_points);
   s.ceiling_plane = refit_slab(cloud, subset, ceiling_guess, 0.5 * s.epsilon, -Eigen::Vector3d::UnitZ(), s.ceiling_points);
   if (s.floor_plane.z() < std::cos(0.1) || -s.ceiling_plane.z() < std::cos(0.1)) {
-    return make_error(Errc::invalid_data, "floor or ceiling slab is not horizontal (tilted by more than 5.7 deg)");
+    return make_error(Errc::invalid_data, "no floor and ceiling found: the densest layers (z = " + std::to_string(floor_peak->z).substr(0, 5) +
+                                              " and " + std::to_string(ceiling_peak->z).substr(0, 5) + " m) are not horizontal surfaces");
   }
   s.floor_z = -s.floor_plane.w() / s.floor_plane.z();
   s.ceiling_z = -s.ceiling_plane.w() / s.ceiling_plane.z();

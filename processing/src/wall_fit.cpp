@@ -36,9 +36,8 @@ std::uint64_t cell_key(double u, double z, double w) {
   return (static_cast<std::uint64_t>(iu) << 42) | (static_cast<std::uint64_t>(iz) << 21) | static_cast<std::uint64_t>(iw);
 }
 
-double angle_between(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
-  return std::acos(std::clamp(std::abs(a.dot(b)), 0.0, 1.0));
-}
+// Unoriented normals a and b are within the angle whose cosine is `cos_max`.
+bool within(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double cos_max) { return std::abs(a.dot(b)) >= cos_max; }
 
 }  // namespace
 
@@ -48,7 +47,7 @@ WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, 
   const Eigen::Vector3d origin(candidate.point.x(), candidate.point.y(), 0.0);
   const Eigen::Vector3d u_axis(candidate.direction.x(), candidate.direction.y(), 0.0);
   const Eigen::Vector3d w_axis(candidate.inward.x(), candidate.inward.y(), 0.0);
-  const double max_angle = config.normal_tolerance_deg * M_PI / 180.0;
+  const double cos_max = std::cos(config.normal_tolerance_deg * M_PI / 180.0);
 
   // Cells with their PCA normals.
   std::unordered_map<std::uint64_t, int> cell_of_key;
@@ -75,7 +74,7 @@ WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, 
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
     c.normal = eig.eigenvectors().col(0);
     c.planar = eig.eigenvalues()(0) < 0.1 * eig.eigenvalues()(1);
-    if (c.planar && angle_between(c.normal, w_axis) < max_angle) planar.push_back(static_cast<int>(i));
+    if (c.planar && within(c.normal, w_axis, cos_max)) planar.push_back(static_cast<int>(i));
   }
   if (planar.size() < 3) {
     fit.why = "too few planar patches (" + std::to_string(planar.size()) + ") near the wall line";
@@ -93,13 +92,13 @@ WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, 
     Eigen::Vector3d n = (b - a).cross(c - a);
     if (n.norm() < 1e-9) continue;
     n.normalize();
-    if (angle_between(n, w_axis) > max_angle) continue;
+    if (!within(n, w_axis, cos_max)) continue;
     if (n.dot(w_axis) < 0) n = -n;
     const double d = -n.dot(a);
     double support = 0.0;
     for (const int i : planar) {
       const Cell& cell = cells[static_cast<std::size_t>(i)];
-      if (std::abs(n.dot(cell.centroid) + d) < din && angle_between(cell.normal, n) < max_angle) support += cell.count;
+      if (std::abs(n.dot(cell.centroid) + d) < din && within(cell.normal, n, cos_max)) support += cell.count;
     }
     if (support > best_support) {
       best_support = support;
@@ -144,7 +143,7 @@ WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, 
       const int ci = cell_of_point[k];
       if (ci < 0) continue;
       const Cell& cell = cells[static_cast<std::size_t>(ci)];
-      if (!cell.planar || angle_between(cell.normal, plane.head<3>()) > max_angle) continue;
+      if (!cell.planar || !within(cell.normal, plane.head<3>(), cos_max)) continue;
       if (std::abs(distance(k, plane)) < fit.threshold) inliers.push_back(cloud.points[band[k]].cast<double>() - origin);
     }
     const PlaneFit ls = fit_plane(inliers);

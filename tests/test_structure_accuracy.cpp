@@ -1,0 +1,104 @@
+// Issue 3's accuracy targets on both built-in scenes at the default scanner density and
+// noise: every ground-truth wall, room and column found, no false walls; mean delta
+// <= 0.5 cm, alpha <= 0.3 deg, d_h <= 0.5 cm, d_w <= 1.0 cm. The cloud is merged from the
+// true station poses so that the structure stage is measured alone (registration has its
+// own targets). One test per scene: ctest runs every test in its own process.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "tlsbim/common/pose.hpp"
+#include "tlsbim/common/random.hpp"
+#include "tlsbim/evaluation/structure_metrics.hpp"
+#include "tlsbim/processing/brep.hpp"
+#include "tlsbim/processing/structure.hpp"
+#include "tlsbim/simulators/odometry.hpp"
+#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/simulators/tls_simulator.hpp"
+
+namespace tlsbim {
+namespace {
+
+struct Simulated {
+  sim::Scene scene;
+  PointCloud cloud_world;
+  std::vector<Eigen::Vector3d> stations;
+};
+
+Simulated simulate(const std::string& name) {
+  Simulated s;
+  auto scene = sim::load_scene(std::string(TLSBIM_SCENE_DIR) + "/" + name + ".yaml");
+  EXPECT_TRUE(scene.ok()) << scene.error().message;
+  s.scene = scene.value();
+  auto simulator = sim::TlsSimulator::create(sim::build_scene_mesh(s.scene), s.scene.scanner);
+  EXPECT_TRUE(simulator.ok());
+  const auto poses = sim::plan_station_poses(s.scene, s.scene.seed);
+  s.cloud_world.reserve(simulator.value()->pattern().rays() * poses.T_world_base_true.size());
+  for (std::size_t i = 0; i < poses.T_world_base_true.size(); ++i) {
+    const Pose T_world_scan = poses.T_world_base_true[i] * sim::T_base_scanner(s.scene.scanner);
+    sim::ScanOptions options;
+    options.seed = derive_seed(s.scene.seed, 0x5CA7, i);
+    s.cloud_world.append(transformed(simulator.value()->scan(T_world_scan, options), T_world_scan));
+    s.stations.push_back(T_world_scan.translation());
+  }
+  return s;
+}
+
+void expect_targets(const Simulated& s, const proc::BuildingModel& model) {
+  const eval::StructureMetrics m = eval::evaluate_structure(model, s.scene);
+  std::printf("%s: %zu points; rooms %zu/%zu; walls %zu/%zu matched, %zu missed, %zu false; columns %zu/%zu, %zu false\n",
+              s.scene.name.c_str(), s.cloud_world.size(), m.rooms.matched, m.rooms.gt, m.walls.matched, m.walls.gt,
+              m.walls.missed, m.walls.false_positive, m.columns.matched, m.columns.gt, m.columns.false_positive);
+  std::printf("%s: mean delta %.3f cm, alpha %.4f deg, d_h %.4f cm, d_w %.4f cm (paper: 0.84, 0.77, 0.80, 1.29)\n",
+              s.scene.name.c_str(), m.delta_cm_mean, m.alpha_deg_mean, m.dh_cm_mean, m.dw_cm_mean);
+  for (const auto& r : m.per_wall) {
+    std::printf("  %-18s %-16s delta %.3f cm  alpha %.4f deg  d_h %.3f cm  d_w %.3f cm\n", r.gt.c_str(), r.model.c_str(),
+                r.delta_cm, r.alpha_deg, r.dh_cm, r.dw_cm);
+  }
+  for (const auto& n : model.notes) std::printf("  note: %s\n", n.c_str());
+  EXPECT_EQ(m.rooms.matched, m.rooms.gt);
+  EXPECT_EQ(m.rooms.false_positive, 0u);
+  EXPECT_EQ(m.walls.matched, m.walls.gt);
+  EXPECT_EQ(m.walls.missed, 0u);
+  EXPECT_EQ(m.walls.false_positive, 0u);
+  EXPECT_EQ(m.columns.matched, m.columns.gt);
+  EXPECT_EQ(m.columns.false_positive, 0u);
+  EXPECT_LE(m.delta_cm_mean, 0.5);
+  EXPECT_LE(m.alpha_deg_mean, 0.3);
+  EXPECT_LE(m.dh_cm_mean, 0.5);
+  EXPECT_LE(m.dw_cm_mean, 1.0);
+  for (const auto& r : m.per_column) EXPECT_LT(r.center_cm, 1.0) << r.gt;
+  for (const auto& room : model.rooms) {
+    const proc::TopologyReport t = proc::check_topology(room.brep, static_cast<int>(room.columns.size()));
+    EXPECT_TRUE(t.ok()) << room.id << ": " << (t.problems.empty() ? "Euler-Poincare " + std::to_string(t.euler_poincare) : t.problems.front());
+  }
+  ::testing::Test::RecordProperty("delta_cm_mean", std::to_string(m.delta_cm_mean));
+  ::testing::Test::RecordProperty("alpha_deg_mean", std::to_string(m.alpha_deg_mean));
+  ::testing::Test::RecordProperty("dh_cm_mean", std::to_string(m.dh_cm_mean));
+  ::testing::Test::RecordProperty("dw_cm_mean", std::to_string(m.dw_cm_mean));
+}
+
+TEST(StructureAccuracy, LivingRoom) {
+  const Simulated s = simulate("living-room");
+  ASSERT_GE(s.cloud_world.size(), 5'000'000u);
+  auto model = proc::extract_structure(s.cloud_world, s.stations);
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  expect_targets(s, model.value());
+  ASSERT_EQ(model->rooms.size(), 1u);
+  EXPECT_EQ(model->rooms[0].stations.size(), 5u);
+  EXPECT_TRUE(model->volumetric_walls.empty());
+}
+
+TEST(StructureAccuracy, SchoolFloor) {
+  const Simulated s = simulate("school-floor");
+  auto model = proc::extract_structure(s.cloud_world, s.stations);
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  expect_targets(s, model.value());
+  // Shared walls seen from both sides: 5 onto the corridor, 4 between classrooms, 0.15 m.
+  EXPECT_EQ(model->volumetric_walls.size(), 9u);
+  for (const auto& v : model->volumetric_walls) EXPECT_NEAR(v.thickness, 0.15, 0.01) << v.face_a << " | " << v.face_b;
+}
+
+}  // namespace
+}  // namespace tlsbim
