@@ -48,7 +48,7 @@ const std::string kBoxRoom = std::string(TLSBIM_TEST_DATA) + "/box-room.yaml";
 TEST(Cli, HelpOnEveryCommand) {
   const CliRun top = run("--help");
   EXPECT_EQ(top.exit_code, 0);
-  for (const char* cmd : {"scenes", "check-scene", "simulate-scan", "demo"}) {
+  for (const char* cmd : {"scenes", "check-scene", "simulate-scan", "demo", "register", "model"}) {
     EXPECT_NE(top.output.find(cmd), std::string::npos) << cmd;
     const CliRun sub = run(std::string(cmd) + " --help");
     EXPECT_EQ(sub.exit_code, 0) << cmd << ": " << sub.output;
@@ -134,6 +134,29 @@ TEST(Cli, DemoWritesTheSessionLayout) {
     EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << "temporary left behind: " << e.path();
   }
 
+  // The pipeline behind acquisition: registration, then the structure stage with metrics.
+  for (const char* file : {"registered.pcd", "poses.json", "model.json", "model.obj", "metrics.json"}) {
+    EXPECT_TRUE(fs::is_regular_file(out / file)) << file;
+  }
+  auto model = read_json(out / "model.json");
+  ASSERT_TRUE(model.ok());
+  EXPECT_EQ(model.value()["walls"].size(), 4u);
+  ASSERT_EQ(model.value()["levels"][0]["rooms"].size(), 1u);
+  EXPECT_EQ(model.value()["levels"][0]["rooms"][0]["brep"]["faces"].size(), 6u);
+  auto metrics = read_json(out / "metrics.json");
+  ASSERT_TRUE(metrics.ok());
+  EXPECT_EQ(metrics.value()["scene"], "box-room");
+  EXPECT_EQ(metrics.value()["walls"]["matched"], 4);
+  EXPECT_EQ(metrics.value()["walls"]["false"], 0);
+  EXPECT_LT(metrics.value()["walls"]["delta_cm_mean"].get<double>(), 0.5);
+  EXPECT_EQ(metrics.value()["registration"]["registered"], 2);
+  EXPECT_TRUE(metrics.value()["timing_s"].contains("structure"));
+  EXPECT_TRUE(fs::is_regular_file(out / "error_maps" / "room-1_w0.png"));
+  // Re-running one stage alone, as a user would with other parameters.
+  const CliRun remodel = run("--quiet model " + out.string());
+  EXPECT_EQ(remodel.exit_code, 0) << remodel.output;
+  EXPECT_NE(remodel.output.find("walls 4/4 matched"), std::string::npos) << remodel.output;
+
   // A second run must not overwrite what was acquired unless asked to.
   const auto before = fs::last_write_time(out / "session" / "scans" / "000.pcd");
   const CliRun again = run("--quiet demo --scene " + kBoxRoom + " --out " + out.string());
@@ -143,6 +166,14 @@ TEST(Cli, DemoWritesTheSessionLayout) {
   const CliRun overwrite = run("--quiet demo --scene " + kBoxRoom + " --out " + out.string() + " --overwrite");
   EXPECT_EQ(overwrite.exit_code, 0) << overwrite.output;
   fs::remove_all(out);
+}
+
+TEST(Cli, ModelNamesWhatIsMissing) {
+  const fs::path dir = fresh_dir("model-missing");
+  const CliRun r = run("model " + dir.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find((dir / "registered.pcd").string()), std::string::npos) << r.output;
+  fs::remove_all(dir);
 }
 
 // The built-in scenes end to end: 5 scans for the living room at the default density, 30

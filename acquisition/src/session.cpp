@@ -37,6 +37,7 @@ json to_json(const SessionManifest& m) {
   }
   return {{"format", m.format},
           {"scene", m.scene},
+          {"scene_file", m.scene_file},
           {"seed", m.seed},
           {"created_utc", m.created_utc},
           {"acquisition", m.acquisition},
@@ -113,6 +114,7 @@ Result<SessionManifest> read_session(const std::filesystem::path& dir) {
   if (!scene) return std::move(scene).error();
   m.scene = scene.value();
   if (auto seed = get<std::uint64_t>(j, "seed", where)) m.seed = seed.value();
+  if (auto file = get<std::string>(j, "scene_file", where)) m.scene_file = file.value();
   if (auto created = get<std::string>(j, "created_utc", where)) m.created_utc = created.value();
   if (auto acquisition = get<std::string>(j, "acquisition", where)) m.acquisition = acquisition.value();
   if (j.contains("scanner")) {

@@ -12,6 +12,7 @@
 #include "tlsbim/common/pose_json.hpp"
 #include "tlsbim/common/progress.hpp"
 #include "tlsbim/common/random.hpp"
+#include "tlsbim/evaluation/metrics_file.hpp"
 #include "tlsbim/simulators/ground_truth.hpp"
 #include "tlsbim/simulators/odometry.hpp"
 #include "tlsbim/simulators/scene_loader.hpp"
@@ -55,6 +56,8 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
     std::error_code ec;
     fs::remove_all(session_dir, ec);
     fs::remove_all(truth_dir, ec);
+    for (const char* stale : {"registered.pcd", "poses.json", "model.json", "model.obj", "metrics.json"}) fs::remove(out / stale, ec);
+    fs::remove_all(out / "error_maps", ec);
     if (ec) return fail(session_dir.string() + ": cannot remove the old session: " + ec.message());
   }
 
@@ -66,6 +69,7 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
 
   acq::SessionManifest manifest;
   manifest.scene = scene->name;
+  manifest.scene_file = fs::absolute(path.value()).string();
   manifest.seed = seed;
   manifest.created_utc = acq::utc_now_iso8601();
   manifest.scanner = program_of(scene->scanner);
@@ -110,14 +114,33 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   if (Status s = write_true_poses(truth_dir / "poses.json", scene->name, T_world_scan_true); !s) return fail(s.error());
   if (Status s = write_ply(truth_dir / "scene.ply", mesh_world); !s) return fail(s.error());
 
+  const double acquisition_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (Status s = eval::record_stage_time(out / "metrics.json", "acquisition", acquisition_s); !s) return fail(s.error());
+
+  // Registration (issue 4): the session's scans into registered.pcd and poses.json.
+  auto registration = run_registration_stage(global, session_dir, out, truth_dir / "poses.json", 0.0);
+  if (!registration) return fail(registration.error());
+  // Structure (issue 3) on the registered cloud.
+  auto structure = run_model_stage(global, out, path.value().string());
+  if (!structure) return fail(structure.error());
+
   const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("tlsbim demo: scene %s, seed %llu\n", scene->name.c_str(), static_cast<unsigned long long>(seed));
+  std::printf("tlsbim demo: scene %s, seed %llu, output %s\n", scene->name.c_str(), static_cast<unsigned long long>(seed), out.c_str());
   std::printf("  acquisition   %zu stations, %zu points (%.2f M per station), path %.1f m, ray casting %.1f M rays/s\n", n,
               total_points, static_cast<double>(total_points) / static_cast<double>(n) / 1e6, poses.path_length_m,
               static_cast<double>(rays_per_station * n) / scan_seconds / 1e6);
   std::printf("  session       %s (session.json, %zu scans in scanner frame, odometry priors)\n", session_dir.c_str(), n);
   std::printf("  ground truth  %s (ground_truth.json, poses.json, scene.ply, furniture meshes)\n", truth_dir.c_str());
-  std::printf("  not yet       registration, modelling, export: later stages of the pipeline\n");
+  const RegistrationSummary& r = registration.value();
+  std::printf("  registration  %zu/%zu stations, %zu edges (%zu dropped), %zu points in registered.pcd, %.1f s\n", r.registered,
+              r.stations, r.edges, r.dropped_edges, r.cloud_points, r.seconds);
+  if (r.evaluated) {
+    std::printf("                rotation error max %.4f deg (mean %.4f), translation error max %.2f mm (mean %.2f)\n",
+                r.rot_err_deg_max, r.rot_err_deg_mean, r.trans_err_mm_max, r.trans_err_mm_mean);
+  }
+  print_model_summary(structure.value());
+  std::printf("  outputs       model.json, model.obj, metrics.json, error_maps/ in %s\n", out.c_str());
+  std::printf("  not yet       openings, furniture, IFC export: later stages of the pipeline\n");
   std::printf("  total         %.1f s\n", total_s);
   return 0;
 }

@@ -39,12 +39,15 @@ Result<std::vector<Eigen::Vector3d>> read_stations(const fs::path& path) {
   return stations;
 }
 
-// The scene to evaluate against: given, or named by the session next to the cloud.
+// The scene to evaluate against: given, or the one the session next to the cloud was
+// simulated from (its file, else its name on the scene search path).
 std::string scene_of(const fs::path& dir, const std::string& given) {
   if (!given.empty()) return given;
   auto session = read_json(dir / "session" / "session.json");
-  if (session && session->contains("scene") && (*session)["scene"].is_string()) return (*session)["scene"].get<std::string>();
-  return "";
+  if (!session) return "";
+  const std::string file = session->value("scene_file", "");
+  if (!file.empty() && fs::is_regular_file(file)) return file;
+  return session->value("scene", "");
 }
 
 // T_truth_model from the anchor station (the first registered one): its pose in poses.json

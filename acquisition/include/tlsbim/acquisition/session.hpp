@@ -43,6 +43,7 @@ struct StationRecord {
 struct SessionManifest {
   std::string format = "tlsbim-session/1";
   std::string scene;
+  std::string scene_file;  // the scene's file, when simulated (for evaluation against its truth)
   std::uint64_t seed = 0;
   std::string created_utc;
   std::string acquisition = "direct-simulation";  // or "devices"
