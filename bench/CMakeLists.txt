@@ -9,3 +9,7 @@ add_executable(bench_structure bench_structure.cpp)
 target_link_libraries(bench_structure PRIVATE tlsbim::processing tlsbim::simulators benchmark::benchmark)
 target_compile_definitions(bench_structure PRIVATE TLSBIM_SCENE_DIR="${TLSBIM_SCENE_DIR}")
 tlsbim_target_defaults(bench_structure)
+
+foreach(part devices_can devices_rfid devices_tls)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
+endforeach()

@@ -32,3 +32,8 @@ tlsbim_test(test_cli
   SOURCES test_cli.cpp
   DEPS tlsbim::acquisition tlsbim::common)
 add_dependencies(test_cli tlsbim)
+
+# Device drivers and simulators keep their test targets in their own files.
+foreach(part devices_can devices_robot devices_rfid devices_tls)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
+endforeach()
