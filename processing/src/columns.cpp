@@ -40,11 +40,7 @@ std::vector<ColumnCandidate> find_column_candidates(const PointCloud& cloud, con
     if (std::min(w, h) < config.column_min_size || std::max(w, h) > config.column_max_size) continue;
     const auto& pts = members[static_cast<std::size_t>(l)];
     if (pts.size() < 30) continue;
-    if (const char* dir = std::getenv("TLSBIM_DEBUG_DIR")) {
-      std::FILE* f = std::fopen((std::string(dir) + "/column_" + std::to_string(l) + ".xy").c_str(), "w");
-      for (const auto& p : pts) std::fprintf(f, "%f %f\n", p.x(), p.y());
-      std::fclose(f);
-    }
+
     // Mixed pixels trail behind the column's silhouette from every station: trim the points
     // farther than 3 robust sigmas (at least 1 cm) from the fit and refit, a few times.
     const auto trimmed = [&](auto fit_fn, auto residual_fn) {

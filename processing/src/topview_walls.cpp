@@ -1,7 +1,6 @@
 // Initial walls from the top view (paper: "Wall segmentation", Fig. 5): the room boundary,
 // a Hough transform on the dilated boundary image, and the boundary cut into runs, one per
 // Hough line, in order around the room. Each run gives a wall hypothesis and its extent.
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <Eigen/Eigenvalues>
@@ -46,10 +45,6 @@ std::vector<WallCandidate> hough_wall_candidates(const RoomRegion& region, const
   cv::Mat boundary = cv::Mat::zeros(region.mask.size(), CV_8U);
   cv::polylines(boundary, contour, true, 255, 1);
   cv::dilate(boundary, boundary, cv::Mat::ones(3, 3, CV_8U));
-  if (const char* dir = std::getenv("TLSBIM_DEBUG_DIR")) {
-    cv::imwrite(std::string(dir) + "/mask.png", region.mask);
-    cv::imwrite(std::string(dir) + "/boundary.png", boundary);
-  }
 
   const double min_px = config.min_wall_length / grid.pixel;
   std::vector<cv::Vec2f> raw;
