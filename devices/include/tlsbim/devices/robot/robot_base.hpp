@@ -1,0 +1,75 @@
+// The AgileX robot base over CAN (protocol V2). enable() switches the base to CAN command
+// mode (0x421) and waits until 0x211 confirms it; from then on a thread streams 0x111 at
+// 50 Hz (zero when idle) so that the base's 500 ms watchdog stays quiet. drive_to() sets a
+// goal in the odometry frame (the pose at the first 0x311), which a closed-loop controller on
+// the odometry integrated from 0x311 reaches under the speed limits; wait_until_reached()
+// returns when it is there, or the first fault: stale feedback (no 0x211 for 500 ms), e-stop,
+// error bits (0x0200 watchdog), a lost link, or the deadline.
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+
+#include "tlsbim/common/error.hpp"
+#include "tlsbim/common/pose.hpp"
+#include "tlsbim/devices/can/can_channel.hpp"
+#include "tlsbim/devices/robot/agilex_codec.hpp"
+
+namespace tlsbim::dev {
+
+struct RobotBaseConfig {
+  double max_linear_speed = 0.5;     // m/s
+  double max_angular_speed = 0.8;    // rad/s
+  double linear_gain = 1.0;          // 1/s: speed per metre of distance left
+  double angular_gain = 2.0;         // 1/s: turn rate per radian of heading error
+  double position_tolerance = 0.02;  // m
+  double yaw_tolerance = 0.02;       // rad
+  double track_width = 0.58;         // m, wheel separation (Scout 2.0) for odometry
+  std::chrono::milliseconds command_period{20};  // 0x111 stream, 50 Hz
+  std::chrono::milliseconds stale_after{500};    // no 0x211 for this long: feedback stale
+  std::chrono::milliseconds enable_timeout{1000};
+  std::chrono::milliseconds io_timeout{50};      // each send / receive wait
+  double time_scale = 1.0;  // > 1: the base's clock runs faster (a simulator's time scale)
+};
+
+struct RobotBaseState {
+  agx::SystemState system;       // latest 0x211
+  agx::MotionState motion;       // latest 0x221
+  std::array<agx::ActuatorState, agx::kActuatorCount> actuators{};  // latest 0x251..0x258
+  Pose T_odom_base = Pose::Identity();
+  bool has_system_state = false;
+  bool goal_active = false;
+  std::uint64_t frames = 0;      // frames received
+  std::uint64_t bad_frames = 0;  // malformed datagrams and frames, ignored
+};
+
+class RobotBase {
+ public:
+  explicit RobotBase(CanChannel& channel, RobotBaseConfig config = {});
+  ~RobotBase();  // streams one zero command and stops its threads
+  RobotBase(const RobotBase&) = delete;
+  RobotBase& operator=(const RobotBase&) = delete;
+
+  Status enable();
+  Status drive_to(double x, double y, double yaw_rad);  // goal in the odometry frame
+  Status wait_until_reached(std::chrono::milliseconds timeout);
+  Status stop();          // drops the goal; the stream goes on with zero
+  Status clear_errors();  // 0x441, then waits until 0x211 shows no error bits
+  RobotBaseState state() const;
+  Status health() const;  // the fault that stops motion now, if any
+  // Waits until `pred` holds for the state (checked on every frame), false on timeout.
+  bool wait_for_state(const std::function<bool(const RobotBaseState&)>& pred,
+                      std::chrono::milliseconds timeout) const;
+  // Test hook: a paused command thread sends nothing (as if it stalled).
+  void pause_command_stream(bool paused);
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tlsbim::dev

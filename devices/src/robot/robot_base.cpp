@@ -1,0 +1,358 @@
+#include "tlsbim/devices/robot/robot_base.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "tlsbim/devices/device_error.hpp"
+
+namespace tlsbim::dev {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Goal {
+  double x = 0.0, y = 0.0, yaw = 0.0;
+  bool aligning = false;  // position reached: turning to the final yaw
+};
+
+std::string hex16(std::uint16_t v) {
+  char buf[8];
+  std::snprintf(buf, sizeof(buf), "0x%04X", static_cast<unsigned>(v));
+  return buf;
+}
+
+namespace eb = agx::error_bit;
+constexpr std::uint16_t kKnownBits = eb::command_timeout | eb::battery_undervoltage_fault |
+                                     eb::battery_undervoltage_warning | eb::rc_signal_lost |
+                                     static_cast<std::uint16_t>(eb::motor_comm_1 * 0x0F);  // motors 1..4
+
+std::string describe_errors(std::uint16_t bits) {
+  std::string text;
+  auto add = [&](std::uint16_t bit, const char* what) {
+    if ((bits & bit) == 0) return;
+    if (!text.empty()) text += ", ";
+    text += what;
+  };
+  add(agx::error_bit::command_timeout, "command timeout (no 0x111 for 500 ms, base stopped)");
+  add(agx::error_bit::battery_undervoltage_fault, "battery under-voltage fault");
+  add(agx::error_bit::battery_undervoltage_warning, "battery under-voltage warning");
+  add(agx::error_bit::rc_signal_lost, "remote control signal lost");
+  for (int n = 1; n <= 4; ++n) {
+    const auto bit = static_cast<std::uint16_t>(agx::error_bit::motor_comm_1 << (n - 1));
+    const std::string what = "motor driver " + std::to_string(n) + " communication failure";
+    add(bit, what.c_str());
+  }
+  if ((bits & ~kKnownBits) != 0) add(static_cast<std::uint16_t>(bits & ~kKnownBits), "other error bits");
+  return text;
+}
+
+}  // namespace
+
+struct RobotBase::Impl {
+  CanChannel& channel;
+  RobotBaseConfig config;
+
+  mutable std::mutex mutex;
+  mutable std::condition_variable changed;
+  RobotBaseState state;
+  Clock::time_point last_system_state{};
+  std::optional<agx::Odometry> last_odometry;
+  std::optional<Goal> goal;
+  std::optional<Error> link_error;
+  bool enabled = false;
+  bool stopping = false;
+  std::atomic<bool> paused{false};
+
+  std::thread receiver;
+  std::thread commander;
+
+  Impl(CanChannel& c, RobotBaseConfig cfg) : channel(c), config(cfg) {}
+
+  Clock::duration scaled(std::chrono::milliseconds d) const {
+    const double s = std::max(config.time_scale, 1e-6);
+    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(
+        static_cast<double>(d.count()) / s));
+  }
+  std::string who() const { return "robot base on " + channel.name(); }
+
+  void receive_loop();
+  void command_loop();
+  void handle(const can_frame& f);
+  void integrate(const agx::Odometry& o);
+  agx::MotionCommand control();  // under the lock
+  std::optional<Error> fault_locked(Clock::time_point now) const;
+};
+
+void RobotBase::Impl::integrate(const agx::Odometry& o) {
+  if (!last_odometry) {
+    last_odometry = o;
+    return;
+  }
+  // Cumulative int32 counters: the difference modulo 2^32 survives a wrap.
+  const auto diff = [](std::int32_t now, std::int32_t before) {
+    return static_cast<std::int32_t>(static_cast<std::uint32_t>(now) - static_cast<std::uint32_t>(before));
+  };
+  const double dl = diff(o.left_mm, last_odometry->left_mm) / 1000.0;
+  const double dr = diff(o.right_mm, last_odometry->right_mm) / 1000.0;
+  last_odometry = o;
+  const double ds = 0.5 * (dl + dr);
+  const double dyaw = (dr - dl) / config.track_width;
+  const double yaw = yaw_of(state.T_odom_base);
+  const double mid = yaw + 0.5 * dyaw;
+  const Eigen::Vector3d t = state.T_odom_base.translation();
+  state.T_odom_base = pose_from_xyz_yaw(t.x() + ds * std::cos(mid), t.y() + ds * std::sin(mid), 0.0,
+                                        wrap_angle(yaw + dyaw));
+}
+
+void RobotBase::Impl::handle(const can_frame& f) {
+  const canid_t id = f.can_id & CAN_SFF_MASK;
+  std::lock_guard lock(mutex);
+  ++state.frames;
+  const bool extended = (f.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) != 0;
+  if (extended) return;  // not ours
+  if (id == agx::kSystemStateId) {
+    if (auto m = agx::decode_system_state(f)) {
+      state.system = *m;
+      state.has_system_state = true;
+      last_system_state = Clock::now();
+    } else {
+      ++state.bad_frames;
+    }
+  } else if (id == agx::kMotionStateId) {
+    if (auto m = agx::decode_motion_state(f)) state.motion = *m; else ++state.bad_frames;
+  } else if (id >= agx::kActuatorStateId && id < agx::kActuatorStateId + agx::kActuatorCount) {
+    if (auto m = agx::decode_actuator_state(f)) state.actuators[static_cast<std::size_t>(m->motor)] = *m;
+    else ++state.bad_frames;
+  } else if (id == agx::kOdometryId) {
+    if (auto m = agx::decode_odometry(f)) integrate(*m); else ++state.bad_frames;
+  }
+  changed.notify_all();
+}
+
+void RobotBase::Impl::receive_loop() {
+  for (;;) {
+    {
+      std::lock_guard lock(mutex);
+      if (stopping) return;
+    }
+    auto frame = channel.receive(config.io_timeout);
+    if (frame) {
+      handle(*frame);
+      continue;
+    }
+    const auto code = frame.error().code;
+    if (code == DeviceErrc::timeout) continue;
+    std::lock_guard lock(mutex);
+    if (code == DeviceErrc::bad_frame || code == DeviceErrc::device_fault) {
+      ++state.bad_frames;  // garbage on the bus or a bus error frame: keep listening
+      changed.notify_all();
+      continue;
+    }
+    link_error = Error{frame.error().code, who() + ": " + frame.error().message};
+    changed.notify_all();
+    return;
+  }
+}
+
+std::optional<Error> RobotBase::Impl::fault_locked(Clock::time_point now) const {
+  if (link_error) return link_error;
+  if (!state.has_system_state || now - last_system_state > scaled(config.stale_after)) {
+    return device_error(DeviceErrc::timeout, who() + ": stale feedback, no system state (0x211) for " +
+                                                 std::to_string(config.stale_after.count()) +
+                                                 " ms (is the base powered and on the bus?)");
+  }
+  if (state.system.vehicle_state == agx::VehicleState::estop) {
+    return device_error(DeviceErrc::device_fault, who() + ": emergency stop engaged (0x211 vehicle state 0x01)");
+  }
+  if (state.system.error_code != 0) {
+    return device_error(DeviceErrc::device_fault, who() + ": base reports error " + hex16(state.system.error_code) +
+                                                      ": " + describe_errors(state.system.error_code) +
+                                                      "; clear_errors() sends 0x441");
+  }
+  if (state.system.vehicle_state != agx::VehicleState::normal) {
+    return device_error(DeviceErrc::device_fault, who() + ": base reports a system exception (0x211 vehicle state 0x02)");
+  }
+  return std::nullopt;
+}
+
+agx::MotionCommand RobotBase::Impl::control() {
+  if (!goal) return {};
+  const double yaw = yaw_of(state.T_odom_base);
+  const Eigen::Vector3d t = state.T_odom_base.translation();
+  const double dx = goal->x - t.x(), dy = goal->y - t.y();
+  const double distance = std::hypot(dx, dy);
+  const double tol = config.position_tolerance;
+  if (goal->aligning && distance > 2.0 * tol) goal->aligning = false;  // pushed away: drive again
+  if (!goal->aligning && distance <= tol) goal->aligning = true;
+  agx::MotionCommand cmd;
+  if (!goal->aligning) {
+    const double heading_error = wrap_angle(std::atan2(dy, dx) - yaw);
+    cmd.angular_radps = config.angular_gain * heading_error;
+    if (std::abs(heading_error) < 0.35) {  // roughly facing the goal: drive, slower when off
+      cmd.linear_mps = std::min(config.linear_gain * distance, config.max_linear_speed) * std::cos(heading_error);
+    }
+  } else {
+    const double yaw_error = wrap_angle(goal->yaw - yaw);
+    if (std::abs(yaw_error) <= config.yaw_tolerance) {
+      goal.reset();
+      state.goal_active = false;
+      changed.notify_all();
+      return {};
+    }
+    cmd.angular_radps = config.angular_gain * yaw_error;
+  }
+  cmd.linear_mps = std::clamp(cmd.linear_mps, -config.max_linear_speed, config.max_linear_speed);
+  cmd.angular_radps = std::clamp(cmd.angular_radps, -config.max_angular_speed, config.max_angular_speed);
+  return cmd;
+}
+
+void RobotBase::Impl::command_loop() {
+  auto next = Clock::now();
+  std::unique_lock lock(mutex);
+  for (;;) {
+    next += scaled(config.command_period);
+    const auto now = Clock::now();
+    if (next < now) next = now;  // fell behind: do not burst
+    changed.wait_until(lock, next, [&] { return stopping; });
+    if (stopping) return;
+    if (!enabled || paused.load()) continue;
+    agx::MotionCommand cmd{};
+    if (!fault_locked(Clock::now())) {
+      cmd = control();
+    }
+    lock.unlock();
+    (void)channel.send(agx::encode(cmd), config.io_timeout);  // a lost command is re-sent next period
+    lock.lock();
+  }
+}
+
+RobotBase::RobotBase(CanChannel& channel, RobotBaseConfig config)
+    : impl_(std::make_unique<Impl>(channel, config)) {
+  impl_->receiver = std::thread([this] { impl_->receive_loop(); });
+  impl_->commander = std::thread([this] { impl_->command_loop(); });
+}
+
+RobotBase::~RobotBase() {
+  bool was_enabled = false;
+  {
+    std::lock_guard lock(impl_->mutex);
+    impl_->stopping = true;
+    was_enabled = impl_->enabled;
+  }
+  impl_->changed.notify_all();
+  impl_->commander.join();
+  impl_->receiver.join();
+  if (was_enabled) (void)impl_->channel.send(agx::encode(agx::MotionCommand{}), impl_->config.io_timeout);
+}
+
+Status RobotBase::enable() {
+  const auto deadline = Clock::now() + impl_->scaled(impl_->config.enable_timeout);
+  const auto resend = impl_->scaled(std::chrono::milliseconds(100));
+  for (;;) {
+    if (auto s = impl_->channel.send(agx::encode(agx::ControlModeRequest{agx::ControlMode::can_command}),
+                                     impl_->config.io_timeout);
+        !s && s.error().code != DeviceErrc::timeout) {
+      return Error{s.error().code, impl_->who() + ": enable: " + s.error().message};
+    }
+    std::unique_lock lock(impl_->mutex);
+    const auto until = std::min(deadline, Clock::now() + resend);
+    const bool confirmed = impl_->changed.wait_until(lock, until, [&] {
+      return impl_->link_error.has_value() ||
+             (impl_->state.has_system_state && impl_->state.system.control_mode == agx::ControlMode::can_command);
+    });
+    if (impl_->link_error) return *impl_->link_error;
+    if (confirmed) {
+      impl_->enabled = true;
+      return {};
+    }
+    if (Clock::now() >= deadline) {
+      return device_error(DeviceErrc::timeout,
+                          impl_->who() + ": enable: 0x211 did not confirm CAN command mode within " +
+                              std::to_string(impl_->config.enable_timeout.count()) + " ms" +
+                              (impl_->state.has_system_state ? " (base answers, mode stays " +
+                                                                   std::to_string(static_cast<int>(impl_->state.system.control_mode)) + ")"
+                                                             : " (no 0x211 at all: is the base on the bus?)"));
+    }
+  }
+}
+
+Status RobotBase::drive_to(double x, double y, double yaw_rad) {
+  std::lock_guard lock(impl_->mutex);
+  if (!impl_->enabled) {
+    return device_error(DeviceErrc::protocol, impl_->who() + ": drive_to before enable()");
+  }
+  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(yaw_rad)) {
+    return make_error(Errc::invalid_argument, impl_->who() + ": drive_to: goal is not finite");
+  }
+  if (auto fault = impl_->fault_locked(Clock::now())) return *fault;
+  impl_->goal = Goal{x, y, wrap_angle(yaw_rad), false};
+  impl_->state.goal_active = true;
+  return {};
+}
+
+Status RobotBase::wait_until_reached(std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + impl_->scaled(timeout);
+  const auto poll = impl_->scaled(std::chrono::milliseconds(20));  // re-check staleness
+  std::unique_lock lock(impl_->mutex);
+  for (;;) {
+    const auto now = Clock::now();
+    if (auto fault = impl_->fault_locked(now)) {
+      impl_->goal.reset();
+      impl_->state.goal_active = false;
+      return *fault;
+    }
+    if (!impl_->goal) return {};
+    if (now >= deadline) {
+      return device_error(DeviceErrc::timeout, impl_->who() + ": goal not reached within " +
+                                                   std::to_string(timeout.count()) + " ms");
+    }
+    impl_->changed.wait_until(lock, std::min(deadline, now + poll));
+  }
+}
+
+Status RobotBase::stop() {
+  std::lock_guard lock(impl_->mutex);
+  impl_->goal.reset();
+  impl_->state.goal_active = false;
+  impl_->changed.notify_all();
+  if (impl_->link_error) return *impl_->link_error;
+  return {};
+}
+
+Status RobotBase::clear_errors() {
+  if (auto s = impl_->channel.send(agx::encode(agx::ErrorClear{0x00}), impl_->config.io_timeout); !s) {
+    return Error{s.error().code, impl_->who() + ": clear_errors: " + s.error().message};
+  }
+  const bool cleared = wait_for_state([](const RobotBaseState& s) { return s.system.error_code == 0; },
+                                      impl_->config.enable_timeout);
+  if (cleared) return {};
+  return device_error(DeviceErrc::device_fault, impl_->who() + ": error bits " +
+                                                    hex16(state().system.error_code) + " still set after 0x441");
+}
+
+RobotBaseState RobotBase::state() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->state;
+}
+
+Status RobotBase::health() const {
+  std::lock_guard lock(impl_->mutex);
+  if (auto fault = impl_->fault_locked(Clock::now())) return *fault;
+  return {};
+}
+
+bool RobotBase::wait_for_state(const std::function<bool(const RobotBaseState&)>& pred,
+                               std::chrono::milliseconds timeout) const {
+  std::unique_lock lock(impl_->mutex);
+  return impl_->changed.wait_for(lock, timeout, [&] { return pred(impl_->state); });
+}
+
+void RobotBase::pause_command_stream(bool paused) { impl_->paused.store(paused); }
+
+}  // namespace tlsbim::dev

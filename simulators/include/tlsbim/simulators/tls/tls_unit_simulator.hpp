@@ -1,0 +1,58 @@
+// A simulated TLS unit on loopback: a Modbus TCP server (libmodbus) with the register map of
+// docs/devices/tls-modbus.md and the data-stream server of docs/devices/tls-stream.md. The
+// start coil ray-casts the scene (TlsSimulator) at the robot's TRUE pose, WorldState ×
+// T_base_scanner, with the programmed steps; finished blocks are kept so that a client can
+// resume. Faults can be injected to exercise the driver's error paths.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "tlsbim/common/error.hpp"
+#include "tlsbim/common/mesh.hpp"
+#include "tlsbim/devices/tls/tls_types.hpp"
+#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/simulators/world_state.hpp"
+
+namespace tlsbim::sim {
+
+struct TlsFaults {
+  int exception_input_register = -1;    // requests touching this input register get ...
+  int exception_holding_register = -1;  // ... or this holding register get ...
+  std::uint8_t exception_code = 0x04;   // ... this Modbus exception (0x04 server device failure)
+  int drop_modbus_at_request = -1;      // closes the Modbus link on the n-th request (1-based) from now, once
+  int cut_stream_after_blocks = -1;     // data connections send n blocks, half of the next, then close ...
+  int cut_stream_times = 1;             // ... this many connections
+  int garbage_after_blocks = -1;        // data connections send n blocks, then 64 garbage bytes, then close ...
+  int garbage_times = 1;                // ... this many connections
+};
+
+struct TlsUnitSimulatorConfig {
+  std::string host = "127.0.0.1";
+  std::uint16_t modbus_port = 0;  // 0: a free port, see modbus_port()
+  std::uint16_t data_port = 0;    // 0: a free port, see data_port()
+  ScannerModel scanner;           // noise, height, mixed pixels; the program overrides steps, FOV, range
+  std::uint64_t seed = 1;         // ScanOptions::seed of every scan
+  int threads = 0;                // ray-casting threads, 0 = hardware concurrency
+  std::uint16_t points_per_block = 4096;
+  dev::tls::TlsIdentity identity{"tlsbim", "SimTLS-360", "SIM-0001", 1, 2, 0, 1};
+  TlsFaults faults;
+};
+
+class TlsUnitSimulator {
+ public:
+  // Listens on both ports and serves until stop() or destruction. `world` must outlive it.
+  static Result<std::unique_ptr<TlsUnitSimulator>> start(const TriangleMesh& mesh_world, const WorldState& world,
+                                                        const TlsUnitSimulatorConfig& config);
+  virtual ~TlsUnitSimulator() = default;
+
+  virtual std::uint16_t modbus_port() const = 0;
+  virtual std::uint16_t data_port() const = 0;
+  // Replaces the fault set; counters (requests, cut connections) restart.
+  virtual void set_faults(const TlsFaults& faults) = 0;
+  // Closes every connection and joins every thread; prompt (within ~50 ms plus a running scan).
+  virtual void stop() = 0;
+};
+
+}  // namespace tlsbim::sim

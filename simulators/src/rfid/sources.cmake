@@ -1,0 +1,4 @@
+# Simulated FEIG ISO-Host RFID reader: field model and the pty/TCP server.
+list(APPEND TLSBIM_SIMULATORS_DEVICE_SOURCES
+  src/rfid/rfid_field.cpp
+  src/rfid/rfid_simulator.cpp)

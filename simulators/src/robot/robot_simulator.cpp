@@ -1,0 +1,267 @@
+#include "tlsbim/simulators/robot/robot_simulator.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
+#include <numbers>
+#include <thread>
+#include <vector>
+
+#include "tlsbim/common/random.hpp"
+#include "tlsbim/devices/device_error.hpp"
+
+namespace tlsbim::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+namespace agx = dev::agx;
+
+double approach(double value, double target, double max_step) {
+  return value + std::clamp(target - value, -max_step, max_step);
+}
+
+int every_n_steps(double update_hz, double rate_hz) {
+  return std::max(1, static_cast<int>(std::lround(update_hz / std::max(rate_hz, 1e-3))));
+}
+
+}  // namespace
+
+struct RobotSimulator::Impl {
+  dev::CanChannel& channel;
+  WorldState& world;
+  RobotSimulatorConfig config;
+
+  mutable std::mutex mutex;
+  std::condition_variable wake;
+  bool stopping = false;
+
+  // Guarded by mutex.
+  agx::SystemState system;
+  agx::MotionCommand command;
+  double last_command_s = 0.0;
+  double sim_time_s = 0.0;
+  bool publishing = true;
+  double v = 0.0, w = 0.0;                 // actual body speeds (wheel frame)
+  double wheel_left_m = 0.0, wheel_right_m = 0.0;  // cumulative wheel travel
+  double x = 0.0, y = 0.0, yaw = 0.0;      // true pose
+  RobotSimulatorStats stats;
+
+  // Step thread only.
+  Rng rng;
+  double scale_bias = 0.0;  // systematic translation error (fraction)
+  double yaw_bias = 0.0;    // systematic heading error, rad per metre
+  std::uint8_t count = 0;
+  std::int64_t step = 0;
+
+  std::thread stepper;
+  std::thread receiver;
+
+  Impl(dev::CanChannel& c, WorldState& wo, const RobotSimulatorConfig& cfg)
+      : channel(c), world(wo), config(cfg), rng(derive_seed(cfg.seed, 0x5C0u)) {
+    x = cfg.model.start.x();
+    y = cfg.model.start.y();
+    yaw = wrap_angle(deg_to_rad(cfg.model.start.z()));
+    system.battery_v = cfg.battery_full_v;
+    system.control_mode = agx::ControlMode::standby;
+    scale_bias = rng.normal() * cfg.model.odometry_drift.distance_pct / 100.0;
+    yaw_bias = rng.normal() * deg_to_rad(cfg.model.odometry_drift.yaw_deg_per_m);
+    world.set_T_world_base(pose_from_xyz_yaw(x, y, 0.0, yaw));
+  }
+
+  void receive_loop();
+  void step_loop();
+  void handle(const can_frame& f);
+  std::vector<can_frame> advance(double dt);  // under the lock; frames to publish
+};
+
+void RobotSimulator::Impl::handle(const can_frame& f) {
+  std::lock_guard lock(mutex);
+  const canid_t id = f.can_id & CAN_SFF_MASK;
+  if ((f.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG | CAN_ERR_FLAG)) != 0) return;
+  if (id == agx::kMotionCommandId) {
+    auto m = agx::decode_motion_command(f);
+    if (!m) {
+      ++stats.bad_frames;
+      return;
+    }
+    if (system.control_mode != agx::ControlMode::can_command) return;  // ignored outside CAN mode
+    last_command_s = sim_time_s;
+    if ((system.error_code & agx::error_bit::command_timeout) == 0) command = *m;
+    ++stats.commands;
+  } else if (id == agx::kControlModeId) {
+    auto m = agx::decode_control_mode(f);
+    if (!m) {
+      ++stats.bad_frames;
+      return;
+    }
+    if (m->mode == agx::ControlMode::can_command && system.control_mode != agx::ControlMode::can_command) {
+      last_command_s = sim_time_s;  // the watchdog starts now
+    }
+    system.control_mode = m->mode;
+  } else if (id == agx::kErrorClearId) {
+    auto m = agx::decode_error_clear(f);
+    if (!m) {
+      ++stats.bad_frames;
+      return;
+    }
+    if (m->code == 0x00) {
+      system.error_code = 0;
+      last_command_s = sim_time_s;
+    }
+  }
+}
+
+void RobotSimulator::Impl::receive_loop() {
+  for (;;) {
+    {
+      std::lock_guard lock(mutex);
+      if (stopping) return;
+    }
+    auto f = channel.receive(std::chrono::milliseconds(20));
+    if (f) {
+      handle(*f);
+    } else if (f.error().code == dev::DeviceErrc::bad_frame) {
+      std::lock_guard lock(mutex);
+      ++stats.bad_frames;
+    } else if (f.error().code != dev::DeviceErrc::timeout) {
+      return;  // the bus is gone
+    }
+  }
+}
+
+std::vector<can_frame> RobotSimulator::Impl::advance(double dt) {
+  sim_time_s += dt;
+  const bool can_mode = system.control_mode == agx::ControlMode::can_command;
+  if (can_mode && (system.error_code & agx::error_bit::command_timeout) == 0 &&
+      sim_time_s - last_command_s > static_cast<double>(config.watchdog.count()) / 1000.0) {
+    system.error_code = static_cast<std::uint16_t>(system.error_code | agx::error_bit::command_timeout);
+    command = {};
+  }
+  const bool estop = system.vehicle_state == agx::VehicleState::estop;
+  const bool may_move = can_mode && !estop && system.error_code == 0;
+  const double v_target = may_move ? std::clamp(command.linear_mps, -config.model.max_speed, config.model.max_speed) : 0.0;
+  const double w_target = may_move ? std::clamp(command.angular_radps, -config.max_angular_speed, config.max_angular_speed) : 0.0;
+  if (estop) {
+    v = 0.0;
+    w = 0.0;
+  } else {
+    v = approach(v, v_target, config.max_linear_accel * dt);
+    w = approach(w, w_target, config.max_angular_accel * dt);
+  }
+  // Wheels turn by the commanded body motion; the ground follows less (slip) and with drift.
+  const double half = 0.5 * config.track_width;
+  const double dl = (v - w * half) * dt, dr = (v + w * half) * dt;
+  wheel_left_m += dl;
+  wheel_right_m += dr;
+  const double ds_wheel = 0.5 * (dl + dr), dyaw_wheel = (dr - dl) / config.track_width;
+  const double step_noise = 0.25 * config.model.odometry_drift.distance_pct / 100.0;
+  const double ds = ds_wheel * (1.0 - config.wheel_slip + scale_bias + step_noise * rng.normal());
+  const double dyaw = dyaw_wheel * (1.0 - config.wheel_slip) + std::abs(ds_wheel) * yaw_bias;
+  const double mid = yaw + 0.5 * dyaw;
+  x += ds * std::cos(mid);
+  y += ds * std::sin(mid);
+  yaw = wrap_angle(yaw + dyaw);
+  world.set_T_world_base(pose_from_xyz_yaw(x, y, 0.0, yaw));
+  const double drain = config.battery_drain_v_per_hour * dt / 3600.0 + config.battery_drain_v_per_km * std::abs(ds_wheel) / 1000.0;
+  system.battery_v = std::max(0.0, system.battery_v - drain);
+  if (system.battery_v < 22.0) system.error_code = static_cast<std::uint16_t>(system.error_code | agx::error_bit::battery_undervoltage_fault);
+  else if (system.battery_v < 22.5) system.error_code = static_cast<std::uint16_t>(system.error_code | agx::error_bit::battery_undervoltage_warning);
+
+  ++step;
+  std::vector<can_frame> out;
+  if (!publishing) return out;
+  if (step % every_n_steps(config.update_hz, config.state_hz) == 0) {
+    system.count = count++;
+    out.push_back(agx::encode(system));
+    out.push_back(agx::encode(agx::MotionState{v, w}));
+  }
+  if (step % every_n_steps(config.update_hz, config.odometry_hz) == 0) {
+    out.push_back(agx::encode(agx::Odometry{static_cast<std::int32_t>(std::lround(wheel_left_m * 1000.0)),
+                                            static_cast<std::int32_t>(std::lround(wheel_right_m * 1000.0))}));
+    // Scout motor order: 1 front right, 2 front left, 3 rear left, 4 rear right.
+    const double speeds[2] = {v + w * half, v - w * half};      // right, left [m/s]
+    const double travel[2] = {wheel_right_m, wheel_left_m};
+    for (int motor = 0; motor < 4; ++motor) {
+      const int side = (motor == 1 || motor == 2) ? 1 : 0;
+      const double wheel_rpm = speeds[side] / (2.0 * std::numbers::pi * config.wheel_radius) * 60.0;
+      const double turns = travel[side] / (2.0 * std::numbers::pi * config.wheel_radius);
+      agx::ActuatorState a;
+      a.motor = motor;
+      a.rpm = static_cast<std::int16_t>(std::clamp(std::lround(wheel_rpm * config.gear_ratio), -32768L, 32767L));
+      a.current_a = 0.8 + 4.0 * std::abs(speeds[side]);
+      a.pulse_count = static_cast<std::int32_t>(static_cast<std::int64_t>(std::llround(turns * config.pulses_per_wheel_turn)) & 0xFFFFFFFF);
+      out.push_back(agx::encode(a));
+    }
+  }
+  stats.published += out.size();
+  stats.sim_time_s = sim_time_s;
+  return out;
+}
+
+void RobotSimulator::Impl::step_loop() {
+  const double dt = 1.0 / config.update_hz;
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(dt / std::max(config.time_scale, 1e-6)));
+  auto next = Clock::now();
+  std::unique_lock lock(mutex);
+  for (;;) {
+    next += period;
+    if (Clock::now() - next > 10 * period) next = Clock::now();  // far behind: do not race to catch up
+    wake.wait_until(lock, next, [&] { return stopping; });
+    if (stopping) return;
+    auto frames = advance(dt);
+    lock.unlock();
+    for (const auto& f : frames) (void)channel.send(f, std::chrono::milliseconds(10));
+    lock.lock();
+  }
+}
+
+RobotSimulator::RobotSimulator(dev::CanChannel& channel, WorldState& world, RobotSimulatorConfig config)
+    : impl_(std::make_unique<Impl>(channel, world, config)) {
+  impl_->receiver = std::thread([this] { impl_->receive_loop(); });
+  impl_->stepper = std::thread([this] { impl_->step_loop(); });
+}
+
+RobotSimulator::~RobotSimulator() {
+  {
+    std::lock_guard lock(impl_->mutex);
+    impl_->stopping = true;
+  }
+  impl_->wake.notify_all();
+  impl_->stepper.join();
+  impl_->receiver.join();
+}
+
+void RobotSimulator::set_estop(bool engaged) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->system.vehicle_state = engaged ? agx::VehicleState::estop : agx::VehicleState::normal;
+}
+
+void RobotSimulator::set_publishing(bool on) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->publishing = on;
+}
+
+void RobotSimulator::set_battery(double volts) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->system.battery_v = volts;
+}
+
+Pose RobotSimulator::T_world_base() const {
+  std::lock_guard lock(impl_->mutex);
+  return pose_from_xyz_yaw(impl_->x, impl_->y, 0.0, impl_->yaw);
+}
+
+agx::SystemState RobotSimulator::system_state() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->system;
+}
+
+RobotSimulatorStats RobotSimulator::stats() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->stats;
+}
+
+}  // namespace tlsbim::sim

@@ -1,0 +1,453 @@
+#include "tlsbim/simulators/tls/tls_unit_simulator.hpp"
+
+#include <modbus/modbus.h>
+#include <poll.h>
+#include <sys/socket.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <condition_variable>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <thread>
+#include <vector>
+
+#include "tlsbim/devices/device_error.hpp"
+#include "tlsbim/devices/tls/register_map.hpp"
+#include "tlsbim/devices/tls/stream_codec.hpp"
+#include "tlsbim/devices/tls/tcp_socket.hpp"
+#include "tlsbim/simulators/odometry.hpp"
+#include "tlsbim/simulators/tls_simulator.hpp"
+
+namespace tlsbim::sim {
+namespace {
+
+namespace reg = dev::tls::reg;
+using dev::tls::TcpSocket;
+using dev::tls::TlsErrorCode;
+using dev::tls::TlsState;
+using std::chrono::milliseconds;
+
+constexpr milliseconds kAcceptPoll{50};
+constexpr milliseconds kRequestTimeout{2000};
+constexpr milliseconds kSendTimeout{5000};
+constexpr milliseconds kScanWait{30000};
+constexpr int kPollMs = 50;
+
+struct Worker {
+  std::thread thread;
+  std::shared_ptr<std::atomic<bool>> done;
+};
+
+class TlsUnitSimulatorImpl final : public TlsUnitSimulator {
+ public:
+  TlsUnitSimulatorImpl(const TriangleMesh& mesh, const WorldState& world, const TlsUnitSimulatorConfig& config)
+      : mesh_(mesh), world_(world), config_(config), faults_(config.faults) {
+    reset_fault_counters();
+  }
+  ~TlsUnitSimulatorImpl() override {
+    stop();
+    if (mapping_ != nullptr) modbus_mapping_free(mapping_);
+  }
+
+  Status init();
+  std::uint16_t modbus_port() const override { return modbus_port_; }
+  std::uint16_t data_port() const override { return data_port_; }
+  void set_faults(const TlsFaults& faults) override {
+    std::lock_guard lock(mutex_);
+    faults_ = faults;
+    reset_fault_counters();
+  }
+  void stop() override;
+
+ private:
+  template <class F>
+  void spawn(F&& body);
+  void accept_loop(const TcpSocket& listener, bool modbus);
+  void serve_modbus(TcpSocket socket);
+  bool handle_modbus(modbus_t* ctx, const std::uint8_t* query, int length);
+  std::uint8_t start_scan_locked();
+  void abort_locked();
+  void run_scan(std::uint32_t generation, ScannerModel model, Eigen::Isometry3d T_world_scanner);
+  void serve_data(TcpSocket socket);
+  void send_empty(const TcpSocket& socket, std::uint32_t block, std::uint32_t flags);
+  void publish_locked();
+  void reset_fault_counters() {
+    requests_seen_ = 0;
+    dropped_ = false;
+    cuts_left_ = faults_.cut_stream_times;
+    garbage_left_ = faults_.garbage_times;
+  }
+  void track(int fd, bool open) {
+    std::lock_guard lock(threads_mutex_);
+    if (open) open_fds_.insert(fd);
+    else open_fds_.erase(fd);
+  }
+
+  TriangleMesh mesh_;
+  const WorldState& world_;
+  TlsUnitSimulatorConfig config_;
+  std::uint16_t modbus_port_ = 0, data_port_ = 0;
+
+  std::mutex mutex_;  // guards everything below up to the sockets
+  std::condition_variable changed_;
+  modbus_mapping_t* mapping_ = nullptr;
+  dev::tls::TlsStatus status_;
+  TlsFaults faults_;
+  int requests_seen_ = 0, cuts_left_ = 0, garbage_left_ = 0;
+  bool dropped_ = false;
+  std::atomic<std::uint32_t> generation_{0};
+  std::shared_ptr<const PointCloud> cloud_;
+  bool ready_ = false, aborted_ = false;
+
+  TcpSocket modbus_listener_, data_listener_;
+  std::atomic<bool> stopping_{false};
+  std::thread modbus_accept_, data_accept_;
+  std::mutex threads_mutex_;
+  std::vector<Worker> workers_;
+  std::set<int> open_fds_;
+};
+
+Status TlsUnitSimulatorImpl::init() {
+  auto m = TcpSocket::listen(config_.host, config_.modbus_port);
+  if (!m) return m.error();
+  auto d = TcpSocket::listen(config_.host, config_.data_port);
+  if (!d) return d.error();
+  modbus_listener_ = std::move(m).value();
+  data_listener_ = std::move(d).value();
+  auto mp = modbus_listener_.local_port();
+  auto dp = data_listener_.local_port();
+  if (!mp) return mp.error();
+  if (!dp) return dp.error();
+  modbus_port_ = *mp;
+  data_port_ = *dp;
+  mapping_ = modbus_mapping_new(reg::kCoilCount, 0, reg::kProgramCount, reg::kInputRegisterCount);
+  if (mapping_ == nullptr) return dev::device_error(dev::DeviceErrc::io, "TLS simulator: cannot allocate the Modbus map");
+  const auto identity = reg::encode_identity(config_.identity);
+  std::copy(identity.begin(), identity.end(), mapping_->tab_input_registers + reg::kVendor);
+  dev::tls::TlsProgram program;
+  program.horizontal_step_deg = config_.scanner.horizontal_step_deg;
+  program.vertical_step_deg = config_.scanner.vertical_step_deg;
+  program.vertical_fov_min_deg = config_.scanner.vertical_fov_min_deg;
+  program.vertical_fov_max_deg = config_.scanner.vertical_fov_max_deg;
+  program.max_range_m = std::min(config_.scanner.max_range, 655.35);
+  const auto registers = reg::encode_program(program);
+  std::copy(registers.begin(), registers.end(), mapping_->tab_registers);
+  status_.data_port = data_port_;
+  status_.points_per_block = std::max<std::uint16_t>(config_.points_per_block, 1);
+  publish_locked();
+  modbus_accept_ = std::thread([this] { accept_loop(modbus_listener_, true); });
+  data_accept_ = std::thread([this] { accept_loop(data_listener_, false); });
+  return {};
+}
+
+void TlsUnitSimulatorImpl::stop() {
+  if (stopping_.exchange(true)) return;
+  {
+    std::lock_guard lock(mutex_);
+    changed_.notify_all();
+  }
+  {
+    std::lock_guard lock(threads_mutex_);
+    for (const int fd : open_fds_) ::shutdown(fd, SHUT_RDWR);
+  }
+  if (modbus_accept_.joinable()) modbus_accept_.join();
+  if (data_accept_.joinable()) data_accept_.join();
+  for (;;) {
+    std::vector<Worker> batch;
+    {
+      std::lock_guard lock(threads_mutex_);
+      batch.swap(workers_);
+      for (const int fd : open_fds_) ::shutdown(fd, SHUT_RDWR);
+    }
+    if (batch.empty()) break;
+    for (auto& w : batch) w.thread.join();
+  }
+  modbus_listener_.close();
+  data_listener_.close();
+}
+
+template <class F>
+void TlsUnitSimulatorImpl::spawn(F&& body) {
+  auto done = std::make_shared<std::atomic<bool>>(false);
+  std::lock_guard lock(threads_mutex_);
+  for (auto it = workers_.begin(); it != workers_.end();) {
+    if (it->done->load()) {
+      it->thread.join();
+      it = workers_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  workers_.push_back({std::thread([done, f = std::forward<F>(body)]() mutable {
+                        f();
+                        done->store(true);
+                      }),
+                      done});
+}
+
+void TlsUnitSimulatorImpl::accept_loop(const TcpSocket& listener, bool modbus) {
+  while (!stopping_) {
+    auto s = listener.accept(kAcceptPoll);
+    if (!s || stopping_) continue;
+    track(s->fd(), true);
+    if (modbus) spawn([this, sock = std::move(s).value()]() mutable { serve_modbus(std::move(sock)); });
+    else spawn([this, sock = std::move(s).value()]() mutable { serve_data(std::move(sock)); });
+  }
+}
+
+void TlsUnitSimulatorImpl::publish_locked() {
+  const auto r = reg::encode_status(status_);
+  std::copy(r.begin(), r.end(), mapping_->tab_input_registers + reg::kState);
+}
+
+// ---------------------------------------------------------------------------- Modbus
+
+void TlsUnitSimulatorImpl::serve_modbus(TcpSocket socket) {
+  modbus_t* ctx = modbus_new_tcp(config_.host.c_str(), modbus_port_);
+  if (ctx != nullptr && modbus_set_socket(ctx, socket.fd()) == 0) {
+    modbus_set_indication_timeout(ctx, 1, 0);
+    std::uint8_t query[MODBUS_TCP_MAX_ADU_LENGTH];
+    while (!stopping_) {
+      pollfd p{socket.fd(), POLLIN, 0};
+      const int ready = ::poll(&p, 1, kPollMs);
+      if (ready < 0 && errno == EINTR) continue;
+      if (ready < 0) break;
+      if (ready == 0) continue;
+      const int n = modbus_receive(ctx, query);
+      if (n < 0) break;
+      if (n == 0) continue;
+      if (!handle_modbus(ctx, query, n)) break;
+    }
+  }
+  if (ctx != nullptr) modbus_free(ctx);  // the socket is ours: modbus_free does not close it
+  track(socket.fd(), false);
+}
+
+bool TlsUnitSimulatorImpl::handle_modbus(modbus_t* ctx, const std::uint8_t* query, int length) {
+  const int hl = modbus_get_header_length(ctx);
+  if (length < hl + 5) return true;
+  const auto be16 = [&](int at) { return static_cast<int>((query[hl + at] << 8) | query[hl + at + 1]); };
+  const int fc = query[hl];
+  const int address = be16(1);
+  const bool ranged = fc == MODBUS_FC_READ_COILS || fc == MODBUS_FC_READ_HOLDING_REGISTERS ||
+                      fc == MODBUS_FC_READ_INPUT_REGISTERS || fc == MODBUS_FC_WRITE_MULTIPLE_REGISTERS;
+  const int count = ranged ? be16(3) : 1;
+  const auto covers = [&](int r) { return r >= address && r < address + count; };
+
+  std::lock_guard lock(mutex_);
+  if (faults_.drop_modbus_at_request > 0 && !dropped_ && ++requests_seen_ >= faults_.drop_modbus_at_request) {
+    dropped_ = true;
+    return false;
+  }
+  const bool holding = fc == MODBUS_FC_READ_HOLDING_REGISTERS || fc == MODBUS_FC_WRITE_SINGLE_REGISTER ||
+                       fc == MODBUS_FC_WRITE_MULTIPLE_REGISTERS;
+  if ((fc == MODBUS_FC_READ_INPUT_REGISTERS && covers(faults_.exception_input_register)) ||
+      (holding && covers(faults_.exception_holding_register))) {
+    modbus_reply_exception(ctx, query, faults_.exception_code);
+    return true;
+  }
+  if (fc == MODBUS_FC_WRITE_MULTIPLE_COILS) {
+    modbus_reply_exception(ctx, query, MODBUS_EXCEPTION_ILLEGAL_FUNCTION);  // coils: function 05 only
+    return true;
+  }
+  if (fc == MODBUS_FC_WRITE_SINGLE_COIL && be16(3) == 0xFF00) {
+    if (address == reg::kStartCoil) {
+      if (const std::uint8_t code = start_scan_locked(); code != 0) {
+        modbus_reply_exception(ctx, query, code);
+        return true;
+      }
+    } else if (address == reg::kAbortCoil) {
+      abort_locked();
+    }
+  }
+  modbus_reply(ctx, query, length, mapping_);
+  std::fill(mapping_->tab_bits, mapping_->tab_bits + reg::kCoilCount, 0);  // coils are triggers
+  return true;
+}
+
+std::uint8_t TlsUnitSimulatorImpl::start_scan_locked() {
+  if (stopping_) return MODBUS_EXCEPTION_SLAVE_OR_SERVER_FAILURE;
+  if (status_.state == TlsState::scanning) return MODBUS_EXCEPTION_SLAVE_OR_SERVER_BUSY;
+  reg::ProgramRegisters registers{};
+  std::copy(mapping_->tab_registers, mapping_->tab_registers + reg::kProgramCount, registers.begin());
+  const auto program = reg::decode_program(registers);
+  if (!reg::validate_program(program)) {
+    status_.error_code = TlsErrorCode::invalid_program;
+    publish_locked();
+    return MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE;
+  }
+  ScannerModel model = config_.scanner;
+  model.horizontal_step_deg = program.horizontal_step_deg;
+  model.vertical_step_deg = program.vertical_step_deg;
+  model.vertical_fov_min_deg = program.vertical_fov_min_deg;
+  model.vertical_fov_max_deg = program.vertical_fov_max_deg;
+  model.max_range = program.max_range_m;
+  const Eigen::Isometry3d T_world_scanner = world_.T_world_base() * T_base_scanner(model);
+  const std::uint32_t generation = ++generation_;
+  status_.scan_id = static_cast<std::uint16_t>(status_.scan_id == 0xFFFF ? 1 : status_.scan_id + 1);
+  status_.state = TlsState::scanning;
+  status_.progress_pct = 0.0;
+  status_.error_code = TlsErrorCode::none;
+  status_.point_count = 0;
+  status_.block_count = 0;
+  cloud_.reset();
+  ready_ = false;
+  aborted_ = false;
+  publish_locked();
+  changed_.notify_all();
+  spawn([this, generation, model, T_world_scanner] { run_scan(generation, model, T_world_scanner); });
+  return 0;
+}
+
+void TlsUnitSimulatorImpl::abort_locked() {
+  if (status_.state != TlsState::scanning && status_.state != TlsState::transferring) return;
+  ++generation_;
+  cloud_.reset();
+  ready_ = false;
+  aborted_ = true;
+  status_.state = TlsState::idle;
+  status_.error_code = TlsErrorCode::aborted;
+  status_.progress_pct = 0.0;
+  publish_locked();
+  changed_.notify_all();
+}
+
+// ---------------------------------------------------------------------------- scanning
+
+void TlsUnitSimulatorImpl::run_scan(std::uint32_t generation, ScannerModel model, Eigen::Isometry3d T_world_scanner) {
+  auto created = TlsSimulator::create(mesh_, model);
+  if (!created) {
+    std::lock_guard lock(mutex_);
+    if (generation != generation_) return;
+    status_.state = TlsState::error;
+    status_.error_code = TlsErrorCode::simulation_failed;
+    publish_locked();
+    changed_.notify_all();
+    return;
+  }
+  const TlsSimulator& simulator = *created.value();
+  const double total = static_cast<double>(std::max<std::size_t>(simulator.pattern().rays(), 1));
+  std::atomic<std::size_t> done{0};
+  ScanOptions options;
+  options.seed = config_.seed;
+  options.threads = config_.threads;
+  options.on_rays_done = [&](std::size_t n) {
+    const std::size_t so_far = done += n;
+    std::lock_guard lock(mutex_);
+    if (generation != generation_ || status_.state != TlsState::scanning) return;
+    status_.progress_pct = std::min(99.99, 100.0 * static_cast<double>(so_far) / total);  // 100 % once points exist
+    publish_locked();
+  };
+  auto cloud = std::make_shared<const PointCloud>(simulator.scan(T_world_scanner, options));
+  std::lock_guard lock(mutex_);
+  if (generation != generation_) return;
+  const std::size_t per_block = status_.points_per_block;
+  cloud_ = cloud;
+  ready_ = true;
+  status_.state = TlsState::transferring;
+  status_.progress_pct = 100.0;
+  status_.point_count = static_cast<std::uint32_t>(cloud->size());
+  status_.block_count = static_cast<std::uint32_t>((cloud->size() + per_block - 1) / per_block);
+  publish_locked();
+  changed_.notify_all();
+}
+
+// ---------------------------------------------------------------------------- data stream
+
+void TlsUnitSimulatorImpl::send_empty(const TcpSocket& socket, std::uint32_t block, std::uint32_t flags) {
+  std::vector<std::uint8_t> frame;
+  dev::tls::encode_empty_frame(block, flags, frame);
+  (void)socket.write_all(frame, kSendTimeout);
+}
+
+void TlsUnitSimulatorImpl::serve_data(TcpSocket socket) {
+  using dev::tls::StreamRefusal;
+  const auto refuse = [&](StreamRefusal why) {
+    send_empty(socket, static_cast<std::uint32_t>(why), dev::tls::kFlagError);
+  };
+  std::uint8_t raw[dev::tls::kRequestSize];
+  auto request = socket.read_exact(raw, kRequestTimeout) ? dev::tls::decode_request(raw)
+                                                         : Result<dev::tls::StreamRequest>(dev::device_error(
+                                                               dev::DeviceErrc::timeout, "no request"));
+  std::shared_ptr<const PointCloud> cloud;
+  std::uint32_t blocks = 0, generation = 0;
+  std::size_t per_block = 1;
+  int cut_after = -1, garbage_after = -1;
+  std::optional<StreamRefusal> refusal;
+  if (!request) {
+    refusal = StreamRefusal::bad_request;
+  } else {
+    std::unique_lock lock(mutex_);
+    changed_.wait_for(lock, kScanWait, [&] {
+      return stopping_ || request->scan_id != status_.scan_id || ready_ || aborted_ || status_.state == TlsState::error;
+    });
+    if (request->scan_id != status_.scan_id || status_.scan_id == 0) refusal = StreamRefusal::unknown_scan;
+    else if (aborted_) refusal = StreamRefusal::aborted;
+    else if (!ready_) refusal = StreamRefusal::unknown_scan;
+    else if (request->first_block > status_.block_count) refusal = StreamRefusal::past_end;
+    cloud = cloud_;
+    blocks = status_.block_count;
+    generation = generation_;
+    per_block = status_.points_per_block;
+    if (!refusal && faults_.cut_stream_after_blocks >= 0 && cuts_left_ > 0) {
+      --cuts_left_;
+      cut_after = faults_.cut_stream_after_blocks;
+    } else if (!refusal && faults_.garbage_after_blocks >= 0 && garbage_left_ > 0) {
+      --garbage_left_;
+      garbage_after = faults_.garbage_after_blocks;
+    }
+  }
+  if (stopping_) {
+  } else if (refusal) {
+    refuse(*refusal);
+  } else {
+    std::vector<std::uint8_t> frame;
+    bool complete = true;
+    for (std::uint32_t b = request->first_block; b <= blocks && !stopping_; ++b) {
+      const auto sent = static_cast<int>(b - request->first_block);
+      if (generation != generation_) {
+        refuse(StreamRefusal::aborted);
+        complete = false;
+        break;
+      }
+      frame.clear();
+      if (b < blocks) {
+        const std::size_t first = b * per_block;
+        dev::tls::encode_frame(b, 0, *cloud, first, std::min(per_block, cloud->size() - first), frame);
+      } else {
+        dev::tls::encode_empty_frame(b, dev::tls::kFlagEnd, frame);
+      }
+      if (sent == cut_after) frame.resize(frame.size() / 2);  // a cut in the middle of a frame
+      if (sent == garbage_after) {
+        frame.resize(64);
+        for (std::size_t i = 0; i < frame.size(); ++i) frame[i] = static_cast<std::uint8_t>(0x5A + 37 * i);
+      }
+      if (!socket.write_all(frame, kSendTimeout) || sent == cut_after || sent == garbage_after) {
+        complete = false;
+        break;
+      }
+    }
+    if (complete && !stopping_) {
+      std::lock_guard lock(mutex_);
+      if (generation == generation_ && status_.state == TlsState::transferring) {
+        status_.state = TlsState::idle;
+        publish_locked();
+      }
+    }
+  }
+  track(socket.fd(), false);
+}
+
+}  // namespace
+
+Result<std::unique_ptr<TlsUnitSimulator>> TlsUnitSimulator::start(const TriangleMesh& mesh_world, const WorldState& world,
+                                                                 const TlsUnitSimulatorConfig& config) {
+  auto simulator = std::make_unique<TlsUnitSimulatorImpl>(mesh_world, world, config);
+  if (auto st = simulator->init(); !st) return st.error();
+  return std::unique_ptr<TlsUnitSimulator>(std::move(simulator));
+}
+
+}  // namespace tlsbim::sim

@@ -1,0 +1,265 @@
+// The TLS unit driver against the simulated unit on loopback: identity, program, scan and a
+// download identical to the same ray-cast scan done directly; a cut data stream resumed with
+// no point lost or duplicated; Modbus exceptions; a lost Modbus link; garbage on the stream.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "tlsbim/common/pose.hpp"
+#include "tlsbim/devices/device_error.hpp"
+#include "tlsbim/devices/tls/register_map.hpp"
+#include "tlsbim/devices/tls/stream_codec.hpp"
+#include "tlsbim/devices/tls/tcp_socket.hpp"
+#include "tlsbim/devices/tls/tls_unit.hpp"
+#include "tlsbim/simulators/odometry.hpp"
+#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/simulators/tls/tls_unit_simulator.hpp"
+#include "tlsbim/simulators/tls_simulator.hpp"
+
+namespace tlsbim::dev::tls {
+namespace {
+
+using namespace std::chrono_literals;
+
+const char* kBoxRoom = R"(scene: tls-unit-box
+scanner: {height: 1.3, mixed_pixels: true}
+rooms:
+  - {id: box, floor: 0, ceiling: 2.6, outline: [[0,0], [6,0], [6,4], [0,4]]}
+stations: [[2.0, 1.5]]
+)";
+
+constexpr std::uint64_t kSeed = 17;
+const TlsProgram kProgram{2.0, 2.0, -60.0, 90.0, 30.0};
+
+class TlsUnitTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto parsed = sim::parse_scene(kBoxRoom, "tls-unit-box");
+    ASSERT_TRUE(parsed.ok()) << parsed.error().message;
+    scene_ = parsed.value();
+    mesh_ = sim::build_scene_mesh(scene_);
+    world_.set_T_world_base(pose_from_xyz_yaw(2.0, 1.5, 0.0, 0.4));
+    sim::TlsUnitSimulatorConfig config;
+    config.scanner = scene_.scanner;
+    config.seed = kSeed;
+    config.points_per_block = 256;
+    auto started = sim::TlsUnitSimulator::start(mesh_, world_, config);
+    ASSERT_TRUE(started.ok()) << started.error().message;
+    simulator_ = std::move(started).value();
+    ASSERT_NE(simulator_->modbus_port(), 0);
+    TlsUnitConfig unit_config;
+    unit_config.backoff_initial = 5ms;
+    unit_config.backoff_max = 40ms;
+    auto connected = TlsUnit::connect("127.0.0.1", simulator_->modbus_port(), unit_config);
+    ASSERT_TRUE(connected.ok()) << connected.error().message;
+    unit_ = std::move(connected).value();
+  }
+
+  // The same scan done directly with the ray caster at the robot's true pose.
+  PointCloud direct_scan() const {
+    sim::ScannerModel model = scene_.scanner;
+    model.horizontal_step_deg = kProgram.horizontal_step_deg;
+    model.vertical_step_deg = kProgram.vertical_step_deg;
+    model.vertical_fov_min_deg = kProgram.vertical_fov_min_deg;
+    model.vertical_fov_max_deg = kProgram.vertical_fov_max_deg;
+    model.max_range = kProgram.max_range_m;
+    auto simulator = sim::TlsSimulator::create(mesh_, model);
+    EXPECT_TRUE(simulator.ok());
+    sim::ScanOptions options;
+    options.seed = kSeed;
+    return simulator.value()->scan(world_.T_world_base() * sim::T_base_scanner(model), options);
+  }
+
+  std::uint16_t scan() {
+    EXPECT_TRUE(unit_->set_program(kProgram).ok());
+    auto id = unit_->start_scan();
+    EXPECT_TRUE(id.ok()) << id.error().message;
+    return id.ok() ? *id : 0;
+  }
+
+  // Polls the state until it equals `wanted` or the timeout passes.
+  bool wait_for_state(TlsState wanted, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      auto s = unit_->state();
+      if (s.ok() && *s == wanted) return true;
+      if (std::chrono::steady_clock::now() > deadline) return false;
+      std::this_thread::sleep_for(2ms);
+    }
+  }
+
+  static void expect_same_points(const PointCloud& got, const PointCloud& expected) {
+    ASSERT_EQ(got.size(), expected.size());
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      ASSERT_EQ(got.points[i], expected.points[i]) << "point " << i;
+      ASSERT_EQ(got.intensity[i], expected.intensity[i]) << "point " << i;
+    }
+  }
+
+  sim::Scene scene_;
+  TriangleMesh mesh_;
+  sim::WorldState world_;
+  std::unique_ptr<sim::TlsUnitSimulator> simulator_;
+  std::unique_ptr<TlsUnit> unit_;
+};
+
+TEST_F(TlsUnitTest, IdentifyProgramScanAndDownloadTheSameRayCastScan) {
+  auto id = unit_->identify();
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  EXPECT_EQ(id->vendor, "tlsbim");
+  EXPECT_EQ(id->model, "SimTLS-360");
+  EXPECT_EQ(id->serial, "SIM-0001");
+  EXPECT_EQ(id->firmware_major, 1);
+  EXPECT_EQ(id->firmware_minor, 2);
+
+  ASSERT_TRUE(unit_->set_program(kProgram).ok());
+  auto program = unit_->program();
+  ASSERT_TRUE(program.ok());
+  EXPECT_DOUBLE_EQ(program->horizontal_step_deg, 2.0);
+  EXPECT_DOUBLE_EQ(program->vertical_fov_min_deg, -60.0);
+  EXPECT_DOUBLE_EQ(program->max_range_m, 30.0);
+
+  auto scan_id = unit_->start_scan();
+  ASSERT_TRUE(scan_id.ok()) << scan_id.error().message;
+  EXPECT_EQ(*scan_id, 1);
+  auto done = unit_->wait_until_scanned(20s);
+  ASSERT_TRUE(done.ok()) << done.error().message;
+  EXPECT_EQ(done->state, TlsState::transferring);
+  EXPECT_DOUBLE_EQ(done->progress_pct, 100.0);
+  EXPECT_EQ(done->points_per_block, 256);
+  EXPECT_EQ(done->data_port, simulator_->data_port());
+
+  auto cloud = unit_->download(*scan_id);
+  ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+  const PointCloud expected = direct_scan();
+  EXPECT_GT(expected.size(), 10000u);  // 180 x 76 rays, nearly all return in a closed box
+  EXPECT_EQ(done->point_count, expected.size());
+  EXPECT_EQ(done->block_count, (expected.size() + 255) / 256);
+  expect_same_points(*cloud, expected);
+  EXPECT_EQ(unit_->stream_resumes(), 0);
+  EXPECT_TRUE(wait_for_state(TlsState::idle, 5s));
+
+  // The finished scan stays downloadable until the next start.
+  auto again = unit_->download(*scan_id);
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  EXPECT_EQ(again->size(), expected.size());
+  auto unknown = unit_->download(*scan_id + 1);
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_EQ(unknown.error().code, DeviceErrc::not_available);
+}
+
+TEST_F(TlsUnitTest, CutDataStreamMidScanResumesWithNoPointLostOrDuplicated) {
+  sim::TlsFaults faults;
+  faults.cut_stream_after_blocks = 5;  // each cut lands in the middle of a frame
+  faults.cut_stream_times = 3;
+  simulator_->set_faults(faults);
+  const std::uint16_t id = scan();
+  auto cloud = unit_->download(id);  // right away: the stream waits for the scan
+  ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+  EXPECT_EQ(unit_->stream_resumes(), 3);
+  expect_same_points(*cloud, direct_scan());
+}
+
+TEST_F(TlsUnitTest, ModbusExceptionsAreNamedErrors) {
+  sim::TlsFaults faults;
+  faults.exception_input_register = reg::kState;
+  faults.exception_code = 0x04;
+  simulator_->set_faults(faults);
+  auto s = unit_->status();
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, DeviceErrc::device_fault);
+  EXPECT_NE(s.error().message.find("Modbus exception 0x04 (server device failure)"), std::string::npos) << s.error().message;
+  EXPECT_TRUE(unit_->identify().ok());  // registers outside the fault still answer
+
+  faults = {};
+  faults.exception_holding_register = reg::kMaxRange;
+  faults.exception_code = 0x03;
+  simulator_->set_faults(faults);
+  const Status st = unit_->set_program(kProgram);
+  ASSERT_FALSE(st.ok());
+  EXPECT_EQ(st.error().code, DeviceErrc::protocol);
+  EXPECT_NE(st.error().message.find("illegal data value"), std::string::npos) << st.error().message;
+  EXPECT_EQ(unit_->modbus_reconnects(), 0);  // an exception is an answer, not a lost link
+}
+
+TEST_F(TlsUnitTest, LostModbusConnectionIsReestablished) {
+  sim::TlsFaults faults;
+  faults.drop_modbus_at_request = 1;
+  simulator_->set_faults(faults);
+  auto id = unit_->identify();
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  EXPECT_EQ(id->vendor, "tlsbim");
+  EXPECT_EQ(unit_->modbus_reconnects(), 1);
+  EXPECT_TRUE(unit_->status().ok());
+
+  // A unit that is gone for good: bounded reconnects, then a disconnect error.
+  simulator_->stop();
+  const auto t0 = std::chrono::steady_clock::now();
+  auto s = unit_->status();
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, DeviceErrc::disconnected) << s.error().message;
+  EXPECT_NE(s.error().message.find("after 4 reconnects"), std::string::npos) << s.error().message;
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 3s);
+}
+
+TEST_F(TlsUnitTest, GarbageOnTheDataStreamIsAnErrorValue) {
+  // Garbage after two good blocks on every connection: each resume makes progress, so the
+  // download still completes, exactly.
+  sim::TlsFaults faults;
+  faults.garbage_after_blocks = 2;
+  faults.garbage_times = 1000;
+  simulator_->set_faults(faults);
+  const std::uint16_t id = scan();
+  auto resumed = unit_->download(id);
+  ASSERT_TRUE(resumed.ok()) << resumed.error().message;
+  EXPECT_GT(unit_->stream_resumes(), 10);
+  const PointCloud expected = direct_scan();
+  expect_same_points(*resumed, expected);
+
+  // Garbage before any good block, every time: bounded retries, then an error value.
+  faults.garbage_after_blocks = 0;
+  simulator_->set_faults(faults);
+  auto cloud = unit_->download(id);
+  ASSERT_FALSE(cloud.ok());
+  EXPECT_EQ(cloud.error().code, DeviceErrc::bad_frame);
+  EXPECT_NE(cloud.error().message.find("TLSB"), std::string::npos) << cloud.error().message;
+
+  // Garbage sent to the unit's data port is refused; the unit keeps serving.
+  auto raw = TcpSocket::connect("127.0.0.1", simulator_->data_port(), 1s);
+  ASSERT_TRUE(raw.ok());
+  const std::vector<std::uint8_t> junk(kRequestSize, 0xEE);
+  ASSERT_TRUE(raw->write_all(junk, 1s).ok());
+  std::vector<std::uint8_t> header(kFrameHeaderSize);
+  ASSERT_TRUE(raw->read_exact(header, 2s).ok());
+  auto h = decode_frame_header(header);
+  ASSERT_TRUE(h.ok());
+  EXPECT_EQ(h->flags, kFlagError);
+  EXPECT_EQ(h->block, static_cast<std::uint32_t>(StreamRefusal::bad_request));
+
+  simulator_->set_faults({});
+  auto good = unit_->download(id);
+  ASSERT_TRUE(good.ok()) << good.error().message;
+  expect_same_points(*good, expected);
+}
+
+TEST_F(TlsUnitTest, AbortEndsTheScan) {
+  const std::uint16_t id = scan();
+  ASSERT_TRUE(unit_->abort().ok());
+  auto s = unit_->status();
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->state, TlsState::idle);
+  EXPECT_EQ(s->error_code, TlsErrorCode::aborted);
+  auto cloud = unit_->download(id);
+  ASSERT_FALSE(cloud.ok());
+  EXPECT_EQ(cloud.error().code, DeviceErrc::device_fault);
+  EXPECT_NE(cloud.error().message.find("aborted"), std::string::npos);
+  // A new scan after the abort runs normally.
+  const std::uint16_t next = scan();
+  EXPECT_EQ(next, id + 1);
+  EXPECT_TRUE(unit_->wait_until_scanned(20s).ok());
+}
+
+}  // namespace
+}  // namespace tlsbim::dev::tls
