@@ -30,7 +30,7 @@ tlsbim_test(test_structure_accuracy
   DEPS tlsbim::processing tlsbim::evaluation tlsbim::simulators)
 tlsbim_test(test_cli
   SOURCES test_cli.cpp
-  DEPS tlsbim::acquisition tlsbim::common)
+  DEPS tlsbim::acquisition tlsbim::common tlsbim::devices)
 add_dependencies(test_cli tlsbim)
 
 # Device drivers and simulators keep their test targets in their own files.

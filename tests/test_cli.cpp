@@ -1,18 +1,26 @@
 // The tlsbim program as a user runs it: help, scene listing, one-line errors, a scan to
 // PCD, and the demo's session layout.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "tlsbim/acquisition/session.hpp"
 #include "tlsbim/common/file_io.hpp"
 #include "tlsbim/common/pcd_io.hpp"
 #include "tlsbim/common/pose_json.hpp"
+#include "tlsbim/devices/can/virtual_can_channel.hpp"
+#include "tlsbim/devices/rfid/rfid_reader.hpp"
+#include "tlsbim/devices/rfid/tcp_transport.hpp"
+#include "tlsbim/devices/robot/agilex_codec.hpp"
+#include "tlsbim/devices/tls/tls_unit.hpp"
 
 namespace tlsbim {
 namespace {
@@ -174,6 +182,71 @@ TEST(Cli, ModelNamesWhatIsMissing) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find((dir / "registered.pcd").string()), std::string::npos) << r.output;
   fs::remove_all(dir);
+}
+
+// tlsbim sim as a user runs it in another terminal: the real drivers talk to its endpoints.
+TEST(Cli, SimServesEveryDeviceOnItsEndpoint) {
+  int out[2];
+  ASSERT_EQ(::pipe(out), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::dup2(out[1], STDOUT_FILENO);
+    ::close(out[0]);
+    ::execl(TLSBIM_EXE, TLSBIM_EXE, "--quiet", "sim", "--scene", kBoxRoom.c_str(), "--duration", "60", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(out[1]);
+  std::FILE* lines = ::fdopen(out[0], "r");
+  std::map<std::string, std::string> endpoint;  // "section.key" -> value
+  std::string section;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, lines) != nullptr) {
+    std::string line(buf);
+    if (line.rfind("# end of endpoints", 0) == 0) break;
+    if (line.empty() || line[0] == '#') continue;
+    const auto colon = line.find(':');
+    const std::string key = line.substr(0, colon);
+    std::string value = colon + 1 < line.size() ? line.substr(colon + 2) : "";
+    if (!value.empty() && value.back() == '\n') value.pop_back();
+    if (key[0] != ' ') {
+      section = key;
+      continue;
+    }
+    endpoint[section + "." + key.substr(2)] = value;
+  }
+  const auto port_of = [](const std::string& yaml_map) {
+    return static_cast<std::uint16_t>(std::stoi(yaml_map.substr(yaml_map.find("port: ") + 6)));
+  };
+  ASSERT_TRUE(endpoint.count("robot.can_bus") && endpoint.count("rfid.tcp") && endpoint.count("tls.modbus"));
+
+  auto transport = dev::rfid::TcpTransport::connect({"127.0.0.1", port_of(endpoint["rfid.tcp"])});
+  ASSERT_TRUE(transport.ok()) << transport.error().message;
+  dev::rfid::RfidReader reader(*transport.value());
+  EXPECT_TRUE(reader.reader_info().ok());
+  EXPECT_TRUE(reader.inventory().ok());
+
+  auto unit = dev::tls::TlsUnit::connect("127.0.0.1", port_of(endpoint["tls.modbus"]));
+  ASSERT_TRUE(unit.ok()) << unit.error().message;
+  auto identity = unit.value()->identify();
+  ASSERT_TRUE(identity.ok()) << identity.error().message;
+
+  auto node = dev::VirtualCanChannel::connect(endpoint["robot.can_bus"]);
+  ASSERT_TRUE(node.ok()) << node.error().message;
+  bool system_state = false;
+  for (int i = 0; i < 50 && !system_state; ++i) {
+    auto frame = node.value()->receive(std::chrono::milliseconds(500));
+    ASSERT_TRUE(frame.ok()) << frame.error().message;
+    system_state = (frame->can_id & CAN_SFF_MASK) == dev::agx::kSystemStateId;
+  }
+  EXPECT_TRUE(system_state) << "no 0x211 system state on the bus";
+
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  std::fclose(lines);
+  EXPECT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
 }
 
 // The built-in scenes end to end: 5 scans for the living room at the default density, 30

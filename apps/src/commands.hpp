@@ -79,6 +79,16 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const std::fil
 // Prints the wall metrics beside the paper's Table 2 means.
 void print_model_summary(const ModelSummary& summary);
 
+struct SimOptions {
+  std::string scene = "living-room";
+  std::vector<std::string> faults;  // "device.key[=value]"
+  std::string dir;                  // where the CAN bus socket lives; default a fresh temp folder
+  double time_scale = 1.0;          // robot simulation seconds per wall second
+  double duration_s = 0.0;          // 0: until SIGINT/SIGTERM
+};
+
+int run_sim(const GlobalOptions& global, const SimOptions& options);
+
 int run_scenes(const GlobalOptions& global);
 int run_check_scene(const GlobalOptions& global, const std::string& file);
 int run_simulate_scan(const GlobalOptions& global, const SimulateScanOptions& options);

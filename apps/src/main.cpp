@@ -51,6 +51,14 @@ int main(int argc, char** argv) {
   model_cmd->add_option("dir", model.dir, "Directory holding registered.pcd and poses.json")->required()->check(CLI::ExistingDirectory);
   model_cmd->add_option("--scene", model.scene, "Scene for the ground truth (default: the one named in DIR/session/session.json)");
 
+  SimOptions sim_options;
+  auto* sim_cmd = app.add_subcommand("sim", "Run the scene's device simulators on real endpoints and print them as YAML");
+  sim_cmd->add_option("--scene", sim_options.scene, "Scene name or .yaml path")->capture_default_str();
+  sim_cmd->add_option("--fault", sim_options.faults, "Inject a fault, device.key[=value] (repeatable; see docs/cli/sim.md)");
+  sim_cmd->add_option("--dir", sim_options.dir, "Folder for the CAN bus socket (default: a new temporary folder)");
+  sim_cmd->add_option("--time-scale", sim_options.time_scale, "Robot simulation seconds per wall second")->check(CLI::Range(0.1, 100.0));
+  sim_cmd->add_option("--duration", sim_options.duration_s, "Stop after this many seconds (default: run until Ctrl-C)")->check(CLI::NonNegativeNumber);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -65,6 +73,7 @@ int main(int argc, char** argv) {
     if (*demo_cmd) return run_demo(global, demo);
     if (*register_cmd) return run_register(global, reg);
     if (*model_cmd) return run_model(global, model);
+    if (*sim_cmd) return run_sim(global, sim_options);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tlsbim: error: %s\n", e.what());
     return 2;

@@ -3,6 +3,7 @@
 // the session, also the "registration" block of DIR/metrics.json.
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <string>
 
@@ -59,7 +60,17 @@ Result<RegistrationSummary> run_registration_stage(const GlobalOptions& global, 
   }
   const fs::path dir = session_dir;
   const auto& records = manifest->stations;
-  reg::ScanLoader load = [&dir, &records](std::size_t k) { return read_pcd(dir / records[k].scan_file); };
+  const acq::ScannerProgram& program = manifest->scanner;
+  config.scan_grid = reg::ScanGrid{program.horizontal_step_deg, program.vertical_step_deg, program.vertical_fov_min_deg,
+                                   program.vertical_fov_max_deg};
+  config.icp.beam_step_deg = std::max(program.horizontal_step_deg, program.vertical_step_deg);
+  if (const char* e = std::getenv("TLSBIM_EXP_EDGE_BELOW")) {
+    for (auto& L : config.icp.levels) L.drop_range_edges = L.voxel_size < std::atof(e);
+  }
+  if (const char* e = std::getenv("TLSBIM_EXP_EDGE_JUMP")) config.range_edge_jump_m = std::atof(e);
+  // Scans stay in memory between registration and merging while they fit in 2 GiB.
+  const reg::ScanLoader load = reg::make_caching_loader(
+      [&dir, &records](std::size_t k) { return read_pcd(dir / records[k].scan_file); }, std::size_t{2} << 30);
 
   ProgressOptions progress;
   progress.quiet = global.quiet;
