@@ -8,6 +8,12 @@ endif()
 
 option(BUILD_TESTING "Build the GoogleTest suite" ON)
 option(TLSBIM_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# libFuzzer targets for the device codecs; on by default when the compiler is Clang.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  option(TLSBIM_BUILD_FUZZERS "Build the libFuzzer targets" ON)
+else()
+  option(TLSBIM_BUILD_FUZZERS "Build the libFuzzer targets (needs Clang)" OFF)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TlsbimTarget)

@@ -37,3 +37,16 @@ add_dependencies(test_cli tlsbim)
 foreach(part devices_can devices_robot devices_rfid devices_tls)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
 endforeach()
+
+# libFuzzer targets for the protocol codecs: built when the compiler is Clang
+# (cmake -DCMAKE_CXX_COMPILER=clang++ -DTLSBIM_BUILD_FUZZERS=ON), e.g.
+#   build-fuzz/tests/fuzz_agilex_codec -max_total_time=30
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND TLSBIM_BUILD_FUZZERS)
+  foreach(fuzzer fuzz_agilex_codec fuzz_tls_stream_codec)
+    add_executable(${fuzzer} ${fuzzer}.cpp)
+    target_link_libraries(${fuzzer} PRIVATE tlsbim::devices)
+    target_compile_options(${fuzzer} PRIVATE -fsanitize=fuzzer,address)
+    target_link_options(${fuzzer} PRIVATE -fsanitize=fuzzer,address)
+    tlsbim_target_defaults(${fuzzer})
+  endforeach()
+endif()
