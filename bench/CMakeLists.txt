@@ -10,6 +10,17 @@ target_link_libraries(bench_structure PRIVATE tlsbim::processing tlsbim::simulat
 target_compile_definitions(bench_structure PRIVATE TLSBIM_SCENE_DIR="${TLSBIM_SCENE_DIR}")
 tlsbim_target_defaults(bench_structure)
 
+# Registration (issue 4): our ICP against PCL GICP and ICP-with-normals on the same pairs;
+# the whole living-room registration (<= 5 s on 2 cores).
+add_executable(bench_registration bench_registration.cpp)
+target_link_libraries(bench_registration PRIVATE tlsbim::registration tlsbim::acquisition tlsbim::simulators benchmark::benchmark
+  ${PCL_LIBRARIES})
+target_include_directories(bench_registration SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(bench_registration PRIVATE TLSBIM_SCENE_DIR="${TLSBIM_SCENE_DIR}" ${PCL_DEFINITIONS})
+tlsbim_target_defaults(bench_registration)
+# GCC 12 reports false array-bounds / use-after-free inside PCL's and Eigen's inlined headers.
+target_compile_options(bench_registration PRIVATE -Wno-array-bounds -Wno-use-after-free)
+
 foreach(part devices_can devices_rfid devices_tls)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
 endforeach()

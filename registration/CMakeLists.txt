@@ -11,6 +11,3 @@ tlsbim_library(registration
     src/poses_file.cpp
   DEPS tlsbim::common
   PRIVATE_DEPS Ceres::ceres)
-# TEMPORARY
-add_executable(reg_scratch scratch/reg_scratch.cpp)
-target_link_libraries(reg_scratch PRIVATE tlsbim::registration tlsbim::acquisition tlsbim::evaluation)

@@ -50,3 +50,7 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND TLSBIM_BUILD_FUZZERS)
     tlsbim_target_defaults(${fuzzer})
   endforeach()
 endif()
+tlsbim_test(test_registration
+  SOURCES test_registration.cpp test_registration_accuracy.cpp
+  DEPS tlsbim::registration tlsbim::evaluation tlsbim::simulators tlsbim::common)
+add_dependencies(test_registration tlsbim)

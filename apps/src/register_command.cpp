@@ -3,7 +3,6 @@
 // the session, also the "registration" block of DIR/metrics.json.
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <cstdio>
 #include <string>
 
@@ -44,6 +43,7 @@ Result<eval::RegistrationMetrics> evaluate(const fs::path& truth_file, const reg
 
 Result<RegistrationSummary> run_registration_stage(const GlobalOptions& global, const fs::path& session_dir, const fs::path& out_dir,
                                                    const fs::path& truth_file, double voxel_size) {
+  reg::keep_large_blocks_in_heap();
   reg::RegistrationConfig config;
   config.threads = global.threads;
   if (voxel_size > 0.0) config.merge_voxel_m = voxel_size;
@@ -60,14 +60,6 @@ Result<RegistrationSummary> run_registration_stage(const GlobalOptions& global, 
   }
   const fs::path dir = session_dir;
   const auto& records = manifest->stations;
-  const acq::ScannerProgram& program = manifest->scanner;
-  config.scan_grid = reg::ScanGrid{program.horizontal_step_deg, program.vertical_step_deg, program.vertical_fov_min_deg,
-                                   program.vertical_fov_max_deg};
-  config.icp.beam_step_deg = std::max(program.horizontal_step_deg, program.vertical_step_deg);
-  if (const char* e = std::getenv("TLSBIM_EXP_EDGE_BELOW")) {
-    for (auto& L : config.icp.levels) L.drop_range_edges = L.voxel_size < std::atof(e);
-  }
-  if (const char* e = std::getenv("TLSBIM_EXP_EDGE_JUMP")) config.range_edge_jump_m = std::atof(e);
   // Scans stay in memory between registration and merging while they fit in 2 GiB.
   const reg::ScanLoader load = reg::make_caching_loader(
       [&dir, &records](std::size_t k) { return read_pcd(dir / records[k].scan_file); }, std::size_t{2} << 30);
@@ -78,6 +70,10 @@ Result<RegistrationSummary> run_registration_stage(const GlobalOptions& global, 
   if (!registration) return std::move(registration).error();
   for (const reg::StationResult& s : registration->stations) {
     if (!s.registered) spdlog::warn("{} is not registered: {}", s.name, s.reason);
+  }
+  if (registration->registered_count() == 0) {
+    return make_error(Errc::invalid_data, (session_dir / "session.json").string() + ": no station could be registered (" +
+                                              registration->stations.front().reason + ")");
   }
 
   RegistrationSummary summary;
@@ -90,7 +86,7 @@ Result<RegistrationSummary> run_registration_stage(const GlobalOptions& global, 
   summary.poses_path = out_dir / "poses.json";
 
   const auto t_merge = std::chrono::steady_clock::now();
-  auto cloud = reg::merge_registered(*registration, load, voxel_size, progress);
+  auto cloud = reg::merge_registered(*registration, load, voxel_size, progress, global.threads);
   if (!cloud) return std::move(cloud).error();
   summary.cloud_points = cloud->size();
   const auto t_write = std::chrono::steady_clock::now();

@@ -61,7 +61,7 @@ Accumulator linearise(const ScanPyramid::Level& target, const ScanPyramid::Level
       const Eigen::Vector3f& n = target.normals[j];
       if (n.squaredNorm() < 0.5f) continue;  // no normal there (corner, clutter)
       const Eigen::Vector3f& ns = source.normals[i];
-      if (ns.squaredNorm() > 0.5f && (R * ns).dot(n) < min_cos) continue;
+      if (ns.squaredNorm() < 0.5f || (R * ns).dot(n) < min_cos) continue;
       const Eigen::Vector3d pd = p.cast<double>(), nd = n.cast<double>();
       const double r = nd.dot(pd - dst[j].cast<double>());
       Vector6d J;
@@ -122,7 +122,7 @@ LevelOutcome run_level(const ScanPyramid::Level& target, const ScanPyramid::Leve
       out.failed = true;
       break;
     }
-    T = exp_left(delta) * T;
+    T = orthonormalised(exp_left(delta) * T);
     if (delta.head<3>().norm() < config.converged_rotation_rad && delta.tail<3>().norm() < config.converged_translation_m) {
       out.converged = true;
       break;
@@ -152,6 +152,13 @@ Pose rotate_about_target_z(const Pose& T, double yaw) {
 
 }  // namespace
 
+Pose orthonormalised(const Pose& T) {
+  Pose out = Pose::Identity();
+  out.linear() = Eigen::Quaterniond(T.linear()).normalized().toRotationMatrix();
+  out.translation() = T.translation();
+  return out;
+}
+
 Result<ScanPyramid> build_pyramid(const PointCloud& cloud_scan, const IcpConfig& config) {
   if (config.levels.empty()) return make_error(Errc::invalid_argument, "ICP configuration has no levels");
   for (std::size_t l = 1; l < config.levels.size(); ++l) {
@@ -162,12 +169,11 @@ Result<ScanPyramid> build_pyramid(const PointCloud& cloud_scan, const IcpConfig&
   if (cloud_scan.empty()) return make_error(Errc::invalid_argument, "cannot prepare an empty cloud for registration");
   ScanPyramid pyramid;
   pyramid.levels.resize(config.levels.size());
-  // Finest level from the scan, each coarser one from the level below it.
+  // The finest level from the scan, each coarser one from the level below it.
   PointCloud level_cloud;
   level_cloud.points = cloud_scan.points;
-  level_cloud.intensity.assign(cloud_scan.size(), 0.0f);
   for (std::size_t k = config.levels.size(); k-- > 0;) {
-    auto voxels = voxel_downsample(level_cloud, config.levels[k].voxel_size);
+    auto voxels = voxel_downsample(level_cloud, config.levels[k].voxel_size, config.threads);
     if (!voxels) return std::move(voxels).error();
     level_cloud = std::move(voxels.value());
     if (level_cloud.empty()) return make_error(Errc::invalid_argument, "the cloud has no finite points");
@@ -196,7 +202,7 @@ Result<IcpResult> align(const ScanPyramid& target, const ScanPyramid& source, co
   if (!T_target_source_guess.matrix().allFinite()) return make_error(Errc::invalid_argument, "ICP: initial guess is not finite");
 
   IcpResult result;
-  Pose T = T_target_source_guess;
+  Pose T = orthonormalised(T_target_source_guess);
   const bool gated = config.gate_m > 0.0 || config.gate_rel > 0.0;
   const double gate = config.gate_m + config.gate_rel * T_target_source_guess.translation().norm();
   auto outside_gate = [&](const Pose& candidate) {

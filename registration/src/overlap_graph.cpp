@@ -82,6 +82,8 @@ void judge_edge(OverlapEdge& edge, const OverlapConfig& config) {
   } else if (edge.icp.overlap < config.min_overlap) {
     std::snprintf(buf, sizeof buf, "overlap %.3f below %.3f", edge.icp.overlap, config.min_overlap);
     edge.reason = buf;
+  } else if (edge.icp.inliers < config.min_inliers) {
+    edge.reason = "only " + std::to_string(edge.icp.inliers) + " inliers (need " + std::to_string(config.min_inliers) + ")";
   } else if (edge.icp.rmse > config.max_rmse_m) {
     std::snprintf(buf, sizeof buf, "RMSE %.1f mm above %.1f mm", edge.icp.rmse * 1e3, config.max_rmse_m * 1e3);
     edge.reason = buf;

@@ -1,14 +1,19 @@
 #include "tlsbim/registration/register_session.hpp"
 
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <set>
 #include <string>
 #include <utility>
 
+#include "parallel.hpp"
 #include "tlsbim/registration/voxel_grid.hpp"
 
 namespace tlsbim::reg {
@@ -63,7 +68,7 @@ class Registrar {
 
   void set_anchor(std::size_t k) {
     work_[k].registered = true;
-    work_[k].T_world = in_[k].T_world_scan_prior;
+    work_[k].T_world = orthonormalised(in_[k].T_world_scan_prior);
     out_.anchor = static_cast<int>(k);
   }
   bool has_anchor() const { return out_.anchor >= 0; }
@@ -82,7 +87,8 @@ class Registrar {
       }
     }
     if (k == j) return false;
-    const Pose T_pred = work_[k].T_world * in_[k].T_world_scan_prior.inverse() * in_[j].T_world_scan_prior;
+    const Pose T_pred = orthonormalised(work_[k].T_world * orthonormalised(in_[k].T_world_scan_prior).inverse() *
+                                        orthonormalised(in_[j].T_world_scan_prior));
     std::vector<std::pair<double, std::size_t>> candidates;
     for (std::size_t i = 0; i < work_.size(); ++i) {
       if (!work_[i].registered || i == j) continue;
@@ -105,7 +111,7 @@ class Registrar {
       OverlapEdge edge = try_pair(i, j, work_[i].T_world.inverse() * T_pred, icp, 0);
       if (edge.accepted) {
         work_[j].registered = true;
-        work_[j].T_world = work_[i].T_world * edge.icp.T_target_source;
+        work_[j].T_world = orthonormalised(work_[i].T_world * edge.icp.T_target_source);
         accept(edge);
         return true;
       }
@@ -118,7 +124,7 @@ class Registrar {
   }
 
   // Every other pair of registered stations whose scans overlap at the current poses.
-  void close_loops(ProgressReporter& progress) {
+  std::vector<std::pair<std::size_t, std::size_t>> loop_candidates() const {
     std::vector<std::pair<std::size_t, std::size_t>> pairs;
     for (std::size_t i = 0; i < work_.size(); ++i) {
       for (std::size_t j = i + 1; j < work_.size(); ++j) {
@@ -132,7 +138,11 @@ class Registrar {
         if (ov >= config_.overlap.min_predicted_overlap) pairs.emplace_back(i, j);
       }
     }
-    progress.set_label("overlap graph");
+    return pairs;
+  }
+
+  // Registers those pairs from the current poses; each becomes an edge or a rejection.
+  void close_loops(const std::vector<std::pair<std::size_t, std::size_t>>& pairs, ProgressReporter& progress) {
     IcpConfig icp = config_.icp;
     icp.gate_m = config_.loop_gate_m;
     icp.gate_rel = config_.loop_gate_rel;
@@ -147,8 +157,6 @@ class Registrar {
       progress.advance();
     }
   }
-
-  std::size_t loop_pairs_bound() const { return work_.size() * (work_.size() - 1) / 2; }
 
   Status optimise() {
     std::vector<Pose> initial(work_.size());
@@ -240,6 +248,40 @@ class Registrar {
 
 }  // namespace
 
+void keep_large_blocks_in_heap() {
+  ::mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  ::mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  ::mallopt(M_TOP_PAD, 256 << 20);
+}
+
+ScanLoader make_caching_loader(ScanLoader inner, std::size_t budget_bytes) {
+  struct Cache {
+    ScanLoader inner;
+    std::size_t budget;
+    std::size_t used = 0;
+    std::map<std::size_t, std::shared_ptr<const PointCloud>> clouds;
+    std::mutex mutex;
+  };
+  auto cache = std::make_shared<Cache>();
+  cache->inner = std::move(inner);
+  cache->budget = budget_bytes;
+  return [cache](std::size_t k) -> Result<PointCloud> {
+    {
+      std::lock_guard lock(cache->mutex);
+      if (auto it = cache->clouds.find(k); it != cache->clouds.end()) return *it->second;
+    }
+    auto cloud = cache->inner(k);
+    if (!cloud) return cloud;
+    const std::size_t bytes = cloud->size() * (sizeof(Eigen::Vector3f) + sizeof(float));
+    std::lock_guard lock(cache->mutex);
+    if (cache->used + bytes <= cache->budget) {
+      cache->clouds[k] = std::make_shared<const PointCloud>(*cloud);
+      cache->used += bytes;
+    }
+    return cloud;
+  };
+}
+
 std::size_t SessionRegistration::registered_count() const {
   return static_cast<std::size_t>(std::count_if(stations.begin(), stations.end(), [](const StationResult& s) { return s.registered; }));
 }
@@ -286,8 +328,9 @@ Result<SessionRegistration> register_stations(const std::vector<StationInput>& s
   const auto t_loops = std::chrono::steady_clock::now();
   {
     options.unit = "pairs";
-    ProgressReporter progress("overlap graph", registrar.loop_pairs_bound(), options);
-    registrar.close_loops(progress);
+    const auto pairs = registrar.loop_candidates();
+    ProgressReporter progress("overlap graph", pairs.size(), options);
+    registrar.close_loops(pairs, progress);
     progress.finish();
   }
   const auto t_graph = std::chrono::steady_clock::now();
@@ -300,7 +343,7 @@ Result<SessionRegistration> register_stations(const std::vector<StationInput>& s
 }
 
 Result<PointCloud> merge_registered(const SessionRegistration& registration, const ScanLoader& load, double voxel_size,
-                                    const ProgressOptions& progress_options) {
+                                    const ProgressOptions& progress_options, int threads) {
   std::size_t total = 0, count = 0;
   for (const StationResult& s : registration.stations) {
     if (s.registered) {
@@ -309,23 +352,35 @@ Result<PointCloud> merge_registered(const SessionRegistration& registration, con
     }
   }
   PointCloud world;
-  world.reserve(total);
+  world.points.resize(total);
+  world.intensity.resize(total);
   ProgressOptions options = progress_options;
   options.unit = "scans";
   ProgressReporter progress("merging", count, options);
+  std::size_t at = 0;
   for (std::size_t k = 0; k < registration.stations.size(); ++k) {
     const StationResult& s = registration.stations[k];
     if (!s.registered) continue;
     auto cloud = load(k);
     if (!cloud) return std::move(cloud).error();
+    if (at + cloud->size() > total) return make_error(Errc::invalid_data, s.name + ": the scan changed size since it was registered");
     const Eigen::Matrix3f R = s.T_world_scan.linear().cast<float>();
     const Eigen::Vector3f t = s.T_world_scan.translation().cast<float>();
     const bool has_intensity = cloud->intensity.size() == cloud->size();
-    for (std::size_t i = 0; i < cloud->size(); ++i) world.push_back(R * cloud->points[i] + t, has_intensity ? cloud->intensity[i] : 0.0f);
+    const PointCloud& c = *cloud;
+    detail::parallel_for(c.size(), threads, [&](std::size_t begin, std::size_t end, std::size_t) {
+      for (std::size_t i = begin; i < end; ++i) {
+        world.points[at + i] = R * c.points[i] + t;
+        world.intensity[at + i] = has_intensity ? c.intensity[i] : 0.0f;
+      }
+    }, 65536);
+    at += c.size();
     progress.advance();
   }
   progress.finish();
-  return voxel_downsample(world, voxel_size);
+  world.points.resize(at);
+  world.intensity.resize(at);
+  return voxel_downsample(world, voxel_size, threads);
 }
 
 }  // namespace tlsbim::reg

@@ -7,6 +7,8 @@
 #include <limits>
 #include <string>
 
+#include "parallel.hpp"
+
 namespace tlsbim::reg {
 namespace {
 
@@ -14,6 +16,8 @@ struct KeyIndex {
   std::uint64_t key;
   std::uint32_t index;
 };
+
+constexpr std::uint64_t kSkip = std::numeric_limits<std::uint64_t>::max();  // non-finite point
 
 // LSD radix sort on the low `bits` bits of the key, 11 bits per pass.
 void radix_sort(std::vector<KeyIndex>& items, int bits) {
@@ -34,65 +38,24 @@ void radix_sort(std::vector<KeyIndex>& items, int bits) {
   }
 }
 
-}  // namespace
-
-Result<PointCloud> voxel_downsample(const PointCloud& cloud, double voxel_size) {
-  if (!(voxel_size > 0.0)) return make_error(Errc::invalid_argument, "voxel size must be positive, got " + std::to_string(voxel_size));
-  if (!is_consistent(cloud)) return make_error(Errc::invalid_argument, "voxel grid: point cloud arrays have different lengths");
-  if (cloud.size() > std::numeric_limits<std::uint32_t>::max()) {
-    return make_error(Errc::invalid_argument, "voxel grid: more than 2^32 points");
-  }
-  const double inv = 1.0 / voxel_size;
-  std::int64_t lo[3] = {std::numeric_limits<std::int64_t>::max(), std::numeric_limits<std::int64_t>::max(),
-                        std::numeric_limits<std::int64_t>::max()};
-  std::int64_t hi[3] = {std::numeric_limits<std::int64_t>::min(), std::numeric_limits<std::int64_t>::min(),
-                        std::numeric_limits<std::int64_t>::min()};
-  auto cell_of = [inv](float v) { return static_cast<std::int64_t>(std::floor(static_cast<double>(v) * inv)); };
+struct Bounds {
+  std::array<std::int64_t, 3> lo{std::numeric_limits<std::int64_t>::max(), std::numeric_limits<std::int64_t>::max(),
+                                 std::numeric_limits<std::int64_t>::max()};
+  std::array<std::int64_t, 3> hi{std::numeric_limits<std::int64_t>::min(), std::numeric_limits<std::int64_t>::min(),
+                                 std::numeric_limits<std::int64_t>::min()};
   std::size_t finite = 0;
-  for (const Eigen::Vector3f& p : cloud.points) {
-    if (!p.allFinite()) continue;
-    ++finite;
-    for (int a = 0; a < 3; ++a) {
-      const std::int64_t c = cell_of(p[a]);
-      lo[a] = std::min(lo[a], c);
-      hi[a] = std::max(hi[a], c);
-    }
-  }
-  PointCloud out;
-  if (finite == 0) return out;
-  std::uint64_t extent[3];
-  int bits = 0;
-  for (int a = 0; a < 3; ++a) {
-    extent[a] = static_cast<std::uint64_t>(hi[a] - lo[a] + 1);
-    if (extent[a] > (std::uint64_t{1} << 21)) {
-      return make_error(Errc::invalid_argument, "voxel grid: the cloud spans more than 2^21 voxels of " + std::to_string(voxel_size) +
-                                                    " m on one axis");
-    }
-    int b = 0;
-    while ((std::uint64_t{1} << b) < extent[a]) ++b;
-    bits += b;
-  }
-  std::vector<KeyIndex> items;
-  items.reserve(finite);
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const Eigen::Vector3f& p = cloud.points[i];
-    if (!p.allFinite()) continue;
-    const auto x = static_cast<std::uint64_t>(cell_of(p.x()) - lo[0]), y = static_cast<std::uint64_t>(cell_of(p.y()) - lo[1]),
-               z = static_cast<std::uint64_t>(cell_of(p.z()) - lo[2]);
-    items.push_back({x + extent[0] * (y + extent[1] * z), static_cast<std::uint32_t>(i)});
-  }
-  radix_sort(items, bits);
+};
 
+// The centroids (and mean intensity, mean normal) of the sorted items [begin, end).
+void reduce_runs(const PointCloud& cloud, const std::vector<KeyIndex>& items, std::size_t begin, std::size_t end, PointCloud& out) {
   const bool normals = cloud.has_normals();
   const bool intensity = cloud.intensity.size() == cloud.size();
-  out.reserve(items.size() / 2);
-  if (normals) out.normals.reserve(items.size() / 2);
-  for (std::size_t b = 0; b < items.size();) {
+  for (std::size_t b = begin; b < end;) {
     std::size_t e = b;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     Eigen::Vector3f nsum = Eigen::Vector3f::Zero();
     double isum = 0.0;
-    while (e < items.size() && items[e].key == items[b].key) {
+    while (e < end && items[e].key == items[b].key) {
       const std::uint32_t i = items[e].index;
       sum += cloud.points[i].cast<double>();
       if (intensity) isum += static_cast<double>(cloud.intensity[i]);
@@ -107,6 +70,110 @@ Result<PointCloud> voxel_downsample(const PointCloud& cloud, double voxel_size) 
     }
     b = e;
   }
+}
+
+}  // namespace
+
+Result<PointCloud> voxel_downsample(const PointCloud& cloud, double voxel_size, int threads) {
+  if (!(voxel_size > 0.0)) return make_error(Errc::invalid_argument, "voxel size must be positive, got " + std::to_string(voxel_size));
+  if ((!cloud.intensity.empty() && cloud.intensity.size() != cloud.size()) || (cloud.has_normals() && cloud.normals.size() != cloud.size())) {
+    return make_error(Errc::invalid_argument, "voxel grid: point cloud arrays have different lengths");
+  }
+  if (cloud.size() > std::numeric_limits<std::uint32_t>::max()) {
+    return make_error(Errc::invalid_argument, "voxel grid: more than 2^32 points");
+  }
+  const std::size_t n = cloud.size();
+  const double inv = 1.0 / voxel_size;
+  auto cell_of = [inv](float v) { return static_cast<std::int64_t>(std::floor(static_cast<double>(v) * inv)); };
+
+  // Bounds in voxel units, per worker, then combined.
+  const std::size_t workers = detail::worker_count(n, threads, 65536);
+  std::vector<Bounds> partial(workers);
+  detail::parallel_for(
+      n, threads,
+      [&](std::size_t begin, std::size_t end, std::size_t w) {
+        Bounds& B = partial[w];
+        for (std::size_t i = begin; i < end; ++i) {
+          const Eigen::Vector3f& p = cloud.points[i];
+          if (!p.allFinite()) continue;
+          ++B.finite;
+          for (int a = 0; a < 3; ++a) {
+            const std::int64_t c = cell_of(p[a]);
+            B.lo[static_cast<std::size_t>(a)] = std::min(B.lo[static_cast<std::size_t>(a)], c);
+            B.hi[static_cast<std::size_t>(a)] = std::max(B.hi[static_cast<std::size_t>(a)], c);
+          }
+        }
+      },
+      65536);
+  Bounds all;
+  for (const Bounds& B : partial) {
+    all.finite += B.finite;
+    for (std::size_t a = 0; a < 3; ++a) {
+      all.lo[a] = std::min(all.lo[a], B.lo[a]);
+      all.hi[a] = std::max(all.hi[a], B.hi[a]);
+    }
+  }
+  PointCloud out;
+  if (all.finite == 0) return out;
+  std::uint64_t extent[3];
+  int bits = 0;
+  for (std::size_t a = 0; a < 3; ++a) {
+    extent[a] = static_cast<std::uint64_t>(all.hi[a] - all.lo[a] + 1);
+    if (extent[a] > (std::uint64_t{1} << 21)) {
+      return make_error(Errc::invalid_argument, "voxel grid: the cloud spans more than 2^21 voxels of " + std::to_string(voxel_size) +
+                                                    " m on one axis");
+    }
+    int b = 0;
+    while ((std::uint64_t{1} << b) < extent[a]) ++b;
+    bits += b;
+  }
+
+  // Keys in parallel; non-finite points get kSkip and sort last.
+  std::vector<KeyIndex> items(n);
+  detail::parallel_for(
+      n, threads,
+      [&](std::size_t begin, std::size_t end, std::size_t) {
+        for (std::size_t i = begin; i < end; ++i) {
+          const Eigen::Vector3f& p = cloud.points[i];
+          if (!p.allFinite()) {
+            items[i] = {kSkip, static_cast<std::uint32_t>(i)};
+            continue;
+          }
+          const auto x = static_cast<std::uint64_t>(cell_of(p.x()) - all.lo[0]), y = static_cast<std::uint64_t>(cell_of(p.y()) - all.lo[1]),
+                     z = static_cast<std::uint64_t>(cell_of(p.z()) - all.lo[2]);
+          items[i] = {x + extent[0] * (y + extent[1] * z), static_cast<std::uint32_t>(i)};
+        }
+      },
+      65536);
+  if (all.finite < n) {
+    items.erase(std::remove_if(items.begin(), items.end(), [](const KeyIndex& k) { return k.key == kSkip; }), items.end());
+  }
+  radix_sort(items, bits);
+
+  // Runs of equal keys, reduced in parallel over chunks that start at a run boundary.
+  const std::size_t m = items.size();
+  const std::size_t chunks = detail::worker_count(m, threads, 65536);
+  std::vector<std::size_t> cut(chunks + 1, m);
+  cut[0] = 0;
+  for (std::size_t c = 1; c < chunks; ++c) {
+    std::size_t at = std::max(cut[c - 1], c * m / chunks);
+    while (at > 0 && at < m && items[at].key == items[at - 1].key) ++at;
+    cut[c] = at;
+  }
+  std::vector<PointCloud> pieces(chunks);
+  detail::parallel_for(
+      chunks, threads, [&](std::size_t begin, std::size_t end, std::size_t) {
+        for (std::size_t c = begin; c < end; ++c) {
+          pieces[c].reserve((cut[c + 1] - cut[c]) / 2 + 1);
+          reduce_runs(cloud, items, cut[c], cut[c + 1], pieces[c]);
+        }
+      },
+      1);
+  if (chunks == 1) return std::move(pieces[0]);
+  std::size_t total = 0;
+  for (const auto& p : pieces) total += p.size();
+  out.reserve(total);
+  for (const auto& p : pieces) out.append(p);
   return out;
 }
 

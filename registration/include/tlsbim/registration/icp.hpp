@@ -35,7 +35,7 @@ struct IcpConfig {
       {0.30, 1.00, 0.15, 30, 4000},
       {0.12, 0.40, 0.05, 25, 8000},
       {0.05, 0.15, 0.02, 20, 15000},
-      {0.03, 0.06, 0.004, 40, 30000}};  // a kernel near the range noise: mixed pixels and clutter barely pull
+      {0.03, 0.06, 0.004, 40, 60000}};  // a kernel near the range noise: mixed pixels and clutter barely pull
   NormalConfig normals;
   double min_normal_cos = 0.5;                // matched normals within 60 deg (walls seen from both sides do not match)
   double converged_rotation_rad = 1e-5;       // an update below both thresholds ends a level
@@ -73,6 +73,11 @@ struct ScanPyramid {
   std::vector<Level> levels;  // as IcpConfig::levels, coarse to fine
   const KdTree& finest() const { return levels.back().tree; }
 };
+
+// T with its rotation projected back onto SO(3). Isometry3d::inverse() transposes the
+// rotation, so a chain of registrations must keep rotations orthonormal: a scale error of
+// 1e-14 would otherwise square at every station along the path.
+Pose orthonormalised(const Pose& T);
 
 // Builds the levels of `cloud_scan` (scanner frame: normals face its origin).
 Result<ScanPyramid> build_pyramid(const PointCloud& cloud_scan, const IcpConfig& config);

@@ -38,7 +38,8 @@ double predicted_overlap(const KdTree& target, const std::vector<Eigen::Vector3f
                          double distance, std::size_t max_points = 3000);
 
 struct OverlapConfig {
-  double min_overlap = 0.10;                 // measured overlap an edge needs (finest ICP level)
+  double min_overlap = 0.02;                 // measured overlap an edge needs (finest ICP level) ...
+  std::size_t min_inliers = 500;             // ... and inliers: a long corridor pair overlaps little but well
   double max_rmse_m = 0.015;                 // point-to-plane RMSE an edge may have
   double max_free_space_violation = 0.08;    // share of points inside the other's free space
   double free_space_tolerance_m = 0.10;      // plus tolerance_rel x range

@@ -24,12 +24,14 @@ struct PoseGraphEdge {
 
 struct PoseGraphConfig {
   // Covariance added to every edge's ICP covariance: ICP's own information counts each
-  // point as independent and is far too confident; the floor bounds it.
-  double floor_rotation_deg = 0.005;
-  double floor_translation_m = 0.0005;
-  double cauchy_scale = 2.0;       // robust loss on the whitened residual
+  // point as independent and is far too confident; the floor bounds it. The values are the
+  // systematic errors measured on simulated pairs: mostly rotation (mixed pixels at depth
+  // edges and grazing surfaces tilt a pair by up to ~0.005 deg), little translation.
+  double floor_rotation_deg = 0.007;
+  double floor_translation_m = 0.0002;
+  double cauchy_scale = 1.0;       // robust loss on the whitened residual
   bool drop_outliers = true;
-  double drop_chi2 = 100.0;        // an edge is a candidate for dropping above this ...
+  double drop_chi2 = 25.0;         // an edge is a candidate for dropping above this ...
   double drop_min_rotation_deg = 0.05;  // ... and above one of these residuals
   double drop_min_translation_m = 0.005;
   int max_drops = 50;

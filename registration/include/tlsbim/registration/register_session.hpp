@@ -31,6 +31,16 @@ struct StationInput {
 // station while registering, and again by merge_registered.
 using ScanLoader = std::function<Result<PointCloud>(std::size_t k)>;
 
+// Registration allocates and frees arrays of tens of MB per scan; glibc returns blocks that
+// large to the kernel and faults them in again, a third of the stage's time on 2 cores.
+// This keeps them in the heap (mallopt: mmap threshold 32 MB, no trimming below 1 GB). It
+// changes the process's allocator: the program, not the library, decides to call it.
+void keep_large_blocks_in_heap();
+
+// A loader that keeps what `inner` loaded, up to budget_bytes of points, so that
+// merge_registered does not read the scans a second time.
+ScanLoader make_caching_loader(ScanLoader inner, std::size_t budget_bytes);
+
 struct RegistrationConfig {
   IcpConfig icp;
   OverlapConfig overlap;
@@ -78,6 +88,6 @@ Result<SessionRegistration> register_stations(const std::vector<StationInput>& s
 
 // Every registered scan in the world frame, merged and voxel-filtered (centroids).
 Result<PointCloud> merge_registered(const SessionRegistration& registration, const ScanLoader& load, double voxel_size,
-                                    const ProgressOptions& progress = {});
+                                    const ProgressOptions& progress = {}, int threads = 0);
 
 }  // namespace tlsbim::reg

@@ -12,9 +12,9 @@
 
 namespace tlsbim::reg {
 
-// Non-finite points are skipped. Fails only for voxel_size <= 0 or extents of more than
+// Intensity may be absent (the output's is then 0). Non-finite points are skipped. Fails only for voxel_size <= 0 or extents of more than
 // 2^21 voxels per axis (10 km at 5 mm).
-Result<PointCloud> voxel_downsample(const PointCloud& cloud, double voxel_size);
+Result<PointCloud> voxel_downsample(const PointCloud& cloud, double voxel_size, int threads = 0);
 
 // Every `stride`-th index such that at most max_points remain (all when max_points == 0).
 std::vector<std::size_t> strided_subset(std::size_t n, std::size_t max_points);
