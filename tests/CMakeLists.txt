@@ -27,7 +27,7 @@ tlsbim_test(test_structure
   DEPS tlsbim::processing)
 tlsbim_test(test_structure_accuracy
   SOURCES test_structure_accuracy.cpp
-  DEPS tlsbim::processing tlsbim::evaluation tlsbim::simulators)
+  DEPS tlsbim::processing tlsbim::evaluation tlsbim::simulators tlsbim::registration)
 tlsbim_test(test_cli
   SOURCES test_cli.cpp
   DEPS tlsbim::acquisition tlsbim::common tlsbim::devices)

@@ -15,6 +15,7 @@
 #include <ostream>
 #include <random>
 
+#include "cli_run.hpp"
 #include "registration_sim.hpp"
 #include "tlsbim/common/file_io.hpp"
 #include "tlsbim/common/pcd_io.hpp"
@@ -351,22 +352,8 @@ TEST(RegistrationMetrics, AlignsAtTheAnchorAndReportsEveryStation) {
 
 // ---------------------------------------------------------------- the command on a session directory
 
-struct CliRun {
-  int exit_code = -1;
-  std::string output;
-};
-
-CliRun run(const std::string& args) {
-  const std::string command = std::string(TLSBIM_EXE) + " " + args + " 2>&1";
-  CliRun r;
-  std::FILE* pipe = ::popen(command.c_str(), "r");
-  if (pipe == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), pipe)) r.output.append(buf.data(), n);
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using test::CliRun;
+using test::run;
 
 TEST(RegisterCommand, SessionDirectoryToCloudPosesAndMetrics) {
   const fs::path dir = fs::temp_directory_path() / ("tlsbim-register-" + std::to_string(::getpid()));

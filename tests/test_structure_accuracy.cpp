@@ -7,15 +7,11 @@
 
 #include <cstdio>
 
+#include "registration_sim.hpp"
 #include "tlsbim/common/pose.hpp"
-#include "tlsbim/common/random.hpp"
 #include "tlsbim/evaluation/structure_metrics.hpp"
 #include "tlsbim/processing/brep.hpp"
 #include "tlsbim/processing/structure.hpp"
-#include "tlsbim/simulators/odometry.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
-#include "tlsbim/simulators/tls_simulator.hpp"
 
 namespace tlsbim {
 namespace {
@@ -26,20 +22,17 @@ struct Simulated {
   std::vector<Eigen::Vector3d> stations;
 };
 
+// The scans `tlsbim demo` takes (same poses and per-station seeds), merged at the true poses.
 Simulated simulate(const std::string& name) {
   Simulated s;
-  auto scene = sim::load_scene(std::string(TLSBIM_SCENE_DIR) + "/" + name + ".yaml");
-  EXPECT_TRUE(scene.ok()) << scene.error().message;
-  s.scene = scene.value();
-  auto simulator = sim::TlsSimulator::create(sim::build_scene_mesh(s.scene), s.scene.scanner);
-  EXPECT_TRUE(simulator.ok());
-  const auto poses = sim::plan_station_poses(s.scene, s.scene.seed);
-  s.cloud_world.reserve(simulator.value()->pattern().rays() * poses.T_world_base_true.size());
-  for (std::size_t i = 0; i < poses.T_world_base_true.size(); ++i) {
-    const Pose T_world_scan = poses.T_world_base_true[i] * sim::T_base_scanner(s.scene.scanner);
-    sim::ScanOptions options;
-    options.seed = derive_seed(s.scene.seed, 0x5CA7, i);
-    s.cloud_world.append(transformed(simulator.value()->scan(T_world_scan, options), T_world_scan));
+  auto session = test::simulate_session(std::string(TLSBIM_SCENE_DIR) + "/" + name + ".yaml");
+  EXPECT_TRUE(session.ok()) << session.error().message;
+  if (!session) return s;
+  s.scene = session->scene;
+  s.cloud_world.reserve(session->simulator->pattern().rays() * session->T_world_scan_true.size());
+  for (std::size_t k = 0; k < session->T_world_scan_true.size(); ++k) {
+    const Pose& T_world_scan = session->T_world_scan_true[k];
+    s.cloud_world.append(transformed(session->scan(k), T_world_scan));
     s.stations.push_back(T_world_scan.translation());
   }
   return s;
