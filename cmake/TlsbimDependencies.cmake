@@ -21,6 +21,14 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
 
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)
+  # umockdev (Debian: umockdev libumockdev-dev): the RFID reader's USB transport is tested
+  # against a device it emulates (tests/devices_rfid.cmake). Not REQUIRED here so that the
+  # rest builds without it; the tests then register a failing stand-in that says what is missing.
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(TLSBIM_UMOCKDEV QUIET IMPORTED_TARGET umockdev-1.0>=0.16)
+  endif()
+  find_program(TLSBIM_UMOCKDEV_WRAPPER umockdev-wrapper)
 endif()
 if(TLSBIM_BUILD_BENCH)
   find_package(benchmark REQUIRED)
