@@ -1,8 +1,10 @@
 // Ray-cast geometry against known rooms: points on the walls within the range noise, rays
-// through open doors and glass, determinism by seed and independence of the thread count.
+// through open doors and glass, determinism by seed and independence of the thread count,
+// finished rows streamed in order while the scan runs.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include "tlsbim/common/pose.hpp"
@@ -149,6 +151,82 @@ TEST(TlsSimulator, DeterministicBySeedWhateverTheThreadCount) {
   EXPECT_TRUE(std::equal(a.intensity.begin(), a.intensity.end(), b.intensity.begin()));
   const bool same = a.size() == c.size() && std::equal(a.points.begin(), a.points.end(), c.points.begin());
   EXPECT_FALSE(same);
+}
+
+// What on_rows_done delivered, and whether it kept its promises while doing so.
+struct RowStream {
+  PointCloud points;
+  std::size_t next_row = 0, calls = 0;
+  bool tiled = true;       // each call starts where the previous ended, in rows and in points
+  bool serialised = true;  // never two calls at once
+  std::atomic<bool> inside{false};
+
+  ScanOptions options(std::uint64_t seed, int threads) {
+    ScanOptions o;
+    o.seed = seed;
+    o.threads = threads;
+    o.on_rows_done = [this](const FinishedRows& rows) {
+      if (inside.exchange(true)) serialised = false;
+      tiled = tiled && rows.first_row == next_row && rows.row_count > 0 && rows.first_point == points.size() &&
+              rows.points.size() == rows.intensity.size();
+      for (std::size_t i = 0; i < rows.points.size(); ++i) points.push_back(rows.points[i], rows.intensity[i]);
+      next_row = rows.first_row + rows.row_count;
+      ++calls;
+      inside = false;
+    };
+    return o;
+  }
+};
+
+void expect_identical(const PointCloud& a, const PointCloud& b) {
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_TRUE(std::equal(a.points.begin(), a.points.end(), b.points.begin()));
+  EXPECT_TRUE(std::equal(a.intensity.begin(), a.intensity.end(), b.intensity.begin()));
+}
+
+TEST(TlsSimulator, StreamedRowsConcatenateToTheScanWhateverTheThreadCount) {
+  const Scene scene = load_box_room();  // mixed pixels on: rows depend on their next row
+  auto simulator = make_simulator(scene);
+  const Pose T_world_scanner = pose_from_xyz_yaw(2.5, 2.0, 1.2, 0.7);
+  ScanOptions plain;
+  plain.seed = 41;
+  const PointCloud reference = simulator->scan(T_world_scanner, plain);
+  ASSERT_GT(reference.size(), 100'000u);
+  for (const int threads : {1, 2, 3}) {
+    SCOPED_TRACE(threads);
+    RowStream stream;
+    const PointCloud returned = simulator->scan(T_world_scanner, stream.options(41, threads));
+    EXPECT_TRUE(stream.tiled);
+    EXPECT_TRUE(stream.serialised);
+    EXPECT_EQ(stream.next_row, static_cast<std::size_t>(simulator->pattern().rows));
+    EXPECT_GT(stream.calls, 1u);
+    expect_identical(stream.points, reference);
+    expect_identical(returned, reference);
+  }
+}
+
+TEST(TlsSimulator, RowsAreDeliveredAsTheyFinishNotAtTheEnd) {
+  const Scene scene = load_box_room();
+  auto simulator = make_simulator(scene);
+  const std::size_t rows = static_cast<std::size_t>(simulator->pattern().rows);
+  const std::size_t cols = static_cast<std::size_t>(simulator->pattern().cols);
+  // One worker casts rows in order, so when a range is handed out exactly the rows up to its
+  // end have been cast: nothing waits for the rest of the scan.
+  std::size_t rays_cast = 0, calls = 0;
+  bool in_step = true;
+  ScanOptions options;
+  options.seed = 3;
+  options.threads = 1;
+  options.on_rays_done = [&](std::size_t n) { rays_cast += n; };
+  options.on_rows_done = [&](const FinishedRows& done) {
+    in_step = in_step && rays_cast == (done.first_row + done.row_count) * cols;
+    if (calls++ == 0) {
+      EXPECT_LT(rays_cast, rows * cols / 10);
+    }
+  };
+  (void)simulator->scan(pose_from_xyz_yaw(2.5, 2.0, 1.2, 0.0), options);
+  EXPECT_TRUE(in_step);
+  EXPECT_GE(calls, 10u);
 }
 
 TEST(TlsSimulator, MixedPixelsOnlyWhenEnabled) {

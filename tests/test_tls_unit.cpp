@@ -1,9 +1,13 @@
 // The TLS unit driver against the simulated unit on loopback: identity, program, scan and a
-// download identical to the same ray-cast scan done directly; a cut data stream resumed with
-// no point lost or duplicated; Modbus exceptions; a lost Modbus link; garbage on the stream.
+// download identical to the same ray-cast scan done directly; blocks streamed while the scan
+// is still running (a stalled scan makes "still running" certain, not a matter of timing); a
+// cut data stream resumed with no point lost or duplicated, also mid-scan; Modbus exceptions;
+// a lost Modbus link; garbage on the stream.
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <functional>
+#include <future>
 #include <thread>
 
 #include "tlsbim/common/pose.hpp"
@@ -45,6 +49,7 @@ class TlsUnitTest : public ::testing::Test {
     config.scanner = scene_.scanner;
     config.seed = kSeed;
     config.points_per_block = 256;
+    config.threads = 2;  // rows finish out of order and wait for their predecessors, on any machine
     auto started = sim::TlsUnitSimulator::start(mesh_, world_, config);
     ASSERT_TRUE(started.ok()) << started.error().message;
     simulator_ = std::move(started).value();
@@ -88,6 +93,41 @@ class TlsUnitTest : public ::testing::Test {
       if (std::chrono::steady_clock::now() > deadline) return false;
       std::this_thread::sleep_for(2ms);
     }
+  }
+
+  // Polls `done` (an observable of the unit, not a clock) until it holds or the timeout passes.
+  static bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (!done()) {
+      if (std::chrono::steady_clock::now() > deadline) return false;
+      std::this_thread::sleep_for(1ms);
+    }
+    return true;
+  }
+
+  // A second Modbus client, for watching the unit while unit_ is busy downloading (the driver
+  // is one caller at a time; the unit serves each connection with its own context).
+  std::unique_ptr<TlsUnit> observer() const {
+    auto connected = TlsUnit::connect("127.0.0.1", simulator_->modbus_port());
+    EXPECT_TRUE(connected.ok()) << connected.error().message;
+    return connected.ok() ? std::move(connected).value() : nullptr;
+  }
+
+  // While the scan is held: waits until the data stream has sent every block that exists
+  // (blocks_sent counts whole data frames since `sent_before`) and returns the status then.
+  TlsStatus wait_until_held_blocks_sent(TlsUnit& watcher, std::uint64_t sent_before) const {
+    TlsStatus seen;
+    const bool caught_up = wait_until(
+        [&] {
+          auto s = watcher.status();
+          if (!s.ok()) return false;
+          seen = *s;
+          return seen.block_count > 0 && simulator_->blocks_sent() - sent_before >= seen.block_count;
+        },
+        10s);
+    EXPECT_TRUE(caught_up) << "blocks sent " << simulator_->blocks_sent() - sent_before << ", block count "
+                           << seen.block_count;
+    return seen;
   }
 
   static void expect_same_points(const PointCloud& got, const PointCloud& expected) {
@@ -150,7 +190,7 @@ TEST_F(TlsUnitTest, IdentifyProgramScanAndDownloadTheSameRayCastScan) {
   EXPECT_EQ(unknown.error().code, DeviceErrc::not_available);
 }
 
-TEST_F(TlsUnitTest, CutDataStreamMidScanResumesWithNoPointLostOrDuplicated) {
+TEST_F(TlsUnitTest, CutDataStreamRightAfterStartResumesWithNoPointLostOrDuplicated) {
   sim::TlsFaults faults;
   faults.cut_stream_after_blocks = 5;  // each cut lands in the middle of a frame
   faults.cut_stream_times = 3;
@@ -160,6 +200,190 @@ TEST_F(TlsUnitTest, CutDataStreamMidScanResumesWithNoPointLostOrDuplicated) {
   ASSERT_TRUE(cloud.ok()) << cloud.error().message;
   EXPECT_EQ(unit_->stream_resumes(), 3);
   expect_same_points(*cloud, direct_scan());
+}
+
+// Reads one frame from a raw data connection; a data block's points are appended to `cloud`.
+Result<FrameHeader> read_frame(const TcpSocket& socket, PointCloud& cloud) {
+  std::vector<std::uint8_t> header(kFrameHeaderSize), body;
+  if (auto r = socket.read_exact(header, 5s); !r) return r.error();
+  auto h = decode_frame_header(header);
+  if (!h) return h.error();
+  body.resize(h->body_size());
+  if (auto r = socket.read_exact(body, 5s); !r) return r.error();
+  if (auto r = decode_frame_body(*h, header, body, cloud); !r) return r.error();
+  return h;
+}
+
+Result<TcpSocket> request_scan(std::uint16_t port, std::uint32_t scan_id, std::uint32_t first_block) {
+  auto socket = TcpSocket::connect("127.0.0.1", port, 1s);
+  if (!socket) return socket;
+  if (auto w = socket->write_all(encode_request({scan_id, first_block}), 1s); !w) return w.error();
+  return socket;
+}
+
+TEST_F(TlsUnitTest, FirstBlockArrivesWhileTheScanIsStillRunning) {
+  sim::TlsFaults hold;
+  hold.hold_scan_after_rows = 1;  // the first rows handed out: the scan cannot end before the test lifts it
+  simulator_->set_faults(hold);
+  const std::uint16_t id = scan();
+  auto stream = request_scan(simulator_->data_port(), id, 0);
+  ASSERT_TRUE(stream.ok()) << stream.error().message;
+  PointCloud received;
+  auto first = read_frame(*stream, received);
+  ASSERT_TRUE(first.ok()) << first.error().message;
+  EXPECT_EQ(first->block, 0u);
+  EXPECT_EQ(first->flags, 0u);
+  EXPECT_EQ(first->point_count, 256u);
+
+  // The block came while the unit is scanning; the registers count the points so far.
+  auto during = unit_->status();
+  ASSERT_TRUE(during.ok()) << during.error().message;
+  EXPECT_EQ(during->state, TlsState::scanning);
+  EXPECT_LT(during->progress_pct, 100.0);
+  const PointCloud expected = direct_scan();
+  // However many rows the workers had finished when the hold began (scheduling decides), the
+  // count is that of whole rows handed out, a prefix of the scan.
+  EXPECT_GE(during->point_count, 256u);
+  EXPECT_LE(during->point_count, expected.size());
+  EXPECT_EQ(during->block_count, during->point_count / 256);
+  // A resume past anything that exists waits for the scan's end to know it is past the end.
+  auto past = request_scan(simulator_->data_port(), id, 1'000'000);
+  ASSERT_TRUE(past.ok()) << past.error().message;
+
+  simulator_->set_faults({});  // the head turns on
+  std::uint32_t next = 1;
+  for (;;) {
+    auto h = read_frame(*stream, received);
+    ASSERT_TRUE(h.ok()) << h.error().message;
+    ASSERT_EQ(h->block, next);
+    ASSERT_EQ(h->flags & kFlagError, 0u);
+    if ((h->flags & kFlagEnd) != 0) break;
+    ++next;
+  }
+  expect_same_points(received, expected);
+  auto after = unit_->status();
+  ASSERT_TRUE(after.ok());
+  EXPECT_EQ(after->point_count, expected.size());
+  EXPECT_EQ(after->block_count, next);
+  EXPECT_EQ(after->block_count, (expected.size() + 255) / 256);
+  EXPECT_DOUBLE_EQ(after->progress_pct, 100.0);
+
+  PointCloud none;
+  auto refused = read_frame(*past, none);
+  ASSERT_TRUE(refused.ok()) << refused.error().message;
+  EXPECT_EQ(refused->flags, kFlagError);
+  EXPECT_EQ(refused->block, static_cast<std::uint32_t>(StreamRefusal::past_end));
+
+  // The streamed scan equals a download of the completed one.
+  auto again = unit_->download(id);
+  ASSERT_TRUE(again.ok()) << again.error().message;
+  expect_same_points(*again, received);
+}
+
+TEST_F(TlsUnitTest, DownloadStartedRightAfterStartReceivesBlocksWhileScanning) {
+  sim::TlsFaults hold;
+  hold.hold_scan_after_rows = 1;
+  simulator_->set_faults(hold);
+  auto watcher = observer();
+  ASSERT_NE(watcher, nullptr);
+  const std::uint64_t sent_before = simulator_->blocks_sent();
+  const std::uint16_t id = scan();
+  auto pending = std::async(std::launch::async, [&] { return unit_->download(id); });
+  const TlsStatus held = wait_until_held_blocks_sent(*watcher, sent_before);
+  // Every block cast so far went out to the downloading driver, and the scan is not done.
+  EXPECT_EQ(held.state, TlsState::scanning);
+  EXPECT_LT(held.progress_pct, 100.0);
+  EXPECT_GT(held.block_count, 0u);
+  simulator_->set_faults({});
+  auto cloud = pending.get();
+  ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+  EXPECT_EQ(unit_->stream_resumes(), 0);  // no frame waited for longer than stream_timeout
+  const PointCloud expected = direct_scan();
+  expect_same_points(*cloud, expected);
+
+  auto after = unit_->download(id);
+  ASSERT_TRUE(after.ok()) << after.error().message;
+  expect_same_points(*after, *cloud);
+  EXPECT_TRUE(wait_for_state(TlsState::idle, 5s));
+}
+
+TEST_F(TlsUnitTest, CutDataStreamWhileScanningResumesWithNoPointLostOrDuplicated) {
+  sim::TlsFaults faults;
+  faults.hold_scan_after_rows = 1;
+  faults.cut_stream_after_blocks = 1;  // connections 1-3 send 1 block and half of the next
+  faults.cut_stream_times = 3;
+  simulator_->set_faults(faults);
+  auto watcher = observer();
+  ASSERT_NE(watcher, nullptr);
+  const std::uint64_t sent_before = simulator_->blocks_sent();
+  const std::uint16_t id = scan();
+  auto pending = std::async(std::launch::async, [&] { return unit_->download(id); });
+  // Blocks 0-2 come over the three cut connections, 3 on only over the fourth: once every
+  // existing block is out, all three cuts and resumes happened while the scan was held.
+  const TlsStatus held = wait_until_held_blocks_sent(*watcher, sent_before);
+  EXPECT_EQ(held.state, TlsState::scanning);
+  EXPECT_GE(held.block_count, 4u);
+  simulator_->set_faults({});
+  auto cloud = pending.get();
+  ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+  EXPECT_EQ(unit_->stream_resumes(), 3);
+  const PointCloud expected = direct_scan();
+  expect_same_points(*cloud, expected);
+}
+
+TEST_F(TlsUnitTest, AbortWhileStreamingEndsTheStreamWithARefusal) {
+  sim::TlsFaults hold;
+  hold.hold_scan_after_rows = 1;
+  simulator_->set_faults(hold);
+  const std::uint16_t id = scan();
+  auto stream = request_scan(simulator_->data_port(), id, 0);
+  ASSERT_TRUE(stream.ok()) << stream.error().message;
+  PointCloud received;
+  auto first = read_frame(*stream, received);
+  ASSERT_TRUE(first.ok()) << first.error().message;
+  ASSERT_TRUE(unit_->abort().ok());
+  // The blocks already cast may still come; then the refusal, and nothing else.
+  for (std::uint32_t next = 1;; ++next) {
+    auto h = read_frame(*stream, received);
+    ASSERT_TRUE(h.ok()) << h.error().message;
+    if ((h->flags & kFlagError) != 0) {
+      EXPECT_EQ(h->block, static_cast<std::uint32_t>(StreamRefusal::aborted));
+      break;
+    }
+    ASSERT_EQ(h->block, next);
+    ASSERT_EQ(h->flags, 0u);
+  }
+  auto s = unit_->status();
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->state, TlsState::idle);
+  EXPECT_EQ(s->error_code, TlsErrorCode::aborted);
+  // The held scan gave up with the abort; the next one runs through and matches.
+  simulator_->set_faults({});
+  const std::uint16_t next = scan();
+  auto cloud = unit_->download(next);
+  ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+  expect_same_points(*cloud, direct_scan());
+}
+
+TEST_F(TlsUnitTest, StopWhileAScanIsHeldAndStreamingIsPrompt) {
+  sim::TlsFaults hold;
+  hold.hold_scan_after_rows = 1;
+  simulator_->set_faults(hold);
+  const std::uint16_t id = scan();
+  auto stream = request_scan(simulator_->data_port(), id, 0);
+  ASSERT_TRUE(stream.ok()) << stream.error().message;
+  PointCloud received;
+  ASSERT_TRUE(read_frame(*stream, received).ok());
+  const auto t0 = std::chrono::steady_clock::now();
+  simulator_->stop();  // wakes the held scan and the data thread waiting for the next block
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
+  // The connection is closed, not answered with more frames than had been cast.
+  for (;;) {
+    auto h = read_frame(*stream, received);
+    if (!h.ok()) break;
+    ASSERT_EQ(h->flags, 0u);
+  }
+  EXPECT_LT(received.size(), direct_scan().size());
 }
 
 TEST_F(TlsUnitTest, ModbusExceptionsAreNamedErrors) {

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <mutex>
 #include <thread>
 
 #include "tlsbim/common/pose.hpp"
@@ -66,16 +67,48 @@ class EmbreeTls final : public TlsSimulator {
   PointCloud scan(const Eigen::Isometry3d& T_world_scanner, const ScanOptions& options, ScanStats* stats) const override {
     const auto t_start = std::chrono::steady_clock::now();
     const auto rows = static_cast<std::size_t>(pattern_.rows), cols = static_cast<std::size_t>(pattern_.cols);
-    // Each row writes its returns into its own slot of the output; the slots are compacted
-    // at the end. Workers take blocks of rows and cast one row ahead, which the mixed-pixel
-    // test needs (the neighbour in the next row); a block's first look-ahead row is cast twice.
+    // Each row writes its returns into its own slot of the output. Workers take blocks of
+    // rows and cast one row ahead, which the mixed-pixel test needs (the neighbour in the next
+    // row); a block's first look-ahead row is cast twice. Finished blocks are compacted in
+    // row order as soon as all blocks before them are done (so finished rows can be streamed
+    // while the scan runs): the compacted prefix only ever overwrites slots of rows already
+    // compacted, never those of rows still being cast.
     PointCloud cloud_scanner;
     cloud_scanner.points.resize(rows * cols);
     cloud_scanner.intensity.resize(rows * cols);
+    const std::size_t blocks = (rows + kRowsPerBlock - 1) / kRowsPerBlock;
     std::vector<std::size_t> returns(rows, 0);
+    std::vector<char> block_done(blocks, 0);
+    std::mutex compact_mutex;  // guards block_done, next_block, total; serialises on_rows_done
+    std::size_t next_block = 0, total = 0;
     std::atomic<std::size_t> mixed{0};
     const Frame frame{T_world_scanner.linear().cast<float>(), T_world_scanner.translation().cast<float>()};
-    const std::size_t blocks = (rows + kRowsPerBlock - 1) / kRowsPerBlock;
+    const auto compact_finished_blocks = [&] {  // with compact_mutex held
+      const std::size_t first_row = next_block * kRowsPerBlock, first_point = total;
+      for (; next_block < blocks && block_done[next_block] != 0; ++next_block) {
+        const std::size_t r0 = next_block * kRowsPerBlock, r1 = std::min(rows, r0 + kRowsPerBlock);
+        for (std::size_t r = r0; r < r1; ++r) {
+          const std::size_t from = r * cols;
+          if (from != total) {
+            std::copy_n(cloud_scanner.points.begin() + static_cast<std::ptrdiff_t>(from), returns[r],
+                        cloud_scanner.points.begin() + static_cast<std::ptrdiff_t>(total));
+            std::copy_n(cloud_scanner.intensity.begin() + static_cast<std::ptrdiff_t>(from), returns[r],
+                        cloud_scanner.intensity.begin() + static_cast<std::ptrdiff_t>(total));
+          }
+          total += returns[r];
+        }
+      }
+      const std::size_t end_row = std::min(rows, next_block * kRowsPerBlock);
+      if (options.on_rows_done && end_row > first_row) {
+        FinishedRows done;
+        done.first_row = first_row;
+        done.row_count = end_row - first_row;
+        done.first_point = first_point;
+        done.points = {cloud_scanner.points.data() + first_point, total - first_point};
+        done.intensity = {cloud_scanner.intensity.data() + first_point, total - first_point};
+        options.on_rows_done(done);
+      }
+    };
     parallel_for(blocks, options.threads, [&](std::size_t block) {
       RowSamples current(cols), next(cols);
       const std::size_t r0 = block * kRowsPerBlock, r1 = std::min(rows, r0 + kRowsPerBlock);
@@ -88,18 +121,10 @@ class EmbreeTls final : public TlsSimulator {
         if (options.on_rays_done) options.on_rays_done(cols);
       }
       mixed.fetch_add(block_mixed, std::memory_order_relaxed);
+      std::lock_guard lock(compact_mutex);
+      block_done[block] = 1;
+      if (block == next_block) compact_finished_blocks();
     });
-    std::size_t total = 0;
-    for (std::size_t r = 0; r < rows; ++r) {
-      const std::size_t from = r * cols;
-      if (from != total) {
-        std::copy_n(cloud_scanner.points.begin() + static_cast<std::ptrdiff_t>(from), returns[r],
-                    cloud_scanner.points.begin() + static_cast<std::ptrdiff_t>(total));
-        std::copy_n(cloud_scanner.intensity.begin() + static_cast<std::ptrdiff_t>(from), returns[r],
-                    cloud_scanner.intensity.begin() + static_cast<std::ptrdiff_t>(total));
-      }
-      total += returns[r];
-    }
     cloud_scanner.points.resize(total);
     cloud_scanner.intensity.resize(total);
     if (stats != nullptr) {

@@ -33,8 +33,14 @@ using std::chrono::milliseconds;
 constexpr milliseconds kAcceptPoll{50};
 constexpr milliseconds kRequestTimeout{2000};
 constexpr milliseconds kSendTimeout{5000};
-constexpr milliseconds kScanWait{30000};
 constexpr int kPollMs = 50;
+
+// True once the client has closed or reset its end: a data thread waiting for the scan's
+// next block stops instead of lingering until the block exists.
+bool peer_gone(const TcpSocket& socket) {
+  pollfd p{socket.fd(), POLLRDHUP, 0};
+  return ::poll(&p, 1, 0) > 0 && (p.revents & (POLLRDHUP | POLLHUP | POLLERR | POLLNVAL)) != 0;
+}
 
 struct Worker {
   std::thread thread;
@@ -59,7 +65,9 @@ class TlsUnitSimulatorImpl final : public TlsUnitSimulator {
     std::lock_guard lock(mutex_);
     faults_ = faults;
     reset_fault_counters();
+    changed_.notify_all();  // a held scan may go on
   }
+  std::uint64_t blocks_sent() const override { return blocks_sent_.load(); }
   void stop() override;
 
  private:
@@ -72,6 +80,8 @@ class TlsUnitSimulatorImpl final : public TlsUnitSimulator {
   void abort_locked();
   void run_scan(std::uint32_t generation, ScannerModel model, Eigen::Isometry3d T_world_scanner);
   void serve_data(TcpSocket socket);
+  void stream_blocks(const TcpSocket& socket, std::uint32_t first_block, std::uint32_t generation, int cut_after,
+                     int garbage_after);
   void send_empty(const TcpSocket& socket, std::uint32_t block, std::uint32_t flags);
   void publish_locked();
   void reset_fault_counters() {
@@ -99,8 +109,12 @@ class TlsUnitSimulatorImpl final : public TlsUnitSimulator {
   int requests_seen_ = 0, cuts_left_ = 0, garbage_left_ = 0;
   bool dropped_ = false;
   std::atomic<std::uint32_t> generation_{0};
+  // The current scan's points: while it is cast, a buffer with room for every ray of which
+  // the first points_ready_ are final (rows finished in order); once complete, the scan.
   std::shared_ptr<const PointCloud> cloud_;
-  bool ready_ = false, aborted_ = false;
+  std::size_t points_ready_ = 0;
+  bool ready_ = false, aborted_ = false;  // ready_: every row cast, block_count final
+  std::atomic<std::uint64_t> blocks_sent_{0};
 
   TcpSocket modbus_listener_, data_listener_;
   std::atomic<bool> stopping_{false};
@@ -294,6 +308,7 @@ std::uint8_t TlsUnitSimulatorImpl::start_scan_locked() {
   status_.point_count = 0;
   status_.block_count = 0;
   cloud_.reset();
+  points_ready_ = 0;
   ready_ = false;
   aborted_ = false;
   publish_locked();
@@ -306,6 +321,7 @@ void TlsUnitSimulatorImpl::abort_locked() {
   if (status_.state != TlsState::scanning && status_.state != TlsState::transferring) return;
   ++generation_;
   cloud_.reset();
+  points_ready_ = 0;
   ready_ = false;
   aborted_ = true;
   status_.state = TlsState::idle;
@@ -329,7 +345,18 @@ void TlsUnitSimulatorImpl::run_scan(std::uint32_t generation, ScannerModel model
     return;
   }
   const TlsSimulator& simulator = *created.value();
-  const double total = static_cast<double>(std::max<std::size_t>(simulator.pattern().rays(), 1));
+  const std::size_t rays = simulator.pattern().rays();
+  const double total = static_cast<double>(std::max<std::size_t>(rays, 1));
+  // Finished rows are copied here for the data stream; sized for every ray up front so that
+  // it never moves while data threads read its finished prefix (this thread only writes past it).
+  auto buffer = std::make_shared<PointCloud>();
+  buffer->points.resize(rays);
+  buffer->intensity.resize(rays);
+  {
+    std::lock_guard lock(mutex_);
+    if (generation != generation_) return;
+    cloud_ = buffer;
+  }
   std::atomic<std::size_t> done{0};
   ScanOptions options;
   options.seed = config_.seed;
@@ -338,19 +365,40 @@ void TlsUnitSimulatorImpl::run_scan(std::uint32_t generation, ScannerModel model
     const std::size_t so_far = done += n;
     std::lock_guard lock(mutex_);
     if (generation != generation_ || status_.state != TlsState::scanning) return;
-    status_.progress_pct = std::min(99.99, 100.0 * static_cast<double>(so_far) / total);  // 100 % once points exist
+    status_.progress_pct = std::min(99.99, 100.0 * static_cast<double>(so_far) / total);  // 100 % once complete
     publish_locked();
   };
-  auto cloud = std::make_shared<const PointCloud>(simulator.scan(T_world_scanner, options));
+  options.on_rows_done = [&](const FinishedRows& rows) {
+    const auto at = static_cast<std::ptrdiff_t>(rows.first_point);
+    std::copy(rows.points.begin(), rows.points.end(), buffer->points.begin() + at);
+    std::copy(rows.intensity.begin(), rows.intensity.end(), buffer->intensity.begin() + at);
+    const std::size_t rows_done = rows.first_row + rows.row_count;
+    std::unique_lock lock(mutex_);
+    if (generation != generation_) return;
+    points_ready_ = rows.first_point + rows.points.size();
+    status_.point_count = static_cast<std::uint32_t>(points_ready_);  // so far; final once complete
+    status_.block_count = static_cast<std::uint32_t>(points_ready_ / status_.points_per_block);  // whole blocks so far
+    publish_locked();
+    changed_.notify_all();
+    // A stalled head: holding this call holds back every later row (the simulator hands rows
+    // out one call at a time), so the scan stays incomplete until the fault is lifted.
+    changed_.wait(lock, [&] {
+      const int hold = faults_.hold_scan_after_rows;
+      return stopping_ || generation != generation_ || hold < 0 || rows_done < static_cast<std::size_t>(hold);
+    });
+  };
+  PointCloud cloud = simulator.scan(T_world_scanner, options);
   std::lock_guard lock(mutex_);
   if (generation != generation_) return;
   const std::size_t per_block = status_.points_per_block;
-  cloud_ = cloud;
+  // The same points as the buffer's prefix (FinishedRows tile the scan), without the spare room.
+  points_ready_ = cloud.size();
+  cloud_ = std::make_shared<const PointCloud>(std::move(cloud));
   ready_ = true;
   status_.state = TlsState::transferring;
   status_.progress_pct = 100.0;
-  status_.point_count = static_cast<std::uint32_t>(cloud->size());
-  status_.block_count = static_cast<std::uint32_t>((cloud->size() + per_block - 1) / per_block);
+  status_.point_count = static_cast<std::uint32_t>(points_ready_);
+  status_.block_count = static_cast<std::uint32_t>((points_ready_ + per_block - 1) / per_block);
   publish_locked();
   changed_.notify_all();
 }
@@ -365,33 +413,22 @@ void TlsUnitSimulatorImpl::send_empty(const TcpSocket& socket, std::uint32_t blo
 
 void TlsUnitSimulatorImpl::serve_data(TcpSocket socket) {
   using dev::tls::StreamRefusal;
-  const auto refuse = [&](StreamRefusal why) {
-    send_empty(socket, static_cast<std::uint32_t>(why), dev::tls::kFlagError);
-  };
   std::uint8_t raw[dev::tls::kRequestSize];
   auto request = socket.read_exact(raw, kRequestTimeout) ? dev::tls::decode_request(raw)
                                                          : Result<dev::tls::StreamRequest>(dev::device_error(
                                                                dev::DeviceErrc::timeout, "no request"));
-  std::shared_ptr<const PointCloud> cloud;
-  std::uint32_t blocks = 0, generation = 0;
-  std::size_t per_block = 1;
+  std::uint32_t generation = 0;
   int cut_after = -1, garbage_after = -1;
   std::optional<StreamRefusal> refusal;
   if (!request) {
     refusal = StreamRefusal::bad_request;
   } else {
-    std::unique_lock lock(mutex_);
-    changed_.wait_for(lock, kScanWait, [&] {
-      return stopping_ || request->scan_id != status_.scan_id || ready_ || aborted_ || status_.state == TlsState::error;
-    });
+    std::lock_guard lock(mutex_);
     if (request->scan_id != status_.scan_id || status_.scan_id == 0) refusal = StreamRefusal::unknown_scan;
     else if (aborted_) refusal = StreamRefusal::aborted;
-    else if (!ready_) refusal = StreamRefusal::unknown_scan;
-    else if (request->first_block > status_.block_count) refusal = StreamRefusal::past_end;
-    cloud = cloud_;
-    blocks = status_.block_count;
+    else if (status_.state == TlsState::error) refusal = StreamRefusal::unknown_scan;  // no points will come
+    else if (ready_ && request->first_block > status_.block_count) refusal = StreamRefusal::past_end;
     generation = generation_;
-    per_block = status_.points_per_block;
     if (!refusal && faults_.cut_stream_after_blocks >= 0 && cuts_left_ > 0) {
       --cuts_left_;
       cut_after = faults_.cut_stream_after_blocks;
@@ -402,43 +439,75 @@ void TlsUnitSimulatorImpl::serve_data(TcpSocket socket) {
   }
   if (stopping_) {
   } else if (refusal) {
-    refuse(*refusal);
+    send_empty(socket, static_cast<std::uint32_t>(*refusal), dev::tls::kFlagError);
   } else {
-    std::vector<std::uint8_t> frame;
-    bool complete = true;
-    for (std::uint32_t b = request->first_block; b <= blocks && !stopping_; ++b) {
-      const auto sent = static_cast<int>(b - request->first_block);
-      if (generation != generation_) {
-        refuse(StreamRefusal::aborted);
-        complete = false;
-        break;
-      }
-      frame.clear();
-      if (b < blocks) {
-        const std::size_t first = b * per_block;
-        dev::tls::encode_frame(b, 0, *cloud, first, std::min(per_block, cloud->size() - first), frame);
-      } else {
-        dev::tls::encode_empty_frame(b, dev::tls::kFlagEnd, frame);
-      }
-      if (sent == cut_after) frame.resize(frame.size() / 2);  // a cut in the middle of a frame
-      if (sent == garbage_after) {
-        frame.resize(64);
-        for (std::size_t i = 0; i < frame.size(); ++i) frame[i] = static_cast<std::uint8_t>(0x5A + 37 * i);
-      }
-      if (!socket.write_all(frame, kSendTimeout) || sent == cut_after || sent == garbage_after) {
-        complete = false;
-        break;
-      }
-    }
-    if (complete && !stopping_) {
-      std::lock_guard lock(mutex_);
-      if (generation == generation_ && status_.state == TlsState::transferring) {
-        status_.state = TlsState::idle;
-        publish_locked();
-      }
-    }
+    stream_blocks(socket, request->first_block, generation, cut_after, garbage_after);
   }
   track(socket.fd(), false);
+}
+
+// Sends blocks first_block, first_block + 1, ... each as soon as it exists, then the end frame
+// once the scan is complete. A scan that is aborted or replaced meanwhile ends the stream
+// with a refusal; a scan that is ahead of the client is served without waiting.
+void TlsUnitSimulatorImpl::stream_blocks(const TcpSocket& socket, std::uint32_t first_block, std::uint32_t generation,
+                                         int cut_after, int garbage_after) {
+  using dev::tls::StreamRefusal;
+  std::vector<std::uint8_t> frame;
+  for (std::uint32_t b = first_block;; ++b) {
+    const auto sent = static_cast<int>(b - first_block);
+    std::shared_ptr<const PointCloud> cloud;
+    std::size_t available = 0, per_block = 1;
+    bool end = false;
+    {
+      std::unique_lock lock(mutex_);
+      per_block = status_.points_per_block;
+      const auto block_exists = [&] {
+        return stopping_ || generation != generation_ || status_.state == TlsState::error || ready_ ||
+               points_ready_ >= (static_cast<std::size_t>(b) + 1) * per_block;
+      };
+      while (!changed_.wait_for(lock, milliseconds(kPollMs), block_exists)) {
+        if (peer_gone(socket)) return;
+      }
+      if (stopping_) return;
+      if (generation != generation_ || status_.state == TlsState::error) {
+        lock.unlock();
+        const auto why = generation != generation_ ? StreamRefusal::aborted : StreamRefusal::unknown_scan;
+        send_empty(socket, static_cast<std::uint32_t>(why), dev::tls::kFlagError);
+        return;
+      }
+      if (ready_ && b > status_.block_count) {  // a resume past the end asked while scanning
+        lock.unlock();
+        send_empty(socket, static_cast<std::uint32_t>(StreamRefusal::past_end), dev::tls::kFlagError);
+        return;
+      }
+      end = ready_ && b == status_.block_count;
+      cloud = cloud_;
+      available = points_ready_;
+    }
+    frame.clear();
+    if (end) {
+      dev::tls::encode_empty_frame(b, dev::tls::kFlagEnd, frame);
+    } else {
+      const std::size_t first = static_cast<std::size_t>(b) * per_block;
+      dev::tls::encode_frame(b, 0, *cloud, first, std::min(per_block, available - first), frame);
+    }
+    if (sent == cut_after) frame.resize(frame.size() / 2);  // a cut in the middle of a frame
+    if (sent == garbage_after) {
+      frame.resize(64);
+      for (std::size_t i = 0; i < frame.size(); ++i) frame[i] = static_cast<std::uint8_t>(0x5A + 37 * i);
+    }
+    if (!socket.write_all(frame, kSendTimeout) || sent == cut_after || sent == garbage_after) return;
+    if (!end) {
+      ++blocks_sent_;
+      continue;
+    }
+    std::lock_guard lock(mutex_);
+    if (generation == generation_ && status_.state == TlsState::transferring) {
+      status_.state = TlsState::idle;
+      publish_locked();
+    }
+    return;
+  }
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 // Ray-cast terrestrial laser scanner over a scene mesh (Embree). The scan pattern is a TLS's:
 // the head turns through 360 deg in horizontal steps; at each step ("row") the mirror sweeps
 // the vertical field of view. Range noise, incidence/material intensity, maximum range and
-// mixed pixels at depth edges. Deterministic for a seed whatever the thread count.
+// mixed pixels at depth edges. Deterministic for a seed whatever the thread count. Finished
+// rows can be handed out in scan order while the scan runs (ScanOptions::on_rows_done).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -9,6 +10,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <span>
 
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/mesh.hpp"
@@ -33,11 +35,25 @@ struct RayHit {
   Material material = Material::plaster;
 };
 
+// Rows [first_row, first_row + row_count) of a running scan, all finished: their returns, in
+// scan order, which are scan()'s points [first_point, first_point + points.size()).
+struct FinishedRows {
+  std::size_t first_row = 0, row_count = 0;
+  std::size_t first_point = 0;
+  std::span<const Eigen::Vector3f> points;
+  std::span<const float> intensity;  // one per point
+};
+
 struct ScanOptions {
   std::uint64_t seed = 1;
   int threads = 0;  // 0 = hardware concurrency
-  // Called from worker threads with the number of rays just finished.
+  // Called from worker threads, possibly concurrently, with the number of rays just finished.
   std::function<void(std::size_t)> on_rays_done;
+  // Called from worker threads, one call at a time and in row order, as soon as every row up
+  // to the range's end is finished; the ranges tile the scan, so the calls' points
+  // concatenated are exactly scan()'s result. The spans are valid during the call only. A
+  // slow callback stalls the workers (the next range waits for it), so copy and return.
+  std::function<void(const FinishedRows&)> on_rows_done;
 };
 
 struct ScanStats {

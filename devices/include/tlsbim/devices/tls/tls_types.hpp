@@ -33,8 +33,8 @@ struct TlsStatus {
   TlsState state = TlsState::idle;
   double progress_pct = 0.0;  // ray casting of the current scan, 0..100
   TlsErrorCode error_code = TlsErrorCode::none;
-  std::uint32_t point_count = 0;  // points of the current scan, once cast (0 while scanning)
-  std::uint32_t block_count = 0;  // its data blocks, once cast
+  std::uint32_t point_count = 0;  // points cast so far while scanning; the total once complete
+  std::uint32_t block_count = 0;  // whole blocks so far while scanning; the total once complete
   std::uint16_t scan_id = 0;      // 0 before the first scan
   std::uint16_t data_port = 0;    // TCP port of the data stream
   std::uint16_t points_per_block = 0;

@@ -1,8 +1,10 @@
 // A simulated TLS unit on loopback: a Modbus TCP server (libmodbus) with the register map of
 // docs/devices/tls-modbus.md and the data-stream server of docs/devices/tls-stream.md. The
 // start coil ray-casts the scene (TlsSimulator) at the robot's TRUE pose, WorldState ×
-// T_base_scanner, with the programmed steps; finished blocks are kept so that a client can
-// resume. Faults can be injected to exercise the driver's error paths.
+// T_base_scanner, with the programmed steps, and the data stream serves each block as soon as
+// the rows holding its points are cast (a client may download while the scan runs). Blocks
+// are kept so that a client can resume. Faults can be injected to exercise the driver's
+// error paths.
 #pragma once
 
 #include <cstdint>
@@ -26,6 +28,9 @@ struct TlsFaults {
   int cut_stream_times = 1;             // ... this many connections
   int garbage_after_blocks = -1;        // data connections send n blocks, then 64 garbage bytes, then close ...
   int garbage_times = 1;                // ... this many connections
+  // The scan stalls once at least this many rows are cast and streamed (rows finish in groups
+  // of up to 24): state stays scanning until set_faults() lifts it, or abort/stop.
+  int hold_scan_after_rows = -1;
 };
 
 struct TlsUnitSimulatorConfig {
@@ -51,6 +56,9 @@ class TlsUnitSimulator {
   virtual std::uint16_t data_port() const = 0;
   // Replaces the fault set; counters (requests, cut connections) restart.
   virtual void set_faults(const TlsFaults& faults) = 0;
+  // Data frames written whole to data clients since start (end and refusal frames, cut or
+  // garbled frames excluded): lets tests see a stream's progress from outside.
+  virtual std::uint64_t blocks_sent() const = 0;
   // Closes every connection and joins every thread; prompt (within ~50 ms plus a running scan).
   virtual void stop() = 0;
 };
