@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <thread>
@@ -175,4 +179,124 @@ TEST(VirtualCanHub, ConnectWithoutHubAndSecondHubOnALivePath) {
   auto second = VirtualCanHub::start(again);
   ASSERT_FALSE(second.ok());
   EXPECT_EQ(second.error().code, DeviceErrc::busy);
+}
+
+TEST(VirtualCanChannel, ReconnectsToAHubRestartedAtTheSamePath) {
+  Bus bus = make_bus(2);
+  const std::string path = bus.hub->path();
+  bus.hub.reset();
+  auto gone = bus.nodes[0]->receive(1s);
+  ASSERT_FALSE(gone.ok());
+  EXPECT_EQ(gone.error().code, DeviceErrc::disconnected);
+  // No hub yet: reconnect says so, naming the path, and the channel stays as it was.
+  const Status early = bus.nodes[0]->reconnect();
+  ASSERT_FALSE(early.ok());
+  EXPECT_EQ(early.error().code, DeviceErrc::not_available);
+  EXPECT_NE(early.error().message.find(path), std::string::npos) << early.error().message;
+  const Status still = bus.nodes[0]->send(frame_with(0x40, 0), 100ms);
+  ASSERT_FALSE(still.ok());
+  EXPECT_EQ(still.error().code, DeviceErrc::disconnected);
+
+  VirtualCanHubConfig config;
+  config.path = path;
+  auto hub = VirtualCanHub::start(config);  // the old hub removed its socket file
+  ASSERT_TRUE(hub.ok()) << hub.error().message;
+  bus.hub = std::move(hub.value());
+  for (auto& node : bus.nodes) {
+    const Status s = node->reconnect();
+    ASSERT_TRUE(s.ok()) << s.error().message;
+  }
+  ASSERT_TRUE(bus.hub->wait_for_nodes(2, 2s));
+  EXPECT_EQ(bus.nodes[0]->name(), "vcan:" + path);
+  const can_frame a = frame_with(0x41, 1), b = frame_with(0x42, 2);
+  ASSERT_TRUE(bus.nodes[0]->send(a, 100ms).ok());
+  auto got_a = bus.nodes[1]->receive(1s);
+  ASSERT_TRUE(got_a.ok()) << got_a.error().message;
+  EXPECT_TRUE(same(*got_a, a));
+  ASSERT_TRUE(bus.nodes[1]->send(b, 100ms).ok());
+  auto got_b = bus.nodes[0]->receive(1s);
+  ASSERT_TRUE(got_b.ok()) << got_b.error().message;
+  EXPECT_TRUE(same(*got_b, b));
+}
+
+// reconnect() on a working channel, while another thread receives on it: the receiver never
+// sees an error (the socket is swapped under the same descriptor), and frames flow on the new
+// connection; the hub drops the old one.
+TEST(VirtualCanChannel, ReconnectBesideAReceivingThread) {
+  Bus bus = make_bus(2);
+  const can_frame a = frame_with(0x51, 1), b = frame_with(0x52, 2);
+  std::atomic<bool> got_b{false};
+  std::string receive_error;
+  std::thread receiver([&] {
+    const auto deadline = std::chrono::steady_clock::now() + 5s;
+    while (std::chrono::steady_clock::now() < deadline) {
+      auto f = bus.nodes[1]->receive(20ms);
+      if (f && same(*f, b)) {
+        got_b = true;
+        return;
+      }
+      if (!f && f.error().code != DeviceErrc::timeout) {
+        receive_error = f.error().message;
+        return;
+      }
+    }
+  });
+  struct Join {  // an ASSERT below must not leave the thread running
+    std::thread& t;
+    ~Join() {
+      if (t.joinable()) t.join();
+    }
+  } join{receiver};
+  const Status s = bus.nodes[1]->reconnect();
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  // Node 1 speaks first: once node 0 hears it, the hub has accepted node 1's new connection.
+  ASSERT_TRUE(bus.nodes[1]->send(a, 100ms).ok());
+  auto got_a = bus.nodes[0]->receive(1s);
+  ASSERT_TRUE(got_a.ok()) << got_a.error().message;
+  EXPECT_TRUE(same(*got_a, a));
+  ASSERT_TRUE(bus.nodes[0]->send(b, 100ms).ok());
+  receiver.join();
+  EXPECT_TRUE(got_b.load()) << receive_error;
+  EXPECT_TRUE(bus.hub->wait_for_nodes(2, 2s));  // the old connection is gone, not counted
+}
+
+TEST(VirtualCanHub, StartsOverAStaleSocketFile) {
+  const std::string path = test::unique_socket_path("stale");
+  {  // a hub that died without removing its socket file
+    const int fd = ::socket(AF_UNIX, SOCK_SEQPACKET, 0);
+    ASSERT_GE(fd, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
+    ASSERT_EQ(::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)), 0);
+    ::close(fd);
+  }
+  ASSERT_EQ(::access(path.c_str(), F_OK), 0);
+  VirtualCanHubConfig config;
+  config.path = path;
+  auto hub = VirtualCanHub::start(config);
+  ASSERT_TRUE(hub.ok()) << hub.error().message;
+  auto node = VirtualCanChannel::connect(path);
+  ASSERT_TRUE(node.ok()) << node.error().message;
+  EXPECT_TRUE(hub.value()->wait_for_nodes(1, 2s));
+}
+
+namespace {
+// A transport that does not override reconnect().
+class FixedChannel final : public CanChannel {
+ public:
+  Status send(const can_frame&, std::chrono::milliseconds) override { return {}; }
+  Result<can_frame> receive(std::chrono::milliseconds) override {
+    return device_error(DeviceErrc::timeout, "fixed: no frame");
+  }
+  std::string name() const override { return "fixed0"; }
+};
+}  // namespace
+
+TEST(CanChannel, DefaultReconnectSaysTheTransportCannot) {
+  FixedChannel channel;
+  const Status s = channel.reconnect();
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, DeviceErrc::not_available);
+  EXPECT_NE(s.error().message.find("fixed0"), std::string::npos) << s.error().message;
 }

@@ -4,6 +4,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <future>
+#include <thread>
 
 #include "can_test_util.hpp"
 #include "tlsbim/common/pose.hpp"
@@ -24,35 +26,68 @@ constexpr double kTimeScale = 2.0;
 class RobotOverCan : public ::testing::Test {
  protected:
   void SetUp() override {
-    VirtualCanHubConfig hub_config;
-    hub_config.path = test::unique_socket_path("robot");
-    auto hub = VirtualCanHub::start(hub_config);
-    ASSERT_TRUE(hub.ok()) << hub.error().message;
-    hub_ = std::move(hub.value());
+    path_ = test::unique_socket_path("robot");
+    restart_hub();
+    ASSERT_TRUE(hub_);
     for (auto* node : {&driver_node_, &sim_node_, &other_node_}) {
-      auto n = VirtualCanChannel::connect(hub_config.path);
+      auto n = VirtualCanChannel::connect(path_);
       ASSERT_TRUE(n.ok()) << n.error().message;
       *node = std::move(n.value());
     }
     ASSERT_TRUE(hub_->wait_for_nodes(3, 2s));
 
-    sim::RobotSimulatorConfig sim_config;
-    sim_config.model.start = Eigen::Vector3d(1.0, 2.0, 30.0);
-    sim_config.model.odometry_drift = {2.0, 1.0};
-    sim_config.wheel_slip = 0.02;
-    sim_config.time_scale = kTimeScale;
-    sim_config.seed = 11;
+    sim_config_.model.start = Eigen::Vector3d(1.0, 2.0, 30.0);
+    sim_config_.model.odometry_drift = {2.0, 1.0};
+    sim_config_.wheel_slip = 0.02;
+    sim_config_.time_scale = kTimeScale;
+    sim_config_.seed = 11;
     world_ = std::make_unique<sim::WorldState>();
-    sim_ = std::make_unique<sim::RobotSimulator>(*sim_node_, *world_, sim_config);
+    sim_ = std::make_unique<sim::RobotSimulator>(*sim_node_, *world_, sim_config_);
     T_world_odom_ = pose_from_xyz_yaw(1.0, 2.0, 0.0, deg_to_rad(30.0));
 
-    RobotBaseConfig base_config;
-    base_config.time_scale = kTimeScale;
-    base_ = std::make_unique<RobotBase>(*driver_node_, base_config);
+    base_ = std::make_unique<RobotBase>(*driver_node_, base_config());
   }
   void TearDown() override {
     base_.reset();
     sim_.reset();
+  }
+
+  static RobotBaseConfig base_config() {
+    RobotBaseConfig config;
+    config.time_scale = kTimeScale;
+    return config;
+  }
+  void rebuild_base(const RobotBaseConfig& config) {
+    base_.reset();
+    base_ = std::make_unique<RobotBase>(*driver_node_, config);
+  }
+  // A hub at path_, again: `tlsbim sim` restarted, as far as the nodes can tell.
+  void restart_hub() {
+    VirtualCanHubConfig config;
+    config.path = path_;
+    auto hub = VirtualCanHub::start(config);
+    ASSERT_TRUE(hub.ok()) << hub.error().message;
+    hub_ = std::move(hub.value());
+  }
+  // For conditions nothing notifies about (the simulator's state): polled until `timeout`.
+  template <class Pred>
+  static bool eventually(Pred pred, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (!pred()) {
+      if (std::chrono::steady_clock::now() >= deadline) return false;
+      std::this_thread::sleep_for(2ms);
+    }
+    return true;
+  }
+  // Starts a drive and returns once the base is moving and `travelled_m` from the start.
+  void drive_and_wait_until_moving(double x, double y, double yaw_deg, double travelled_m = 0.0) {
+    ASSERT_TRUE(base_->enable().ok());
+    ASSERT_TRUE(drive_to_world(x, y, yaw_deg).ok());
+    ASSERT_TRUE(base_->wait_for_state(
+        [&](const RobotBaseState& s) {
+          return s.motion.linear_mps > 0.2 && s.T_odom_base.translation().norm() >= travelled_m;
+        },
+        10s));
   }
 
   // The truth is off the odometry by slip (2 %) and drift (2 %/m, 1 deg/m): about 5 cm after
@@ -68,6 +103,8 @@ class RobotOverCan : public ::testing::Test {
     EXPECT_LT(std::abs(rad_to_deg(wrap_angle(yaw_of(T) - deg_to_rad(yaw_deg)))), tol_deg);
   }
 
+  std::string path_;
+  sim::RobotSimulatorConfig sim_config_;
   std::unique_ptr<VirtualCanHub> hub_;
   std::unique_ptr<VirtualCanChannel> driver_node_, sim_node_, other_node_;
   std::unique_ptr<sim::WorldState> world_;
@@ -218,4 +255,149 @@ TEST_F(RobotOverCan, GarbageOnTheBusDoesNotCrashTheDriver) {
   auto reached = base_->wait_until_reached(30s);
   EXPECT_TRUE(reached.ok()) << reached.error().message;
   EXPECT_GT(sim_->stats().bad_frames, 0u);
+}
+
+// The bus goes away mid-drive for longer than the base's 500 ms watchdog (which stops it and
+// latches 0x0200) and comes back at the same path: the driver reconnects with back-off, clears
+// the watchdog error, resumes the goal, and its odometry spans the outage.
+TEST_F(RobotOverCan, BusLostMidDriveReconnectsAndReachesTheGoal) {
+  drive_and_wait_until_moving(2.3, 2.75, 30.0);  // 1.5 m straight ahead
+  auto reached = std::async(std::launch::async, [&] { return base_->wait_until_reached(40s); });
+  hub_.reset();  // every node sees the hub close
+  ASSERT_TRUE(base_->wait_for_state(
+      [](const RobotBaseState& s) { return s.link == RobotLink::reconnecting && s.reconnect_attempts >= 2; }, 5s));
+  const auto health = base_->health();
+  ASSERT_FALSE(health.ok());
+  EXPECT_EQ(health.error().code, DeviceErrc::disconnected);
+  EXPECT_NE(health.error().message.find("vcan:" + path_ + ": bus lost, reconnecting (attempt "), std::string::npos)
+      << health.error().message;
+  EXPECT_NE(health.error().message.find("no hub listening"), std::string::npos) << health.error().message;
+  ASSERT_TRUE(eventually([&] { return (sim_->system_state().error_code & agx::error_bit::command_timeout) != 0; }, 5s));
+  EXPECT_EQ(reached.wait_for(0s), std::future_status::timeout);  // waiting through the outage, not failed
+
+  restart_hub();
+  const Status result = reached.get();
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  const RobotBaseState s = base_->state();
+  EXPECT_EQ(s.link, RobotLink::up);
+  EXPECT_GE(s.reconnects, 1u);
+  EXPECT_EQ(s.reconnect_attempts, 0);
+  EXPECT_EQ(s.odometry_rebases, 0u);
+  EXPECT_GE(sim_->stats().reconnects, 1u);
+  EXPECT_EQ(sim_->system_state().error_code, 0);
+  // The base coasted ~0.3 m while the bus was gone. Had the driver dropped that (or reset its
+  // origin), the truth would overshoot the goal by as much; differencing the cumulative 0x311
+  // counters across the gap leaves only slip and drift.
+  const Pose T_world_believed = T_world_odom_ * s.T_odom_base;
+  EXPECT_NEAR(T_world_believed.translation().x(), 2.3, 0.03);
+  EXPECT_NEAR(T_world_believed.translation().y(), 2.75, 0.03);
+  expect_true_pose_near(2.3, 2.75, 30.0, 0.1, 4.0);
+  EXPECT_TRUE(base_->health().ok());
+}
+
+// The base itself restarts while the bus is gone (a new simulator, standby, wheel counters
+// from zero, where the old one stopped): the driver re-enables it and goes on from its last
+// pose instead of reading the counters' reset as a drive backwards.
+TEST_F(RobotOverCan, BaseRestartedDuringTheOutageRebasesOdometry) {
+  // 0.6 m into the drive: differenced against the new base's zero counters, that would read
+  // as 0.6 m backwards, and the driver would overshoot the goal by as much.
+  drive_and_wait_until_moving(2.3, 2.75, 30.0, 0.6);
+  auto reached = std::async(std::launch::async, [&] { return base_->wait_until_reached(40s); });
+  hub_.reset();
+  sim_.reset();  // powered off where it is: the true pose stays in world_
+  ASSERT_TRUE(base_->wait_for_state([](const RobotBaseState& s) { return s.link == RobotLink::reconnecting; }, 5s));
+  restart_hub();
+  auto node = VirtualCanChannel::connect(path_);
+  ASSERT_TRUE(node.ok()) << node.error().message;
+  sim_node_ = std::move(node.value());
+  const Pose T_world_base = world_->T_world_base();
+  sim_config_.model.start = Eigen::Vector3d(T_world_base.translation().x(), T_world_base.translation().y(),
+                                            rad_to_deg(yaw_of(T_world_base)));
+  sim_ = std::make_unique<sim::RobotSimulator>(*sim_node_, *world_, sim_config_);
+
+  const Status result = reached.get();
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  const RobotBaseState s = base_->state();
+  EXPECT_EQ(s.odometry_rebases, 1u);
+  EXPECT_GE(s.reconnects, 1u);
+  EXPECT_EQ(s.system.control_mode, agx::ControlMode::can_command);  // 0x421 re-sent
+  expect_true_pose_near(2.3, 2.75, 30.0, 0.1, 4.0);
+}
+
+// The bus never comes back: within the reconnect budget the error becomes final, names the
+// bus, the attempts and the cause.
+TEST_F(RobotOverCan, BusThatNeverComesBackIsAFinalErrorNamingTheBus) {
+  RobotBaseConfig config = base_config();
+  config.backoff_initial = 20ms;
+  config.backoff_max = 160ms;
+  config.reconnect_timeout = 800ms;
+  rebuild_base(config);
+  drive_and_wait_until_moving(2.3, 2.75, 30.0);
+  const auto t0 = std::chrono::steady_clock::now();
+  hub_.reset();
+  const Status result = base_->wait_until_reached(30s);
+  const auto elapsed = std::chrono::steady_clock::now() - t0;
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.error().code, DeviceErrc::disconnected);
+  const RobotBaseState s = base_->state();
+  EXPECT_EQ(s.link, RobotLink::lost);
+  EXPECT_EQ(s.reconnects, 0u);
+  EXPECT_FALSE(s.goal_active);
+  // 20, 40, 80, 160, 160, ... ms apart, the last one cut to the budget's end.
+  EXPECT_GE(s.reconnect_attempts, 4);  // fewer when the machine is loaded: waits only overshoot
+  EXPECT_LE(s.reconnect_attempts, 9);
+  const std::string& message = result.error().message;
+  EXPECT_NE(message.find("vcan:" + path_ + ": bus lost, gave up after " + std::to_string(s.reconnect_attempts) +
+                         " attempts to reconnect"),
+            std::string::npos)
+      << message;
+  EXPECT_NE(message.find("no hub listening"), std::string::npos) << message;
+  EXPECT_NE(message.find("hub closed the connection"), std::string::npos) << message;
+  EXPECT_NE(message.find("final"), std::string::npos) << message;
+  EXPECT_GE(elapsed, 800ms);
+  EXPECT_LT(elapsed, 3s);
+  const auto health = base_->health();
+  ASSERT_FALSE(health.ok());
+  EXPECT_EQ(health.error().message, message);
+  EXPECT_FALSE(drive_to_world(2.0, 2.0, 0.0).ok());
+}
+
+TEST_F(RobotOverCan, GivesUpAfterMaxReconnectAttempts) {
+  RobotBaseConfig config = base_config();
+  config.backoff_initial = 10ms;
+  config.max_reconnect_attempts = 3;
+  config.reconnect_timeout = 60s;
+  rebuild_base(config);
+  ASSERT_TRUE(base_->enable().ok());
+  hub_.reset();
+  ASSERT_TRUE(base_->wait_for_state([](const RobotBaseState& s) { return s.link == RobotLink::lost; }, 5s));
+  EXPECT_EQ(base_->state().reconnect_attempts, 3);
+  const auto health = base_->health();
+  ASSERT_FALSE(health.ok());
+  EXPECT_NE(health.error().message.find("gave up after 3 attempts"), std::string::npos) << health.error().message;
+}
+
+// The hub comes back but the base does not (powered off): the channel reconnects, and the
+// re-sync gives up at the end of the budget, saying which half failed.
+TEST_F(RobotOverCan, BusBackButBaseSilentGivesUpAfterTheBudget) {
+  RobotBaseConfig config = base_config();
+  config.reconnect_timeout = 1500ms;
+  rebuild_base(config);
+  ASSERT_TRUE(base_->enable().ok());
+  hub_.reset();
+  sim_.reset();
+  ASSERT_TRUE(base_->wait_for_state([](const RobotBaseState& s) { return s.link == RobotLink::reconnecting; }, 5s));
+  restart_hub();
+  ASSERT_TRUE(base_->wait_for_state([](const RobotBaseState& s) { return s.link == RobotLink::resyncing; }, 5s));
+  const auto waiting = base_->health();
+  ASSERT_FALSE(waiting.ok());
+  EXPECT_EQ(waiting.error().code, DeviceErrc::disconnected);
+  EXPECT_NE(waiting.error().message.find("bus back after"), std::string::npos) << waiting.error().message;
+  ASSERT_TRUE(base_->wait_for_state([](const RobotBaseState& s) { return s.link == RobotLink::lost; }, 5s));
+  EXPECT_EQ(base_->state().reconnects, 1u);
+  const auto health = base_->health();
+  ASSERT_FALSE(health.ok());
+  EXPECT_NE(health.error().message.find("the bus came back but the base did not confirm (no 0x211 since the reconnect)"),
+            std::string::npos)
+      << health.error().message;
 }

@@ -4,6 +4,8 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cerrno>
+
 #include "tlsbim/devices/can/socket_can_channel.hpp"
 
 using namespace tlsbim::dev;
@@ -50,4 +52,14 @@ TEST(SocketCan, DescribesErrorFrameClasses) {
   EXPECT_EQ(describe_can_error_frame(f), "controller problem, bus-off");
   f.can_id = CAN_ERR_FLAG;
   EXPECT_EQ(describe_can_error_frame(f), "unspecified error class");
+}
+
+// An interface that goes down or away is a lost link the driver reconnects after, not an
+// OS failure.
+TEST(SocketCan, InterfaceDownOrGoneIsADisconnect) {
+  EXPECT_EQ(socket_can_errno_code(ENETDOWN), DeviceErrc::disconnected);
+  EXPECT_EQ(socket_can_errno_code(ENODEV), DeviceErrc::disconnected);
+  EXPECT_EQ(socket_can_errno_code(ENXIO), DeviceErrc::disconnected);
+  EXPECT_EQ(socket_can_errno_code(EPERM), DeviceErrc::io);
+  EXPECT_EQ(socket_can_errno_code(ENOBUFS), DeviceErrc::io);
 }

@@ -1,5 +1,6 @@
 #include "tlsbim/devices/can/socket_can_channel.hpp"
 
+#include <fcntl.h>
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
@@ -18,12 +19,13 @@ namespace {
 std::string errno_text(int err) { return std::strerror(err); }
 
 Error os_error(const std::string& interface, const std::string& what, int err) {
-  return device_error(DeviceErrc::io, "SocketCAN " + interface + ": " + what + ": " + errno_text(err));
+  const DeviceErrc code = socket_can_errno_code(err);
+  const char* hint = code == DeviceErrc::disconnected ? " (interface down or gone; ip link show)" : "";
+  return device_error(code, "SocketCAN " + interface + ": " + what + ": " + errno_text(err) + hint);
 }
 
-}  // namespace
-
-Result<std::unique_ptr<SocketCanChannel>> SocketCanChannel::open(const SocketCanConfig& config) {
+// A PF_CAN raw socket bound to the configured interface with its filters, or why not.
+Result<int> open_socket(const SocketCanConfig& config) {
   const std::string& ifname = config.interface;
   if (ifname.empty() || ifname.size() >= IFNAMSIZ) {
     return device_error(DeviceErrc::not_available,
@@ -40,7 +42,7 @@ Result<std::unique_ptr<SocketCanChannel>> SocketCanChannel::open(const SocketCan
     }
     return os_error(ifname, "socket(PF_CAN, SOCK_RAW, CAN_RAW)", err);
   }
-  auto fail = [&](Error e) -> Result<std::unique_ptr<SocketCanChannel>> {
+  auto fail = [&](Error e) -> Result<int> {
     ::close(fd);
     return e;
   };
@@ -71,7 +73,33 @@ Result<std::unique_ptr<SocketCanChannel>> SocketCanChannel::open(const SocketCan
   if (::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) < 0) {
     return fail(os_error(ifname, "bind", errno));
   }
-  return std::unique_ptr<SocketCanChannel>(new SocketCanChannel(fd, ifname));
+  return fd;
+}
+
+}  // namespace
+
+DeviceErrc socket_can_errno_code(int err) {
+  return (err == ENETDOWN || err == ENODEV || err == ENXIO) ? DeviceErrc::disconnected : DeviceErrc::io;
+}
+
+Result<std::unique_ptr<SocketCanChannel>> SocketCanChannel::open(const SocketCanConfig& config) {
+  auto fd = open_socket(config);
+  if (!fd) return fd.error();
+  return std::unique_ptr<SocketCanChannel>(new SocketCanChannel(*fd, config));
+}
+
+Status SocketCanChannel::reconnect() {
+  auto fd = open_socket(config_);
+  if (!fd) return fd.error();
+  // dup3 replaces the socket behind fd_ atomically: a send or receive on another thread
+  // never sees a closed or reused descriptor number.
+  if (::dup3(*fd, fd_, O_CLOEXEC) < 0) {
+    const int err = errno;
+    ::close(*fd);
+    return device_error(DeviceErrc::io, "SocketCAN " + interface_ + ": dup3: " + errno_text(err));
+  }
+  ::close(*fd);
+  return {};
 }
 
 SocketCanChannel::~SocketCanChannel() { ::close(fd_); }

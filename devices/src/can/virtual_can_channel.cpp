@@ -1,5 +1,6 @@
 #include "tlsbim/devices/can/virtual_can_channel.hpp"
 
+#include <fcntl.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
@@ -11,7 +12,10 @@
 
 namespace tlsbim::dev {
 
-Result<std::unique_ptr<VirtualCanChannel>> VirtualCanChannel::connect(const std::string& path) {
+namespace {
+
+// A SEQPACKET socket connected to the hub at `path`, or why not.
+Result<int> connect_socket(const std::string& path) {
   sockaddr_un addr{};
   if (path.empty() || path.size() >= sizeof(addr.sun_path)) {
     return device_error(DeviceErrc::not_available, "virtual CAN: socket path '" + path +
@@ -30,7 +34,30 @@ Result<std::unique_ptr<VirtualCanChannel>> VirtualCanChannel::connect(const std:
     return device_error(DeviceErrc::not_available,
                         "virtual CAN " + path + ": no hub listening (" + std::strerror(err) + ")");
   }
-  return std::unique_ptr<VirtualCanChannel>(new VirtualCanChannel(fd, path));
+  return fd;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<VirtualCanChannel>> VirtualCanChannel::connect(const std::string& path) {
+  auto fd = connect_socket(path);
+  if (!fd) return fd.error();
+  return std::unique_ptr<VirtualCanChannel>(new VirtualCanChannel(*fd, path));
+}
+
+Status VirtualCanChannel::reconnect() {
+  auto fd = connect_socket(path_);
+  if (!fd) return fd.error();
+  // dup3 replaces the socket behind fd_ atomically. Closing fd_ and storing a new number
+  // instead would let a send or receive on another thread hit a closed descriptor, or one
+  // the process has meanwhile reused for something else.
+  if (::dup3(*fd, fd_, O_CLOEXEC) < 0) {
+    const int err = errno;
+    ::close(*fd);
+    return device_error(DeviceErrc::io, "virtual CAN " + path_ + ": dup3: " + std::strerror(err));
+  }
+  ::close(*fd);  // the connection lives on as fd_
+  return {};
 }
 
 VirtualCanChannel::~VirtualCanChannel() { ::close(fd_); }
@@ -78,8 +105,13 @@ Result<can_frame> VirtualCanChannel::receive(std::chrono::milliseconds timeout) 
     n = ::recv(fd_, buffer, sizeof(buffer), MSG_DONTWAIT);
   }
   if (n < 0) {
-    if (errno == EAGAIN) return device_error(DeviceErrc::timeout, "virtual CAN " + path_ + ": no frame");
-    return device_error(DeviceErrc::io, "virtual CAN " + path_ + ": recv: " + std::strerror(errno));
+    const int err = errno;
+    if (err == EAGAIN) return device_error(DeviceErrc::timeout, "virtual CAN " + path_ + ": no frame");
+    // A hub that closes while our frames wait unread in its socket resets the connection.
+    if (err == ECONNRESET || err == EPIPE) {
+      return device_error(DeviceErrc::disconnected, "virtual CAN " + path_ + ": hub closed the connection");
+    }
+    return device_error(DeviceErrc::io, "virtual CAN " + path_ + ": recv: " + std::strerror(err));
   }
   if (n == 0) return device_error(DeviceErrc::disconnected, "virtual CAN " + path_ + ": hub closed the connection");
   if (static_cast<std::size_t>(n) != sizeof(can_frame)) {

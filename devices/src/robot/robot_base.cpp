@@ -32,6 +32,8 @@ constexpr std::uint16_t kKnownBits = eb::command_timeout | eb::battery_undervolt
                                      eb::battery_undervoltage_warning | eb::rc_signal_lost |
                                      static_cast<std::uint16_t>(eb::motor_comm_1 * 0x0F);  // motors 1..4
 
+std::string attempts_text(int n) { return std::to_string(n) + (n == 1 ? " attempt" : " attempts"); }
+
 std::string describe_errors(std::uint16_t bits) {
   std::string text;
   auto add = [&](std::uint16_t bit, const char* what) {
@@ -64,10 +66,21 @@ struct RobotBase::Impl {
   Clock::time_point last_system_state{};
   std::optional<agx::Odometry> last_odometry;
   std::optional<Goal> goal;
-  std::optional<Error> link_error;
+  std::optional<Error> link_error;  // set exactly while state.link != up: what every call reports
   bool enabled = false;
   bool stopping = false;
   std::atomic<bool> paused{false};
+
+  // The current outage (state.link != up).
+  std::string loss_cause;              // the channel's error that started it
+  std::string last_attempt_error;      // the latest failed reconnect()
+  Clock::time_point lost_at{};         // the reconnect budget runs from here
+  Clock::time_point reconnected_at{};  // the latest successful reconnect()
+  std::uint16_t errors_before_loss = 0;  // 0x211 error bits when the link went
+  bool fresh_system_state = false;     // a 0x211 arrived since reconnected_at
+  bool base_restarted = false;         // a fresh 0x211 showed the base out of CAN mode
+  std::optional<agx::Odometry> held_odometry;  // latest 0x311 while resyncing
+  Clock::time_point last_resync_request{};
 
   std::thread receiver;
   std::thread commander;
@@ -80,6 +93,26 @@ struct RobotBase::Impl {
         static_cast<double>(d.count()) / s));
   }
   std::string who() const { return "robot base on " + channel.name(); }
+  bool recovering() const { return state.link == RobotLink::reconnecting || state.link == RobotLink::resyncing; }
+  // The wait before reconnect attempt n (1-based): backoff_initial doubling, capped.
+  std::chrono::milliseconds backoff(int attempt) const {
+    auto d = std::max(config.backoff_initial, std::chrono::milliseconds(1));
+    for (int i = 1; i < attempt && d < config.backoff_max; ++i) d *= 2;
+    return std::min(d, config.backoff_max);
+  }
+  // When a re-sync gives up: the budget, but never before the base had enable_timeout to answer.
+  Clock::time_point resync_deadline() const {
+    return std::max(lost_at + config.reconnect_timeout, reconnected_at + scaled(config.enable_timeout));
+  }
+  // The outage alone explains a 0x0200: the base's watchdog fired because our 0x111 could not
+  // reach it. Any other error bit, or a 0x0200 that stood before the loss, is the operator's.
+  bool outage_tripped_watchdog() const {
+    return state.system.error_code == agx::error_bit::command_timeout &&
+           (errors_before_loss & agx::error_bit::command_timeout) == 0;
+  }
+  bool base_in_can_mode() const {
+    return fresh_system_state && state.system.control_mode == agx::ControlMode::can_command;
+  }
 
   void receive_loop();
   void command_loop();
@@ -87,9 +120,14 @@ struct RobotBase::Impl {
   void integrate(const agx::Odometry& o);
   agx::MotionCommand control();  // under the lock
   std::optional<Error> fault_locked(Clock::time_point now) const;
+  bool recover(const Error& cause);  // receive thread; false: gave up or stopping
+  void resync_locked();              // on each 0x211 while resyncing
+  void give_up_locked(const std::string& detail);
+  std::string resync_text() const;
 };
 
 void RobotBase::Impl::integrate(const agx::Odometry& o) {
+  state.odometer = o;
   if (!last_odometry) {
     last_odometry = o;
     return;
@@ -121,6 +159,7 @@ void RobotBase::Impl::handle(const can_frame& f) {
       state.system = *m;
       state.has_system_state = true;
       last_system_state = Clock::now();
+      if (state.link == RobotLink::resyncing) resync_locked();
     } else {
       ++state.bad_frames;
     }
@@ -130,9 +169,110 @@ void RobotBase::Impl::handle(const can_frame& f) {
     if (auto m = agx::decode_actuator_state(f)) state.actuators[static_cast<std::size_t>(m->motor)] = *m;
     else ++state.bad_frames;
   } else if (id == agx::kOdometryId) {
-    if (auto m = agx::decode_odometry(f)) integrate(*m); else ++state.bad_frames;
+    if (auto m = agx::decode_odometry(f)) {
+      // Until the base confirms after a reconnect we do not know whether its counters went
+      // on or restarted; resync_locked() decides what the held frame means.
+      if (state.link == RobotLink::up) integrate(*m); else held_odometry = *m;
+    } else {
+      ++state.bad_frames;
+    }
   }
   changed.notify_all();
+}
+
+std::string RobotBase::Impl::resync_text() const {
+  std::string text = who() + ": bus back after " + attempts_text(state.reconnect_attempts) + ", ";
+  if (!fresh_system_state) return text + "waiting for the base's system state (0x211)";
+  if (enabled && !base_in_can_mode()) return text + "re-enabling CAN command mode (0x421)";
+  return text + "clearing the command timeout (0x0200) the outage caused (0x441)";
+}
+
+void RobotBase::Impl::resync_locked() {
+  if (!fresh_system_state) {
+    fresh_system_state = true;
+    // A base that kept power stays in CAN command mode through an outage (its watchdog only
+    // stops it). One that answers in another mode restarted, or the remote control took it,
+    // and its 0x311 counters may have started again from zero.
+    if (enabled && state.system.control_mode != agx::ControlMode::can_command) base_restarted = true;
+  }
+  if (enabled && (!base_in_can_mode() || outage_tripped_watchdog())) {
+    link_error = device_error(DeviceErrc::disconnected, resync_text());  // command_loop sends 0x421 / 0x441
+    return;
+  }
+  if (base_restarted) {
+    // Differencing across a restart would read the counters' reset as a drive backwards:
+    // go on from the last pose, with the held frame (if any) as the new reference.
+    last_odometry = held_odometry;
+    if (held_odometry) state.odometer = held_odometry;
+    ++state.odometry_rebases;
+  } else if (held_odometry) {
+    integrate(*held_odometry);  // cumulative counters: one difference spans the whole outage
+  }
+  held_odometry.reset();
+  state.link = RobotLink::up;
+  state.reconnect_attempts = 0;
+  link_error.reset();
+}
+
+void RobotBase::Impl::give_up_locked(const std::string& detail) {
+  state.link = RobotLink::lost;
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - lost_at).count();
+  link_error = device_error(DeviceErrc::disconnected,
+                            who() + ": bus lost, gave up after " + attempts_text(state.reconnect_attempts) +
+                                " to reconnect in " + std::to_string(ms) + " ms" + detail + " (cause: " + loss_cause +
+                                "); final: create a new RobotBase once the bus is back");
+  changed.notify_all();
+}
+
+bool RobotBase::Impl::recover(const Error& cause) {
+  std::unique_lock lock(mutex);
+  if (stopping) return false;
+  if (state.link == RobotLink::up) {
+    // A new outage. One lost again while re-syncing goes on with its attempts and budget.
+    lost_at = Clock::now();
+    loss_cause = cause.message;
+    last_attempt_error.clear();
+    errors_before_loss = state.system.error_code;
+    base_restarted = false;
+    state.reconnect_attempts = 0;
+  }
+  state.link = RobotLink::reconnecting;
+  for (;;) {
+    const int attempt = state.reconnect_attempts + 1;
+    const auto now = Clock::now();
+    const auto give_up = lost_at + config.reconnect_timeout;
+    if ((config.max_reconnect_attempts > 0 && state.reconnect_attempts >= config.max_reconnect_attempts) ||
+        now >= give_up) {
+      give_up_locked(last_attempt_error.empty() ? "" : " (last attempt: " + last_attempt_error + ")");
+      return false;
+    }
+    link_error = device_error(DeviceErrc::disconnected,
+                              who() + ": bus lost, reconnecting (attempt " + std::to_string(attempt) +
+                                  "; cause: " + loss_cause +
+                                  (last_attempt_error.empty() ? "" : "; last attempt: " + last_attempt_error) + ")");
+    changed.notify_all();
+    // The last wait is cut to the budget, so the final attempt falls on its end.
+    const auto wait = std::min<Clock::duration>(backoff(attempt), give_up - now);
+    if (changed.wait_for(lock, wait, [&] { return stopping; })) return false;
+    state.reconnect_attempts = attempt;
+    lock.unlock();
+    const Status reconnected = channel.reconnect();
+    lock.lock();
+    if (stopping) return false;
+    if (!reconnected) {
+      last_attempt_error = reconnected.error().message;
+      continue;
+    }
+    ++state.reconnects;
+    state.link = RobotLink::resyncing;
+    reconnected_at = Clock::now();
+    fresh_system_state = false;
+    held_odometry.reset();
+    last_resync_request = {};  // the first request right after the first fresh 0x211
+    link_error = device_error(DeviceErrc::disconnected, resync_text());
+    changed.notify_all();
+    return true;
+  }
 }
 
 void RobotBase::Impl::receive_loop() {
@@ -140,6 +280,13 @@ void RobotBase::Impl::receive_loop() {
     {
       std::lock_guard lock(mutex);
       if (stopping) return;
+      if (state.link == RobotLink::resyncing && Clock::now() >= resync_deadline()) {
+        const std::string why = !fresh_system_state ? "no 0x211 since the reconnect"
+                                : !base_in_can_mode() ? "0x211 does not show CAN command mode (0x01) after 0x421"
+                                                      : "0x441 did not clear the command timeout (0x0200)";
+        give_up_locked(": the bus came back but the base did not confirm (" + why + ")");
+        return;
+      }
     }
     auto frame = channel.receive(config.io_timeout);
     if (frame) {
@@ -148,15 +295,13 @@ void RobotBase::Impl::receive_loop() {
     }
     const auto code = frame.error().code;
     if (code == DeviceErrc::timeout) continue;
-    std::lock_guard lock(mutex);
     if (code == DeviceErrc::bad_frame || code == DeviceErrc::device_fault) {
+      std::lock_guard lock(mutex);
       ++state.bad_frames;  // garbage on the bus or a bus error frame: keep listening
       changed.notify_all();
       continue;
     }
-    link_error = Error{frame.error().code, who() + ": " + frame.error().message};
-    changed.notify_all();
-    return;
+    if (!recover(frame.error())) return;  // disconnected, io: the channel itself failed
   }
 }
 
@@ -222,12 +367,33 @@ void RobotBase::Impl::command_loop() {
     changed.wait_until(lock, next, [&] { return stopping; });
     if (stopping) return;
     if (!enabled || paused.load()) continue;
-    agx::MotionCommand cmd{};
-    if (!fault_locked(Clock::now())) {
-      cmd = control();
+    if (state.link == RobotLink::reconnecting || state.link == RobotLink::lost) continue;  // no channel to send on
+    std::array<can_frame, 2> frames{};
+    std::size_t count = 0;
+    if (state.link == RobotLink::resyncing) {
+      // Re-sync: ask again (every 100 ms, like enable()) for what the outage took, and feed
+      // the watchdog with zero until the base confirms; the goal resumes after that. No 0x421
+      // before the first fresh 0x211: the mode that one shows tells a restarted base from
+      // one that kept power, and an early 0x421 would hide a restart.
+      const auto at = Clock::now();
+      if (fresh_system_state && at - last_resync_request >= scaled(std::chrono::milliseconds(100))) {
+        last_resync_request = at;
+        if (!base_in_can_mode()) {
+          frames[count++] = agx::encode(agx::ControlModeRequest{agx::ControlMode::can_command});
+        } else if (outage_tripped_watchdog()) {
+          frames[count++] = agx::encode(agx::ErrorClear{0x00});
+        }
+      }
+      frames[count++] = agx::encode(agx::MotionCommand{});
+    } else {
+      agx::MotionCommand cmd{};
+      if (!fault_locked(Clock::now())) cmd = control();
+      frames[count++] = agx::encode(cmd);
     }
     lock.unlock();
-    (void)channel.send(agx::encode(cmd), config.io_timeout);  // a lost command is re-sent next period
+    for (std::size_t i = 0; i < count; ++i) {
+      (void)channel.send(frames[i], config.io_timeout);  // a lost frame is re-sent next period
+    }
     lock.lock();
   }
 }
@@ -254,27 +420,35 @@ RobotBase::~RobotBase() {
 Status RobotBase::enable() {
   const auto deadline = Clock::now() + impl_->scaled(impl_->config.enable_timeout);
   const auto resend = impl_->scaled(std::chrono::milliseconds(100));
+  std::optional<Error> send_error;
   for (;;) {
+    // A failed send is not final: when the channel is gone the receive thread reconnects,
+    // and the base may still confirm before the deadline.
     if (auto s = impl_->channel.send(agx::encode(agx::ControlModeRequest{agx::ControlMode::can_command}),
                                      impl_->config.io_timeout);
         !s && s.error().code != DeviceErrc::timeout) {
-      return Error{s.error().code, impl_->who() + ": enable: " + s.error().message};
+      send_error = Error{s.error().code, impl_->who() + ": enable: " + s.error().message};
     }
     std::unique_lock lock(impl_->mutex);
     const auto until = std::min(deadline, Clock::now() + resend);
     const bool confirmed = impl_->changed.wait_until(lock, until, [&] {
-      return impl_->link_error.has_value() ||
-             (impl_->state.has_system_state && impl_->state.system.control_mode == agx::ControlMode::can_command);
+      return impl_->state.link == RobotLink::lost ||
+             (impl_->state.link == RobotLink::up && impl_->state.has_system_state &&
+              impl_->state.system.control_mode == agx::ControlMode::can_command);
     });
-    if (impl_->link_error) return *impl_->link_error;
+    if (impl_->state.link == RobotLink::lost) return *impl_->link_error;
     if (confirmed) {
       impl_->enabled = true;
       return {};
     }
     if (Clock::now() >= deadline) {
+      const std::string within = std::to_string(impl_->config.enable_timeout.count()) + " ms";
+      if (impl_->link_error) {
+        return Error{impl_->link_error->code, impl_->link_error->message + "; enable: not confirmed within " + within};
+      }
+      if (send_error) return *send_error;
       return device_error(DeviceErrc::timeout,
-                          impl_->who() + ": enable: 0x211 did not confirm CAN command mode within " +
-                              std::to_string(impl_->config.enable_timeout.count()) + " ms" +
+                          impl_->who() + ": enable: 0x211 did not confirm CAN command mode within " + within +
                               (impl_->state.has_system_state ? " (base answers, mode stays " +
                                                                    std::to_string(static_cast<int>(impl_->state.system.control_mode)) + ")"
                                                              : " (no 0x211 at all: is the base on the bus?)"));
@@ -302,15 +476,20 @@ Status RobotBase::wait_until_reached(std::chrono::milliseconds timeout) {
   std::unique_lock lock(impl_->mutex);
   for (;;) {
     const auto now = Clock::now();
-    if (auto fault = impl_->fault_locked(now)) {
-      impl_->goal.reset();
-      impl_->state.goal_active = false;
-      return *fault;
+    // While the link recovers the goal stands: an outage the budget covers is no failure.
+    const bool recovering = impl_->recovering();
+    if (!recovering) {
+      if (auto fault = impl_->fault_locked(now)) {
+        impl_->goal.reset();
+        impl_->state.goal_active = false;
+        return *fault;
+      }
+      if (!impl_->goal) return {};
     }
-    if (!impl_->goal) return {};
     if (now >= deadline) {
-      return device_error(DeviceErrc::timeout, impl_->who() + ": goal not reached within " +
-                                                   std::to_string(timeout.count()) + " ms");
+      const std::string within = "goal not reached within " + std::to_string(timeout.count()) + " ms";
+      if (recovering) return Error{impl_->link_error->code, impl_->link_error->message + "; " + within};
+      return device_error(DeviceErrc::timeout, impl_->who() + ": " + within);
     }
     impl_->changed.wait_until(lock, std::min(deadline, now + poll));
   }

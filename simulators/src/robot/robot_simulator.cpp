@@ -50,8 +50,18 @@ struct RobotSimulator::Impl {
 
   // Step thread only.
   Rng rng;
-  double scale_bias = 0.0;  // systematic translation error (fraction)
-  double yaw_bias = 0.0;    // systematic heading error, rad per metre
+  // Odometry error of the current leg (motion between two stops), drawn when the base starts
+  // moving: the scene's drift is per leg (σ = distance_pct % of the leg, σ = yaw_deg_per_m ×
+  // leg length), so that it compounds along the path as in docs/session-format.md.
+  double scale_bias = 0.0;  // translation error (fraction)
+  double yaw_bias = 0.0;    // heading error, rad per metre
+  double turn_bias = 0.0;   // turning error (fraction of the angle turned), σ = wheel_slip
+  bool standing = true;
+  void draw_leg_errors() {
+    scale_bias = rng.normal() * config.model.odometry_drift.distance_pct / 100.0;
+    yaw_bias = rng.normal() * deg_to_rad(config.model.odometry_drift.yaw_deg_per_m);
+    turn_bias = rng.normal() * config.wheel_slip;
+  }
   std::uint8_t count = 0;
   std::int64_t step = 0;
 
@@ -65,12 +75,12 @@ struct RobotSimulator::Impl {
     yaw = wrap_angle(deg_to_rad(cfg.model.start.z()));
     system.battery_v = cfg.battery_full_v;
     system.control_mode = agx::ControlMode::standby;
-    scale_bias = rng.normal() * cfg.model.odometry_drift.distance_pct / 100.0;
-    yaw_bias = rng.normal() * deg_to_rad(cfg.model.odometry_drift.yaw_deg_per_m);
+    draw_leg_errors();
     world.set_T_world_base(pose_from_xyz_yaw(x, y, 0.0, yaw));
   }
 
   void receive_loop();
+  bool reconnect();  // receive thread; false when stopping
   void step_loop();
   void handle(const can_frame& f);
   std::vector<can_frame> advance(double dt);  // under the lock; frames to publish
@@ -126,8 +136,24 @@ void RobotSimulator::Impl::receive_loop() {
       std::lock_guard lock(mutex);
       ++stats.bad_frames;
     } else if (f.error().code != dev::DeviceErrc::timeout) {
-      return;  // the bus is gone
+      if (!reconnect()) return;  // the bus is gone: get back on it
     }
+  }
+}
+
+bool RobotSimulator::Impl::reconnect() {
+  auto delay = std::max(config.reconnect_backoff_initial, std::chrono::milliseconds(1));
+  std::unique_lock lock(mutex);
+  for (;;) {
+    if (wake.wait_for(lock, delay, [&] { return stopping; })) return false;
+    lock.unlock();
+    const Status s = channel.reconnect();
+    lock.lock();
+    if (s) {
+      ++stats.reconnects;
+      return true;
+    }
+    delay = std::min(delay * 2, std::max(config.reconnect_backoff_max, delay));
   }
 }
 
@@ -150,6 +176,9 @@ std::vector<can_frame> RobotSimulator::Impl::advance(double dt) {
     v = approach(v, v_target, config.max_linear_accel * dt);
     w = approach(w, w_target, config.max_angular_accel * dt);
   }
+  const bool still = v == 0.0 && w == 0.0;
+  if (standing && !still) draw_leg_errors();  // a new leg
+  standing = still;
   // Wheels turn by the commanded body motion; the ground follows less (slip) and with drift.
   const double half = 0.5 * config.track_width;
   const double dl = (v - w * half) * dt, dr = (v + w * half) * dt;
@@ -158,7 +187,7 @@ std::vector<can_frame> RobotSimulator::Impl::advance(double dt) {
   const double ds_wheel = 0.5 * (dl + dr), dyaw_wheel = (dr - dl) / config.track_width;
   const double step_noise = 0.25 * config.model.odometry_drift.distance_pct / 100.0;
   const double ds = ds_wheel * (1.0 - config.wheel_slip + scale_bias + step_noise * rng.normal());
-  const double dyaw = dyaw_wheel * (1.0 - config.wheel_slip) + std::abs(ds_wheel) * yaw_bias;
+  const double dyaw = dyaw_wheel * (1.0 + turn_bias) + std::abs(ds_wheel) * yaw_bias;
   const double mid = yaw + 0.5 * dyaw;
   x += ds * std::cos(mid);
   y += ds * std::sin(mid);

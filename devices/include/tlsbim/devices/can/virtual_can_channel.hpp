@@ -1,6 +1,7 @@
 // A node on the virtual CAN bus: an AF_UNIX SOCK_SEQPACKET connection to a VirtualCanHub's
 // socket path. One datagram = one struct can_frame. Thread-safe for one sender and one
-// receiver at a time (send and receive may run concurrently from different threads).
+// receiver at a time (send and receive may run concurrently from different threads), and
+// reconnect() may run beside either.
 #pragma once
 
 #include <memory>
@@ -21,6 +22,9 @@ class VirtualCanChannel final : public CanChannel {
   Status send(const can_frame& frame, std::chrono::milliseconds timeout) override;
   Result<can_frame> receive(std::chrono::milliseconds timeout) override;
   std::string name() const override { return "vcan:" + path_; }
+  // Connects again to the same path (a hub restarted there); not_available while none
+  // listens. The descriptor number stays the same: the new connection is swapped in under it.
+  Status reconnect() override;
 
   // Sends raw bytes as one datagram (tests: garbage on the bus).
   Status send_raw(const void* data, std::size_t size, std::chrono::milliseconds timeout);
@@ -28,7 +32,7 @@ class VirtualCanChannel final : public CanChannel {
  private:
   VirtualCanChannel(int fd, std::string path) : fd_(fd), path_(std::move(path)) {}
   Status wait(short events, std::chrono::milliseconds timeout, const char* what);
-  int fd_;
+  const int fd_;  // never changes: reconnect() swaps the socket behind it (dup3)
   std::string path_;
 };
 

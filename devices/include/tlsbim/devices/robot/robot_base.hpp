@@ -5,6 +5,12 @@
 // the odometry integrated from 0x311 reaches under the speed limits; wait_until_reached()
 // returns when it is there, or the first fault: stale feedback (no 0x211 for 500 ms), e-stop,
 // error bits (0x0200 watchdog), a lost link, or the deadline.
+//
+// A lost channel (hub restarted, interface down) is not final: the receive thread calls
+// channel.reconnect() with bounded exponential back-off, then re-syncs with the base (0x421
+// again if it had been enabled, 0x441 when the outage alone tripped its 0x0200 watchdog) and
+// resumes the goal. While that runs every call reports DeviceErrc::disconnected naming the
+// bus and the attempt; wait_until_reached() keeps waiting. Only a spent budget is final.
 #pragma once
 
 #include <array>
@@ -12,6 +18,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/pose.hpp"
@@ -19,6 +26,14 @@
 #include "tlsbim/devices/robot/agilex_codec.hpp"
 
 namespace tlsbim::dev {
+
+// The driver's view of its bus link (RobotBaseState::link).
+enum class RobotLink {
+  up,            // frames flow; faults, if any, are the base's
+  reconnecting,  // the channel failed; reconnect() is retried with back-off
+  resyncing,     // the channel is back; waiting for a fresh 0x211 (and re-enabling the base)
+  lost,          // the reconnect budget is spent: final for this RobotBase
+};
 
 struct RobotBaseConfig {
   double max_linear_speed = 0.5;     // m/s
@@ -33,6 +48,16 @@ struct RobotBaseConfig {
   std::chrono::milliseconds enable_timeout{1000};
   std::chrono::milliseconds io_timeout{50};      // each send / receive wait
   double time_scale = 1.0;  // > 1: the base's clock runs faster (a simulator's time scale)
+  // Reconnect after a lost channel: attempt n waits min(backoff_initial * 2^(n-1),
+  // backoff_max) before it. The driver gives up (RobotLink::lost) when reconnect_timeout has
+  // passed since the loss without the base confirming again (once the channel is back the
+  // base always gets at least enable_timeout), or after max_reconnect_attempts failed
+  // attempts (0: only the timeout bounds them). Wall clock, not scaled by time_scale: a hub
+  // or an interface comes back on the host's clock, not the base's.
+  std::chrono::milliseconds backoff_initial{20};
+  std::chrono::milliseconds backoff_max{1000};
+  std::chrono::milliseconds reconnect_timeout{10000};
+  int max_reconnect_attempts = 0;
 };
 
 struct RobotBaseState {
@@ -40,10 +65,19 @@ struct RobotBaseState {
   agx::MotionState motion;       // latest 0x221
   std::array<agx::ActuatorState, agx::kActuatorCount> actuators{};  // latest 0x251..0x258
   Pose T_odom_base = Pose::Identity();
+  // The latest 0x311 as sent: cumulative wheel travel, which outlives this driver, so that a
+  // new driver (a reconnect, a resumed session) can continue an earlier odometry.
+  std::optional<agx::Odometry> odometer;
   bool has_system_state = false;
   bool goal_active = false;
   std::uint64_t frames = 0;      // frames received
   std::uint64_t bad_frames = 0;  // malformed datagrams and frames, ignored
+  RobotLink link = RobotLink::up;
+  int reconnect_attempts = 0;    // reconnect() calls in the current outage; 0 once up again
+  std::uint64_t reconnects = 0;  // successful reconnect() calls since construction
+  // Outages after which the base came back out of CAN command mode: it restarted, its 0x311
+  // counters with it, so odometry went on from the last pose instead of differencing.
+  std::uint64_t odometry_rebases = 0;
 };
 
 class RobotBase {

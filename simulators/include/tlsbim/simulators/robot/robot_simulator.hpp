@@ -4,6 +4,9 @@
 // faster than the wall clock), wheel slip and odometry drift (RobotModel::odometry_drift,
 // seeded), acceleration limits, battery drain, the 500 ms command watchdog (stops the base,
 // sets error bit 0x0200 until 0x441), e-stop injection. The true pose goes to WorldState.
+// When the virtual bus goes away (hub restarted) the base keeps moving and stepping, and its
+// receive thread calls channel.reconnect() with back-off until it is on the bus again: the
+// wheel counters, pose and error bits go on as a powered base's would.
 #pragma once
 
 #include <chrono>
@@ -37,12 +40,17 @@ struct RobotSimulatorConfig {
   double battery_drain_v_per_km = 1.0;    // extra, driving
   double time_scale = 1.0;            // sim seconds per wall second
   std::uint64_t seed = 1;
+  // Back on the bus after the channel failed: reconnect() after reconnect_backoff_initial,
+  // doubling up to reconnect_backoff_max, until it works or the simulator stops. Wall clock.
+  std::chrono::milliseconds reconnect_backoff_initial{20};
+  std::chrono::milliseconds reconnect_backoff_max{200};
 };
 
 struct RobotSimulatorStats {
   std::uint64_t commands = 0;     // 0x111 accepted
   std::uint64_t bad_frames = 0;   // garbage received
   std::uint64_t published = 0;    // frames sent
+  std::uint64_t reconnects = 0;   // times back on the bus after the channel failed
   double sim_time_s = 0.0;
 };
 
