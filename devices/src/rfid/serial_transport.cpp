@@ -47,6 +47,15 @@ Status configure(int fd, const SerialConfig& c) {
   ::cfsetispeed(&tio, speed);
   ::cfsetospeed(&tio, speed);
   if (::tcsetattr(fd, TCSANOW, &tio) != 0) {
+    // Linux answers EINVAL when none of the changes can be made. A pseudo-terminal has no
+    // parity, so re-configuring one that is already set up (a reconnect) fails that way
+    // although the line is as asked: accept it when all but the parity bits match.
+    termios now{};
+    const tcflag_t parity = PARENB | PARODD;
+    if (errno == EINVAL && ::tcgetattr(fd, &now) == 0 && (now.c_cflag & ~parity) == (tio.c_cflag & ~parity) &&
+        ::cfgetospeed(&now) == speed && now.c_lflag == tio.c_lflag && now.c_iflag == tio.c_iflag) {
+      return {};
+    }
     return device_error(DeviceErrc::io, "serial port " + c.path + ": cannot set " + std::to_string(c.baud) + " baud: " + detail::errno_text(errno));
   }
   return {};
