@@ -15,6 +15,7 @@ tlsbim_library(simulators
     src/scene_loader.cpp
     src/scene_mesh.cpp
     src/scene_validation.cpp
+    src/site_simulators.cpp
     src/tls_simulator.cpp
     ${TLSBIM_SIMULATORS_DEVICE_SOURCES}
   DEPS tlsbim::common tlsbim::devices

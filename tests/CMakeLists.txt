@@ -54,3 +54,12 @@ tlsbim_test(test_registration
   SOURCES test_registration.cpp test_registration_accuracy.cpp
   DEPS tlsbim::registration tlsbim::evaluation tlsbim::simulators tlsbim::common)
 add_dependencies(test_registration tlsbim)
+
+# The scanning session through the devices: tlsbim scan against in-process simulators.
+tlsbim_test(test_acquisition
+  SOURCES test_acquisition.cpp
+  DEPS tlsbim::acquisition tlsbim::common)
+tlsbim_test(test_scan_session
+  SOURCES test_scan_session.cpp
+  DEPS tlsbim::acquisition tlsbim::simulators tlsbim::devices tlsbim::common)
+add_dependencies(test_scan_session tlsbim)

@@ -1,5 +1,6 @@
 #include "tlsbim/acquisition/session.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <ctime>
 #include <nlohmann/json.hpp>
@@ -34,7 +35,11 @@ json to_json(const SessionManifest& m) {
                         {"T_world_scan_odometry", pose_to_json(s.T_world_scan_odometry)},
                         {"odometry", {{"x", t.x()}, {"y", t.y()}, {"z", t.z()}, {"yaw_deg", rad_to_deg(yaw_of(s.T_world_scan_odometry))}}},
                         {"tag_reads", reads}});
+    if (!s.failure.empty()) stations.back()["failure"] = s.failure;
+    if (s.attempts != 1) stations.back()["attempts"] = s.attempts;
   }
+  json devices = json::object();
+  for (const auto& [name, what] : m.devices) devices[name] = what;
   return {{"format", m.format},
           {"scene", m.scene},
           {"scene_file", m.scene_file},
@@ -49,6 +54,7 @@ json to_json(const SessionManifest& m) {
             {"frame", "scanner: origin at the optical centre, x at horizontal angle 0, z up"}}},
           {"T_base_scanner", pose_to_json(m.T_base_scanner)},
           {"plan", plan},
+          {"devices", devices},
           {"stations", stations}};
 }
 
@@ -68,6 +74,12 @@ Result<T> get(const json& j, const std::string& key, const std::string& where) {
 std::string scan_file_name(int index) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "scans/%03d.pcd", index);
+  return buf;
+}
+
+std::string tag_file_name(int index) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "tags/%03d.json", index);
   return buf;
 }
 
@@ -95,6 +107,49 @@ Status SessionWriter::add_station(StationRecord record, const PointCloud& cloud_
   record.points = cloud_scanner.size();
   if (Status s = write_pcd(dir_ / record.scan_file, cloud_scanner); !s) return s;
   manifest_.stations.push_back(std::move(record));
+  return write_manifest();
+}
+
+Result<SessionWriter> SessionWriter::open(const std::filesystem::path& dir) {
+  auto manifest = read_session(dir);
+  if (!manifest) return std::move(manifest).error();
+  if (Status s = ensure_directory(dir / "scans"); !s) return s.error();
+  return SessionWriter(dir, std::move(manifest).value());
+}
+
+Status SessionWriter::write_scan(int index, const PointCloud& cloud_scanner) const {
+  return write_pcd(dir_ / scan_file_name(index), cloud_scanner);
+}
+
+Status SessionWriter::write_tags(int index, const std::vector<TagRead>& reads) const {
+  if (Status s = ensure_directory(dir_ / "tags"); !s) return s;
+  json list = json::array();
+  for (const auto& r : reads) list.push_back({{"tag", r.tag}, {"rssi_dbm", r.rssi_dbm}, {"antenna", r.antenna}, {"time_s", r.time_s}});
+  return write_json(dir_ / tag_file_name(index), {{"station", index}, {"tag_reads", list}});
+}
+
+Result<std::vector<TagRead>> SessionWriter::read_tags(int index) const {
+  const auto path = dir_ / tag_file_name(index);
+  auto doc = read_json(path);
+  if (!doc) return std::move(doc).error();
+  if (!doc->contains("tag_reads") || !(*doc)["tag_reads"].is_array()) return make_error(Errc::invalid_data, path.string() + ": missing 'tag_reads'");
+  std::vector<TagRead> reads;
+  for (const auto& t : (*doc)["tag_reads"]) {
+    reads.push_back({t.value("tag", ""), t.value("rssi_dbm", 0.0), t.value("antenna", 1), t.value("time_s", 0.0)});
+  }
+  return reads;
+}
+
+Status SessionWriter::put_station(StationRecord record) {
+  auto& list = manifest_.stations;
+  std::erase_if(list, [&](const StationRecord& r) { return r.index == record.index; });
+  const auto at = std::find_if(list.begin(), list.end(), [&](const StationRecord& r) { return r.index > record.index; });
+  list.insert(at, std::move(record));
+  return write_manifest();
+}
+
+Status SessionWriter::set_devices(std::vector<std::pair<std::string, std::string>> devices) {
+  manifest_.devices = std::move(devices);
   return write_manifest();
 }
 
@@ -157,6 +212,8 @@ Result<SessionManifest> read_session(const std::filesystem::path& dir) {
     r.points = points.value();
     r.T_world_scan_odometry = T.value();
     if (auto status = get<std::string>(s, "status", ws)) r.status = status.value();
+    r.failure = s.value("failure", "");
+    r.attempts = s.value("attempts", 1);
     if (r.status == "done" && !std::filesystem::is_regular_file(dir / r.scan_file)) {
       return make_error(Errc::not_found, ws + ": scan file " + (dir / r.scan_file).string() + " is missing");
     }
@@ -171,6 +228,9 @@ Result<SessionManifest> read_session(const std::filesystem::path& dir) {
       }
     }
     m.stations.push_back(std::move(r));
+  }
+  if (j.contains("devices") && j["devices"].is_object()) {
+    for (const auto& [name, what] : j["devices"].items()) m.devices.emplace_back(name, what.is_string() ? what.get<std::string>() : what.dump());
   }
   if (j.contains("plan") && j["plan"].is_array()) {
     for (const auto& p : j["plan"]) {

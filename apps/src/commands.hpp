@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "tlsbim/acquisition/station_config.hpp"
 #include "tlsbim/common/error.hpp"
 
 namespace tlsbim::app {
@@ -32,6 +33,14 @@ struct DemoOptions {
   std::optional<std::uint64_t> seed;
   bool overwrite = false;
   std::optional<double> step_deg;
+  double time_scale = 20.0;          // simulated robot seconds per wall second
+  std::vector<std::string> faults;   // "device.key[=value]", as for tlsbim sim
+};
+
+struct ScanOptions {
+  std::string config;  // station config YAML
+  std::string out;     // session directory
+  bool resume = false;
 };
 
 struct RegisterOptions {
@@ -88,6 +97,11 @@ struct SimOptions {
 };
 
 int run_sim(const GlobalOptions& global, const SimOptions& options);
+int run_scan(const GlobalOptions& global, const ScanOptions& options);
+
+// Fills what a station config leaves out (plan, start, scanner program, T_base_scanner) from
+// the scene in its scene_file; a config without one must list them itself.
+Status complete_from_scene(acq::StationConfig& config);
 
 int run_scenes(const GlobalOptions& global);
 int run_check_scene(const GlobalOptions& global, const std::string& file);

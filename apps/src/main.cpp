@@ -38,6 +38,15 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--step", demo.step_deg, "Angular step in degrees, horizontal and vertical (default: the scene's scanner)")
       ->check(CLI::Range(0.01, 45.0));
   demo_cmd->add_flag("--overwrite", demo.overwrite, "Replace a session already stored in the output directory");
+  demo_cmd->add_option("--time-scale", demo.time_scale, "Simulated robot seconds per wall second")
+      ->capture_default_str()->check(CLI::Range(0.1, 100.0));
+  demo_cmd->add_option("--fault", demo.faults, "Inject a device fault, device.key[=value] (repeatable; see docs/cli/sim.md)");
+
+  ScanOptions scan_session;
+  auto* scan_cmd = app.add_subcommand("scan", "Run a scanning session through the devices of a station config");
+  scan_cmd->add_option("--config", scan_session.config, "Station config (YAML; the output of tlsbim sim is one)")->required();
+  scan_cmd->add_option("--out", scan_session.out, "Session directory")->required();
+  scan_cmd->add_flag("--resume", scan_session.resume, "Continue an interrupted session at its first unfinished step");
 
   RegisterOptions reg;
   auto* register_cmd = app.add_subcommand("register", "Register a session's scans: registered.pcd and poses.json (ICP + pose graph)");
@@ -71,6 +80,7 @@ int main(int argc, char** argv) {
     if (*check) return run_check_scene(global, check_file);
     if (*simulate) return run_simulate_scan(global, scan);
     if (*demo_cmd) return run_demo(global, demo);
+    if (*scan_cmd) return run_scan(global, scan_session);
     if (*register_cmd) return run_register(global, reg);
     if (*model_cmd) return run_model(global, model);
     if (*sim_cmd) return run_sim(global, sim_options);

@@ -51,15 +51,20 @@ Result<RegistrationSummary> run_registration_stage(const GlobalOptions& global, 
   const auto t0 = std::chrono::steady_clock::now();
   auto manifest = acq::read_session(session_dir);
   if (!manifest) return std::move(manifest).error();
-  if (manifest->stations.empty()) return make_error(Errc::invalid_data, (session_dir / "session.json").string() + ": no stations");
+  // Failed stations have no scan (or an unusable one): they are reported, not registered.
+  std::vector<acq::StationRecord> records;
+  for (const acq::StationRecord& r : manifest->stations) {
+    if (r.status == "done" && !r.scan_file.empty()) records.push_back(r);
+    else spdlog::warn("station {} is skipped: it failed during acquisition ({})", r.index, r.failure);
+  }
+  if (records.empty()) return make_error(Errc::invalid_data, (session_dir / "session.json").string() + ": no scanned stations");
   if (Status s = ensure_directory(out_dir); !s) return s.error();
 
   std::vector<reg::StationInput> inputs;
-  for (const acq::StationRecord& r : manifest->stations) {
+  for (const acq::StationRecord& r : records) {
     inputs.push_back({r.index, r.T_world_scan_odometry, "station " + std::to_string(r.index) + " (" + r.scan_file + ")"});
   }
   const fs::path dir = session_dir;
-  const auto& records = manifest->stations;
   // Scans stay in memory between registration and merging while they fit in 2 GiB.
   const reg::ScanLoader load = reg::make_caching_loader(
       [&dir, &records](std::size_t k) { return read_pcd(dir / records[k].scan_file); }, std::size_t{2} << 30);

@@ -37,7 +37,9 @@ struct StationRecord {
   std::size_t points = 0;
   Pose T_world_scan_odometry = Pose::Identity();  // the prior: odometry pose of the scanner
   std::vector<TagRead> tag_reads;
-  std::string status = "done";
+  std::string status = "done";  // "done" or "failed" (then scan_file may be empty)
+  std::string failure;          // why the station, or only its inventory, failed
+  int attempts = 1;             // tries of its steps, retries included
 };
 
 struct SessionManifest {
@@ -50,19 +52,32 @@ struct SessionManifest {
   ScannerProgram scanner;
   Pose T_base_scanner = Pose::Identity();
   std::vector<Eigen::Vector3d> plan;  // x, y, yaw_deg (NaN yaw = heading of arrival)
-  std::vector<StationRecord> stations;
+  std::vector<std::pair<std::string, std::string>> devices;  // name, identity and endpoint
+  std::vector<StationRecord> stations;  // sorted by index
 };
 
-// The scan file name of station `index`: "scans/007.pcd".
+// The scan file name of station `index`: "scans/007.pcd"; its tag reads: "tags/007.json".
 std::string scan_file_name(int index);
+std::string tag_file_name(int index);
 
 class SessionWriter {
  public:
   // Creates dir and dir/scans. Refuses a directory that already holds a session.
   static Result<SessionWriter> create(const std::filesystem::path& dir, SessionManifest manifest);
 
+  // Opens a session that create() made, to resume it (the manifest as stored).
+  static Result<SessionWriter> open(const std::filesystem::path& dir);
+
   // Writes the station's scan (scanner frame) and then the updated manifest.
   Status add_station(StationRecord record, const PointCloud& cloud_scanner);
+
+  // The steps of a device session, each durable on return: a scan file, a station's tag
+  // reads, and the station's record in the manifest (replacing one of the same index).
+  Status write_scan(int index, const PointCloud& cloud_scanner) const;
+  Status write_tags(int index, const std::vector<TagRead>& reads) const;
+  Result<std::vector<TagRead>> read_tags(int index) const;
+  Status put_station(StationRecord record);
+  Status set_devices(std::vector<std::pair<std::string, std::string>> devices);
 
   const SessionManifest& manifest() const { return manifest_; }
   const std::filesystem::path& dir() const { return dir_; }

@@ -1,0 +1,47 @@
+// The scanning session through the devices (docs/acquisition.md): for each planned station,
+// drive the base there (closed loop on odometry) and wait until it is still; run the TLS scan
+// and an RFID inventory loop concurrently; download the scan; store scan, odometry pose and
+// tag reads. Every finished step is durable (scan file renamed into place, journal fsynced)
+// so that a run killed at any moment resumes at its first unfinished step. A device that
+// fails is reconnected and its step retried with back-off; an e-stop pauses the session until
+// it is cleared; a station that still fails is recorded as failed and the session goes on.
+#pragma once
+
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "tlsbim/acquisition/journal.hpp"
+#include "tlsbim/acquisition/station_config.hpp"
+
+namespace tlsbim::acq {
+
+struct ScanSessionOptions {
+  bool resume = false;  // continue the session in the directory (it must exist)
+  bool quiet = false;   // no progress bar (it is drawn only on a terminal anyway)
+  // Called on the session thread after every journaled step (the demo records true poses).
+  std::function<void(const JournalEntry&)> on_step;
+};
+
+struct ScanSessionSummary {
+  std::size_t stations = 0, done = 0, failed = 0;
+  std::size_t already_done = 0;  // finished by an earlier run of a resumed session
+  std::vector<std::string> retries;   // "station 2 scan (attempt 2/3): <why>"
+  std::vector<std::string> failures;  // "station 3: <why>"
+  std::vector<std::string> pauses;    // "station 1: e-stop engaged, paused 4.2 s"
+  std::size_t points = 0, tag_reads = 0, distinct_tags = 0;  // of the stations this run finished
+  double seconds = 0.0;        // wall clock of this run
+  double drive_seconds = 0.0;  // waiting on the base (driving, settling)
+  double scan_seconds = 0.0;   // waiting on the scanner (start coil until the unit leaves scanning)
+  double transfer_seconds = 0.0;  // downloading scans
+};
+
+Result<ScanSessionSummary> run_scan_session(const StationConfig& config, const std::filesystem::path& session_dir,
+                                            const ScanSessionOptions& options = {});
+
+// The final summary for operators: done, retried, failed, paused, and the times.
+void print_summary(std::FILE* out, const ScanSessionSummary& summary);
+
+}  // namespace tlsbim::acq

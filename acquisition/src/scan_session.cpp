@@ -1,0 +1,821 @@
+#include "tlsbim/acquisition/scan_session.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstring>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "tlsbim/common/file_io.hpp"
+
+#include "tlsbim/common/log.hpp"
+#include "tlsbim/common/pose_json.hpp"
+#include "tlsbim/common/progress.hpp"
+#include "tlsbim/devices/can/socket_can_channel.hpp"
+#include "tlsbim/devices/can/virtual_can_channel.hpp"
+#include "tlsbim/devices/device_error.hpp"
+#include "tlsbim/devices/rfid/rfid_reader.hpp"
+#include "tlsbim/devices/rfid/serial_transport.hpp"
+#include "tlsbim/devices/rfid/tcp_transport.hpp"
+#include "tlsbim/devices/rfid/usb_transport.hpp"
+#include "tlsbim/devices/robot/robot_base.hpp"
+#include "tlsbim/devices/tls/tls_unit.hpp"
+
+namespace tlsbim::acq {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string station_label(int index, std::size_t n) { return "station " + std::to_string(index + 1) + "/" + std::to_string(n); }
+
+// Where the base is in the plan frame, carried across reconnects and process restarts: the
+// last odometry pose with the cumulative wheel travel (0x311) it was taken at. A fresh driver
+// starts its odometry at identity; the travel since the anchor gives its place in the world.
+struct OdometryAnchor {
+  Pose T_world_base = Pose::Identity();
+  dev::agx::Odometry odometer;
+};
+
+// One arc of differential-drive odometry from the wheel travel between two 0x311 readings.
+Pose advance(const OdometryAnchor& a, const dev::agx::Odometry& now, double track_width) {
+  const auto diff = [](std::int32_t to, std::int32_t from) {
+    return static_cast<double>(static_cast<std::int32_t>(static_cast<std::uint32_t>(to) - static_cast<std::uint32_t>(from))) / 1000.0;
+  };
+  const double dl = diff(now.left_mm, a.odometer.left_mm), dr = diff(now.right_mm, a.odometer.right_mm);
+  const double ds = 0.5 * (dl + dr), dyaw = (dr - dl) / track_width;
+  const double yaw = yaw_of(a.T_world_base), mid = yaw + 0.5 * dyaw;
+  const Eigen::Vector3d t = a.T_world_base.translation();
+  return pose_from_xyz_yaw(t.x() + ds * std::cos(mid), t.y() + ds * std::sin(mid), t.z(), yaw + dyaw);
+}
+
+// SESSION/robot_pose.json: the anchor, rewritten in place (one pwrite of a fixed-size record,
+// which a killed process either made or did not) many times a second while the base moves.
+class AnchorFile {
+ public:
+  explicit AnchorFile(fs::path path) : path_(std::move(path)) {}
+  ~AnchorFile() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  std::optional<OdometryAnchor> read() const {
+    auto text = read_text_file(path_);
+    if (!text) return std::nullopt;
+    try {
+      const auto j = nlohmann::json::parse(text.value());
+      auto T = pose_from_json(j, "T_world_base", path_.string());
+      if (!T) return std::nullopt;
+      OdometryAnchor a;
+      a.T_world_base = T.value();
+      a.odometer.left_mm = j.at("left_mm").get<std::int32_t>();
+      a.odometer.right_mm = j.at("right_mm").get<std::int32_t>();
+      return a;
+    } catch (const nlohmann::json::exception&) {
+      return std::nullopt;
+    }
+  }
+  Status write(const OdometryAnchor& a) {
+    if (fd_ < 0) {
+      fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+      if (fd_ < 0) return make_error(Errc::io_error, path_.string() + ": cannot open: " + std::strerror(errno));
+    }
+    std::string text = nlohmann::json{{"T_world_base", pose_to_json(a.T_world_base)},
+                                      {"left_mm", a.odometer.left_mm},
+                                      {"right_mm", a.odometer.right_mm}}
+                           .dump();
+    if (text.size() >= kRecord) return make_error(Errc::io_error, path_.string() + ": pose record too long");
+    text.resize(kRecord - 1, ' ');
+    text.push_back('\n');
+    if (::pwrite(fd_, text.data(), text.size(), 0) != static_cast<ssize_t>(text.size())) {
+      return make_error(Errc::io_error, path_.string() + ": cannot write: " + std::strerror(errno));
+    }
+    return {};
+  }
+
+ private:
+  static constexpr std::size_t kRecord = 512;
+  fs::path path_;
+  int fd_ = -1;
+};
+
+Pose goal_pose(const Eigen::Vector3d& station, const Pose& T_world_base_now) {
+  double yaw = deg_to_rad(station.z());
+  if (!std::isfinite(station.z())) {  // heading of arrival
+    const Eigen::Vector2d d = station.head<2>() - T_world_base_now.translation().head<2>();
+    yaw = d.norm() > 0.05 ? std::atan2(d.y(), d.x()) : yaw_of(T_world_base_now);
+  }
+  return pose_from_xyz_yaw(station.x(), station.y(), T_world_base_now.translation().z(), yaw);
+}
+
+bool is_estop(const dev::RobotBaseState& s) { return s.system.vehicle_state == dev::agx::VehicleState::estop; }
+
+class Session {
+ public:
+  Session(const StationConfig& config, const fs::path& dir, const ScanSessionOptions& options, SessionWriter& writer, Journal& journal,
+          double epoch_s)
+      : config_(config), dir_(dir), options_(options), writer_(writer), journal_(journal), epoch_s_(epoch_s),
+        anchor_file_(dir / "robot_pose.json") {}
+  ~Session() { stop_keeper(); }
+
+  Result<ScanSessionSummary> run();
+
+ private:
+  // -- devices ------------------------------------------------------------------------------
+  Status connect_robot();
+  Status connect_rfid();
+  Status connect_tls();
+  void drop_robot();
+  Pose T_world_base_now() const;
+
+  // -- steps ---------------------------------------------------------------------------------
+  Status run_station(int index);
+  Status drive(int index, int& attempts);
+  Status drive_once(int index);
+  Status pause_for_estop(int index);
+  Result<PointCloud> scan_once(int index);
+  void inventory_loop(int index);
+
+  Status journal(Step step, int station, std::size_t count = 0, std::string detail = {}, std::optional<Pose> T = {});
+  void note_retry(const std::string& what, int attempt, const Error& why);
+  milliseconds backoff(int attempt) const;
+  double now_s() const;
+  milliseconds scaled(milliseconds sim) const {
+    return milliseconds(static_cast<long>(std::ceil(static_cast<double>(sim.count()) / config_.robot.time_scale)));
+  }
+  void start_keeper();
+  void stop_keeper();
+
+  const StationConfig& config_;
+  fs::path dir_;
+  const ScanSessionOptions& options_;
+  SessionWriter& writer_;
+  Journal& journal_;
+  double epoch_s_;
+  ScanSessionSummary summary_;
+  std::mutex summary_mutex_;
+
+  // Robot, guarded by robot_mutex_ (the keeper thread reads it).
+  mutable std::mutex robot_mutex_;
+  std::unique_ptr<dev::CanChannel> can_;
+  std::unique_ptr<dev::RobotBase> robot_;
+  Pose T_world_odom_ = Pose::Identity();
+  OdometryAnchor anchor_;
+  bool anchor_has_travel_ = false;  // anchor_.odometer is the base's (not a default)
+  AnchorFile anchor_file_;
+  std::thread keeper_;
+  std::atomic<bool> keeper_stop_{false};
+
+  std::unique_ptr<dev::rfid::RfidTransport> rfid_link_;
+  std::unique_ptr<dev::rfid::RfidReader> reader_;
+  std::unique_ptr<dev::tls::TlsUnit> tls_;
+
+  // Inventory of the current station, filled by its thread.
+  std::mutex inventory_mutex_;
+  std::condition_variable inventory_changed_;
+  std::vector<TagRead> station_reads_;
+  int inventory_rounds_ = 0;
+  bool inventory_stop_ = false;
+  std::optional<Error> inventory_error_;
+
+  std::unique_ptr<ProgressReporter> progress_;
+};
+
+double Session::now_s() const {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count() - epoch_s_;
+}
+
+milliseconds Session::backoff(int attempt) const {
+  auto d = config_.retries.backoff_initial;
+  for (int i = 1; i < attempt && d < config_.retries.backoff_max; ++i) d *= 2;
+  return std::min(d, config_.retries.backoff_max);
+}
+
+Status Session::journal(Step step, int station, std::size_t count, std::string detail, std::optional<Pose> T) {
+  JournalEntry e;
+  e.step = step;
+  e.station = station;
+  e.time_s = now_s();
+  e.count = count;
+  e.detail = std::move(detail);
+  e.T_world_base = T;
+  if (Status s = journal_.append(e); !s) return s;
+  if (options_.on_step) options_.on_step(e);
+  return {};
+}
+
+void Session::note_retry(const std::string& what, int attempt, const Error& why) {
+  const std::string line = what + " (attempt " + std::to_string(attempt + 1) + "/" + std::to_string(config_.retries.attempts) +
+                           "): " + why.message;
+  spdlog::warn("retrying {}", line);
+  std::lock_guard lock(summary_mutex_);
+  summary_.retries.push_back(line);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Devices
+
+Status Session::connect_robot() {
+  std::unique_ptr<dev::CanChannel> channel;
+  if (!config_.robot.can_bus.empty()) {
+    auto c = dev::VirtualCanChannel::connect(config_.robot.can_bus);
+    if (!c) return std::move(c).error();
+    channel = std::move(c).value();
+  } else {
+    dev::SocketCanConfig sc;
+    sc.interface = config_.robot.can_interface;
+    auto c = dev::SocketCanChannel::open(sc);
+    if (!c) return std::move(c).error();
+    channel = std::move(c).value();
+  }
+  dev::RobotBaseConfig rc;
+  rc.time_scale = config_.robot.time_scale;
+  rc.max_linear_speed = config_.max_linear_speed;
+  rc.max_angular_speed = config_.max_angular_speed;
+  auto robot = std::make_unique<dev::RobotBase>(*channel, rc);
+  if (Status s = robot->enable(); !s) return s;
+  if (robot->state().system.error_code != 0) {
+    // After a crash of the previous run the base's watchdog has fired (0x0200): clear it.
+    if (Status s = robot->clear_errors(); !s) return s;
+  }
+  if (!robot->wait_for_state([](const dev::RobotBaseState& s) { return s.odometer.has_value(); }, milliseconds(2000))) {
+    return dev::device_error(dev::DeviceErrc::timeout, channel->name() + ": no odometry (0x311) from the base within 2 s");
+  }
+  const dev::RobotBaseState s = robot->state();
+  std::lock_guard lock(robot_mutex_);
+  // The base's wheel travel is cumulative, so the travel since the anchor places the new
+  // driver's odometry frame in the world; the first connection of a session adopts it.
+  const Pose T_world_base = anchor_has_travel_ ? advance(anchor_, *s.odometer, rc.track_width) : anchor_.T_world_base;
+  T_world_odom_ = T_world_base * s.T_odom_base.inverse();
+  anchor_ = {T_world_base, *s.odometer};
+  anchor_has_travel_ = true;
+  can_ = std::move(channel);
+  robot_ = std::move(robot);
+  return {};
+}
+
+void Session::drop_robot() {
+  std::lock_guard lock(robot_mutex_);
+  robot_.reset();
+  can_.reset();
+}
+
+Pose Session::T_world_base_now() const {
+  std::lock_guard lock(robot_mutex_);
+  if (!robot_) return anchor_.T_world_base;
+  return T_world_odom_ * robot_->state().T_odom_base;
+}
+
+void Session::start_keeper() {
+  keeper_stop_ = false;
+  keeper_ = std::thread([this] {
+    std::optional<dev::agx::Odometry> last;
+    while (!keeper_stop_.load()) {
+      {
+        std::lock_guard lock(robot_mutex_);
+        if (robot_ && anchor_has_travel_) {
+          const dev::RobotBaseState s = robot_->state();
+          if (s.odometer && (!last || last->left_mm != s.odometer->left_mm || last->right_mm != s.odometer->right_mm)) {
+            anchor_ = {T_world_odom_ * s.T_odom_base, *s.odometer};
+            if (Status w = anchor_file_.write(anchor_); !w) spdlog::warn("{}", w.error().message);
+            last = s.odometer;
+          }
+        }
+      }
+      std::this_thread::sleep_for(milliseconds(10));  // the base reports odometry at 50 Hz
+    }
+  });
+}
+
+void Session::stop_keeper() {
+  keeper_stop_ = true;
+  if (keeper_.joinable()) keeper_.join();
+}
+
+Status Session::connect_rfid() {
+  reader_.reset();
+  rfid_link_.reset();
+  if (!config_.rfid.serial.empty()) {
+    dev::rfid::SerialConfig sc;
+    sc.path = config_.rfid.serial;
+    sc.baud = config_.rfid.baud;
+    auto t = dev::rfid::SerialTransport::open(sc);
+    if (!t) return std::move(t).error();
+    rfid_link_ = std::move(t).value();
+  } else if (config_.rfid.tcp_port != 0) {
+    dev::rfid::TcpConfig tc;
+    tc.host = config_.rfid.tcp_host;
+    tc.port = config_.rfid.tcp_port;
+    auto t = dev::rfid::TcpTransport::connect(tc);
+    if (!t) return std::move(t).error();
+    rfid_link_ = std::move(t).value();
+  } else {
+    auto t = dev::rfid::UsbTransport::open({});
+    if (!t) return std::move(t).error();
+    rfid_link_ = std::move(t).value();
+  }
+  reader_ = std::make_unique<dev::rfid::RfidReader>(*rfid_link_);
+  return {};
+}
+
+Status Session::connect_tls() {
+  tls_.reset();
+  auto unit = dev::tls::TlsUnit::connect(config_.tls.host, config_.tls.modbus_port);
+  if (!unit) return std::move(unit).error();
+  tls_ = std::move(unit).value();
+  return {};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Drive
+
+Status Session::pause_for_estop(int index) {
+  const auto t0 = Clock::now();
+  const std::string why = station_label(index, config_.plan.size()) + ": emergency stop engaged";
+  spdlog::warn("{}: session paused; release the e-stop to continue (waiting up to {} s)", why, config_.timeouts.estop_wait.count() / 1000);
+  if (Status s = journal(Step::paused, index, 0, why); !s) return s;
+  dev::RobotBase* robot = robot_.get();  // replaced only by this thread
+  const bool released =
+      robot && robot->wait_for_state([](const dev::RobotBaseState& s) { return s.has_system_state && !is_estop(s); }, config_.timeouts.estop_wait);
+  if (released) {
+    if (Status s = robot->clear_errors(); !s) return s;
+    if (Status s = robot->enable(); !s) return s;
+  }
+  const double paused = seconds_since(t0);
+  {
+    std::lock_guard lock(summary_mutex_);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, ", paused %.1f s", paused);
+    summary_.pauses.push_back(why + buf + (released ? "" : " (not released)"));
+  }
+  if (!released) {
+    return dev::device_error(dev::DeviceErrc::device_fault, why + " and not released within " +
+                                                                std::to_string(config_.timeouts.estop_wait.count() / 1000) + " s");
+  }
+  spdlog::info("{}: e-stop released after {:.1f} s, session continues", station_label(index, config_.plan.size()), paused);
+  return journal(Step::resumed, index);
+}
+
+Status Session::drive_once(int index) {
+  if (!robot_) {
+    if (Status s = connect_robot(); !s) return s;
+  }
+  dev::RobotBase& robot = *robot_;
+  if (is_estop(robot.state())) {
+    if (Status s = pause_for_estop(index); !s) return s;
+  }
+  if (robot.state().system.error_code != 0) {
+    if (Status s = robot.clear_errors(); !s) return s;
+  }
+  const Pose T_world_goal = goal_pose(config_.plan[static_cast<std::size_t>(index)], T_world_base_now());
+  Pose T_odom_goal;
+  {
+    std::lock_guard lock(robot_mutex_);
+    T_odom_goal = T_world_odom_.inverse() * T_world_goal;
+  }
+  if (Status s = robot.drive_to(T_odom_goal.translation().x(), T_odom_goal.translation().y(), yaw_of(T_odom_goal)); !s) return s;
+  if (Status s = robot.wait_until_reached(config_.timeouts.drive)  /* base time: the driver scales it */; !s) {
+    (void)robot.stop();
+    if (is_estop(robot.state())) {
+      if (Status p = pause_for_estop(index); !p) return p;
+      return drive_once(index);  // an e-stop is a pause, not a failed try
+    }
+    return s;
+  }
+  // Still: no motion reported for the settle time, so that the scan is not smeared.
+  const milliseconds settle = scaled(config_.timeouts.settle);
+  std::optional<Clock::time_point> still_since;
+  const bool still = robot.wait_for_state(
+      [&](const dev::RobotBaseState& s) {
+        const bool moving = std::abs(s.motion.linear_mps) > 0.002 || std::abs(s.motion.angular_radps) > 0.002;
+        if (moving) {
+          still_since.reset();
+          return false;
+        }
+        if (!still_since) still_since = Clock::now();
+        return Clock::now() - *still_since >= settle;
+      },
+      settle * 10 + milliseconds(1000));
+  if (!still) return dev::device_error(dev::DeviceErrc::timeout, robot_->state().frames ? "the base does not come to rest at the station" : "no feedback from the base");
+  return robot.health();
+}
+
+Status Session::drive(int index, int& attempts) {
+  for (int attempt = 0;; ++attempt) {
+    ++attempts;
+    const auto t0 = Clock::now();
+    Status s = drive_once(index);
+    summary_.drive_seconds += seconds_since(t0);
+    if (s) return journal(Step::drive_done, index, 0, {}, T_world_base_now());
+    if (attempt + 1 >= config_.retries.attempts) return s;
+    note_retry(station_label(index, config_.plan.size()) + " drive", attempt + 1, s.error());
+    if (Status j = journal(Step::retry, index, 0, "drive: " + s.error().message); !j) return j;
+    if (s.error().code == dev::DeviceErrc::disconnected || s.error().code == dev::DeviceErrc::io) {
+      drop_robot();  // a new link and driver; the anchor carries the pose across
+    }
+    // Error bits (e.g. the 0x0200 command watchdog after a stall) are cleared by drive_once.
+    std::this_thread::sleep_for(backoff(attempt + 1));
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scan and inventory
+
+Result<PointCloud> Session::scan_once(int index) {
+  if (!tls_) {
+    if (Status s = connect_tls(); !s) return s.error();
+  }
+  dev::tls::TlsUnit& tls = *tls_;
+  if (auto st = tls.state(); st && st.value() == dev::tls::TlsState::scanning) (void)tls.abort();  // a scan left by a lost link
+  const ScannerProgram& p = *config_.scanner;
+  if (Status s = tls.set_program({p.horizontal_step_deg, p.vertical_step_deg, p.vertical_fov_min_deg, p.vertical_fov_max_deg, p.max_range});
+      !s) {
+    return s.error();
+  }
+  auto id = tls.start_scan();
+  if (!id) return std::move(id).error();
+  const auto t0 = Clock::now();
+
+  // The unit streams blocks as its rows complete, so the download runs during the scan. A
+  // second Modbus connection watches the progress register for the operator meanwhile (the
+  // driver serves one caller at a time); without it there is only no progress display.
+  std::atomic<bool> downloaded{false};
+  std::atomic<double> scan_end_s{-1.0};
+  std::thread monitor([&] {
+    auto watcher = dev::tls::TlsUnit::connect(config_.tls.host, config_.tls.modbus_port);
+    std::size_t shown_pct = 0;
+    while (!downloaded.load()) {
+      if (watcher) {
+        if (auto st = watcher.value()->status()) {
+          if (st->state != dev::tls::TlsState::scanning && scan_end_s.load() < 0.0) scan_end_s = seconds_since(t0);
+          const auto pct = std::min<std::size_t>(100, static_cast<std::size_t>(st->state == dev::tls::TlsState::scanning ? st->progress_pct : 100.0));
+          if (progress_ && pct > shown_pct) progress_->advance(pct - shown_pct), shown_pct = pct;
+        }
+      }
+      if (progress_) {
+        std::size_t tags = 0;
+        {
+          std::lock_guard lock(inventory_mutex_);
+          std::set<std::string> distinct;
+          for (const auto& r : station_reads_) distinct.insert(r.tag);
+          tags = distinct.size();
+        }
+        progress_->set_label(station_label(index, config_.plan.size()) + " scanning, " + std::to_string(tags) + " tags");
+      }
+      std::this_thread::sleep_for(milliseconds(50));  // the progress register, polled
+    }
+    if (progress_ && shown_pct < 100) progress_->advance(100 - shown_pct);
+  });
+  auto cloud = tls.download(id.value());
+  const double total_s = seconds_since(t0);
+  downloaded = true;
+  monitor.join();
+  const double scanning_s = scan_end_s.load() >= 0.0 ? std::min(scan_end_s.load(), total_s) : total_s;
+  summary_.scan_seconds += scanning_s;
+  summary_.transfer_seconds += total_s - scanning_s;  // the part of the download after the last row
+  if (!cloud) return std::move(cloud).error();
+  auto status = tls.status();
+  if (!status) return std::move(status).error();
+  if (status->state == dev::tls::TlsState::error) {
+    return dev::device_error(dev::DeviceErrc::device_fault, "TLS: scan " + std::to_string(id.value()) + " failed: " +
+                                                               std::string(dev::tls::error_code_name(status->error_code)));
+  }
+  if (cloud->size() != status->point_count) {
+    return dev::device_error(dev::DeviceErrc::protocol, "TLS: scan " + std::to_string(id.value()) + " downloaded " +
+                                                           std::to_string(cloud->size()) + " points, the unit reported " +
+                                                           std::to_string(status->point_count));
+  }
+  return cloud;
+}
+
+void Session::inventory_loop(int index) {
+  int failures = 0;
+  for (;;) {
+    {
+      std::unique_lock lock(inventory_mutex_);
+      if (inventory_stop_ && inventory_rounds_ >= config_.inventory_rounds_min) return;
+    }
+    Status link = reader_ ? Status{} : connect_rfid();
+    Result<std::vector<dev::rfid::TagRead>> reads = link ? reader_->inventory() : Result<std::vector<dev::rfid::TagRead>>(link.error());
+    if (!reads) {
+      ++failures;
+      if (failures >= config_.retries.attempts) {
+        std::lock_guard lock(inventory_mutex_);
+        inventory_error_ = reads.error();
+        inventory_changed_.notify_all();
+        return;
+      }
+      note_retry(station_label(index, config_.plan.size()) + " inventory", failures, reads.error());
+      reader_.reset();
+      rfid_link_.reset();
+      std::this_thread::sleep_for(backoff(failures));
+      continue;
+    }
+    failures = 0;
+    const double t = now_s();
+    {
+      std::lock_guard lock(inventory_mutex_);
+      for (const auto& r : reads.value()) station_reads_.push_back({r.id, r.rssi_dbm.value_or(0.0), r.antenna, t});
+      ++inventory_rounds_;
+      inventory_changed_.notify_all();
+    }
+    std::unique_lock lock(inventory_mutex_);
+    inventory_changed_.wait_for(lock, config_.inventory_period, [&] { return inventory_stop_ && inventory_rounds_ >= config_.inventory_rounds_min; });
+  }
+}
+
+Status Session::run_station(int index) {
+  const std::size_t n = config_.plan.size();
+  const std::string label = station_label(index, n);
+  int attempts = 0;
+  StationRecord record;
+  record.index = index;
+  if (!journal_.has(Step::drive_done, index)) {
+    if (progress_) progress_->set_label(label + " driving");
+    if (Status s = drive(index, attempts); !s) return s;
+  }
+  record.T_world_scan_odometry = *journal_.find(Step::drive_done, index)->T_world_base * *config_.T_base_scanner;
+
+  const auto station_t0 = Clock::now();
+  const bool need_scan = !journal_.has(Step::scan_done, index);
+  const bool need_inventory = !journal_.has(Step::inventory_done, index);
+  {
+    std::lock_guard lock(inventory_mutex_);
+    station_reads_.clear();
+    inventory_rounds_ = 0;
+    inventory_stop_ = false;
+    inventory_error_.reset();
+  }
+  std::thread inventory;
+  if (need_inventory) inventory = std::thread([this, index] { inventory_loop(index); });
+  const auto stop_inventory = [&] {
+    if (!inventory.joinable()) return;
+    {
+      std::lock_guard lock(inventory_mutex_);
+      inventory_stop_ = true;
+      inventory_changed_.notify_all();
+    }
+    inventory.join();
+  };
+
+  std::optional<Error> scan_error;
+  if (need_scan) {
+    for (int attempt = 0;; ++attempt) {
+      ++attempts;
+      if (progress_) progress_->set_label(label + " scanning");
+      auto cloud = scan_once(index);
+      if (cloud) {
+        if (Status s = writer_.write_scan(index, cloud.value()); !s) {
+          stop_inventory();
+          return s;  // a disk that refuses the scan is not a device fault: stop the session
+        }
+        if (Status s = journal(Step::scan_done, index, cloud->size(), scan_file_name(index)); !s) {
+          stop_inventory();
+          return s;
+        }
+        break;
+      }
+      if (attempt + 1 >= config_.retries.attempts) {
+        scan_error = cloud.error();
+        break;
+      }
+      note_retry(label + " scan", attempt + 1, cloud.error());
+      if (Status j = journal(Step::retry, index, 0, "scan: " + cloud.error().message); !j) {
+        stop_inventory();
+        return j;
+      }
+      tls_.reset();  // reconnect: a new Modbus link and data stream
+      std::this_thread::sleep_for(backoff(attempt + 1));
+    }
+  }
+  stop_inventory();
+  if (scan_error) return *scan_error;
+
+  const JournalEntry* scanned = journal_.find(Step::scan_done, index);
+  record.scan_file = scan_file_name(index);
+  record.points = scanned->count;
+  if (need_inventory) {
+    std::vector<TagRead> reads;
+    std::optional<Error> failed;
+    {
+      std::lock_guard lock(inventory_mutex_);
+      reads = station_reads_;
+      failed = inventory_error_;
+    }
+    if (failed) {
+      record.failure = "RFID inventory failed: " + failed->message;
+      std::lock_guard lock(summary_mutex_);
+      summary_.failures.push_back(label + ": " + record.failure + " (the scan is kept)");
+    } else {
+      if (Status s = writer_.write_tags(index, reads); !s) return s;
+      if (Status s = journal(Step::inventory_done, index, reads.size(), tag_file_name(index)); !s) return s;
+    }
+    record.tag_reads = std::move(reads);
+  } else {
+    auto reads = writer_.read_tags(index);
+    if (!reads) return std::move(reads).error();
+    record.tag_reads = std::move(reads).value();
+  }
+  record.attempts = std::max(1, attempts);
+  std::set<std::string> distinct;
+  for (const auto& r : record.tag_reads) distinct.insert(r.tag);
+  {
+    std::lock_guard lock(summary_mutex_);
+    summary_.points += record.points;
+    summary_.tag_reads += record.tag_reads.size();
+  }
+  spdlog::info("{}: {} points ({:.1f} M points/s), {} tag reads ({} tags){}", label, record.points,
+               static_cast<double>(record.points) / std::max(1e-3, seconds_since(station_t0)) / 1e6, record.tag_reads.size(),
+               distinct.size(), record.failure.empty() ? "" : "; " + record.failure);
+  if (Status s = writer_.put_station(std::move(record)); !s) return s;
+  return journal(Step::station_done, index);
+}
+
+Result<ScanSessionSummary> Session::run() {
+  const auto t0 = Clock::now();
+  const std::size_t n = config_.plan.size();
+  summary_.stations = n;
+  // Where the base is: the last anchor of an interrupted run, or the configured start.
+  if (auto a = anchor_file_.read(); a && options_.resume) {
+    anchor_ = *a;
+    anchor_has_travel_ = true;
+  } else {
+    const Eigen::Vector3d start = config_.start.value_or(Eigen::Vector3d::Zero());
+    anchor_.T_world_base = pose_from_xyz_yaw(start.x(), start.y(), 0.0, deg_to_rad(start.z()));
+  }
+  const auto unix_ms = std::chrono::duration_cast<milliseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  if (Status s = journal(Step::session_started, -1, static_cast<std::size_t>(unix_ms), options_.resume ? "resume" : "new"); !s) {
+    return s.error();
+  }
+
+  std::vector<std::pair<std::string, std::string>> devices;
+  for (int attempt = 0;; ++attempt) {
+    Status s = connect_robot();
+    if (s) break;
+    if (attempt + 1 >= config_.retries.attempts) return s.error();
+    note_retry("robot connect", attempt + 1, s.error());
+    std::this_thread::sleep_for(backoff(attempt + 1));
+  }
+  devices.emplace_back("robot", "AgileX V2 base on " + can_->name());
+  if (Status s = connect_tls(); s) {
+    if (auto id = tls_->identify()) {
+      devices.emplace_back("tls", id->vendor + " " + id->model + " s/n " + id->serial + " fw " + std::to_string(id->firmware_major) + "." +
+                                      std::to_string(id->firmware_minor) + "." + std::to_string(id->firmware_patch) + " at " +
+                                      config_.tls.host + ":" + std::to_string(config_.tls.modbus_port));
+    } else {
+      spdlog::warn("TLS identity unknown: {}", id.error().message);
+    }
+  } else {
+    spdlog::warn("{} (will retry at the first scan)", s.error().message);
+  }
+  if (Status s = connect_rfid(); s) {
+    if (auto info = reader_->reader_info()) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "FEIG ISO-Host reader, firmware %u.%u, hw type 0x%02X", info->sw_rev >> 8, info->sw_rev & 0xFF, info->hw_type);
+      devices.emplace_back("rfid", std::string(buf) + " at " + rfid_link_->endpoint());
+    } else {
+      spdlog::warn("RFID reader info unknown: {}", info.error().message);
+    }
+  } else {
+    spdlog::warn("{} (will retry at the first inventory)", s.error().message);
+  }
+  if (Status s = writer_.set_devices(devices); !s) return s.error();
+  start_keeper();
+
+  ProgressOptions po;
+  po.quiet = options_.quiet;
+  po.unit = "%";
+  for (std::size_t k = 0; k < n; ++k) {
+    const int index = static_cast<int>(k);
+    if (journal_.has(Step::station_done, index) || journal_.has(Step::station_failed, index)) {
+      ++summary_.already_done;
+      continue;
+    }
+    progress_ = std::make_unique<ProgressReporter>(station_label(index, n), 100, po);
+    Status s = run_station(index);
+    progress_->finish();
+    progress_.reset();
+    if (s) {
+      ++summary_.done;
+      continue;
+    }
+    if (s.error().code.category() != dev::device_category()) {
+      stop_keeper();
+      return s.error();  // the session store failed: nothing more can be kept
+    }
+    ++summary_.failed;
+    summary_.failures.push_back(station_label(index, n) + ": " + s.error().message);
+    spdlog::error("{} failed: {}; the session goes on", station_label(index, n), s.error().message);
+    StationRecord failed;
+    failed.index = index;
+    failed.status = "failed";
+    failed.failure = s.error().message;
+    failed.attempts = config_.retries.attempts;
+    failed.T_world_scan_odometry = T_world_base_now() * *config_.T_base_scanner;
+    if (Status w = writer_.put_station(failed); !w) return w.error();
+    if (Status j = journal(Step::station_failed, index, 0, s.error().message); !j) return j.error();
+  }
+  stop_keeper();
+  {
+    std::lock_guard lock(robot_mutex_);
+    if (robot_) (void)robot_->stop();
+  }
+  if (Status s = journal(Step::session_done, -1, summary_.done); !s) return s.error();
+  std::set<std::string> tags;
+  for (const auto& st : writer_.manifest().stations) {
+    for (const auto& r : st.tag_reads) tags.insert(r.tag);
+  }
+  summary_.distinct_tags = tags.size();
+  summary_.seconds = seconds_since(t0);
+  return summary_;
+}
+
+}  // namespace
+
+Result<ScanSessionSummary> run_scan_session(const StationConfig& config, const fs::path& session_dir, const ScanSessionOptions& options) {
+  if (auto missing = check_complete(config)) return *missing;
+  const bool exists = fs::exists(session_dir / "session.json");
+  ScanSessionOptions run_options = options;
+  if (options.resume && !exists) {
+    // Killed before the manifest existed: nothing was finished, so resuming is starting.
+    spdlog::warn("{}: no session stored yet, starting a new one", session_dir.string());
+    run_options.resume = false;
+  }
+  if (!options.resume && exists) {
+    return make_error(Errc::invalid_argument, (session_dir / "session.json").string() +
+                                                  ": a session is already stored here; pass --resume to continue it or choose another --out");
+  }
+  if (Status s = ensure_directory(session_dir); !s) return s.error();
+  auto lock = SessionLock::acquire(session_dir);
+  if (!lock) return std::move(lock).error();
+
+  std::optional<SessionWriter> writer;
+  if (run_options.resume) {
+    // Temporary files of a write that a crash interrupted: never part of the session.
+    for (const char* sub : {"scans", "tags", ""}) {
+      std::error_code ec;
+      for (const auto& f : fs::directory_iterator(session_dir / sub, ec)) {
+        if (f.path().filename().string().find(".tmp.") != std::string::npos) fs::remove(f.path(), ec);
+      }
+    }
+    auto w = SessionWriter::open(session_dir);
+    if (!w) return std::move(w).error();
+    if (w->manifest().plan.size() != config.plan.size()) {
+      return make_error(Errc::invalid_argument, (session_dir / "session.json").string() + ": its plan has " +
+                                                    std::to_string(w->manifest().plan.size()) + " stations, the config " +
+                                                    config.file.string() + " has " + std::to_string(config.plan.size()) +
+                                                    "; resume with the config that started the session");
+    }
+    writer.emplace(std::move(w).value());
+  } else {
+    SessionManifest m;
+    m.scene = config.scene.empty() ? std::string("site") : config.scene;
+    m.scene_file = config.scene_file;
+    m.seed = config.seed;
+    m.created_utc = utc_now_iso8601();
+    m.acquisition = "devices";
+    m.scanner = *config.scanner;
+    m.T_base_scanner = *config.T_base_scanner;
+    m.plan = config.plan;
+    auto w = SessionWriter::create(session_dir, m);
+    if (!w) return std::move(w).error();
+    writer.emplace(std::move(w).value());
+  }
+  auto journal = Journal::open(session_dir / "journal.jsonl");
+  if (!journal) return std::move(journal).error();
+  // The session clock starts at the first run's session_started (count = its Unix time in ms).
+  double epoch_s = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  for (const auto& e : journal->entries()) {
+    if (e.step == Step::session_started) {
+      epoch_s = static_cast<double>(e.count) / 1000.0 - e.time_s;
+      break;
+    }
+  }
+  Session session(config, session_dir, run_options, *writer, journal.value(), epoch_s);
+  return session.run();
+}
+
+void print_summary(std::FILE* out, const ScanSessionSummary& s) {
+  std::fprintf(out, "scan session: %zu stations: %zu done, %zu failed", s.stations, s.done, s.failed);
+  if (s.already_done) std::fprintf(out, ", %zu finished before the resume", s.already_done);
+  std::fprintf(out, "\n  %zu points, %zu tag reads, %zu distinct tags in the session\n", s.points, s.tag_reads, s.distinct_tags);
+  std::fprintf(out, "  %.1f s: driving %.1f s, scanning %.1f s, transfer %.1f s, other %.1f s\n", s.seconds, s.drive_seconds, s.scan_seconds,
+               s.transfer_seconds, std::max(0.0, s.seconds - s.drive_seconds - s.scan_seconds - s.transfer_seconds));
+  std::fprintf(out, "  retried: %zu\n", s.retries.size());
+  for (const auto& r : s.retries) std::fprintf(out, "    %s\n", r.c_str());
+  if (!s.pauses.empty()) std::fprintf(out, "  paused: %zu\n", s.pauses.size());
+  for (const auto& p : s.pauses) std::fprintf(out, "    %s\n", p.c_str());
+  std::fprintf(out, "  failed: %zu\n", s.failures.size());
+  for (const auto& f : s.failures) std::fprintf(out, "    %s\n", f.c_str());
+}
+
+}  // namespace tlsbim::acq

@@ -1,0 +1,68 @@
+// All of a scene's device simulators as real peers on real endpoints, sharing the robot's
+// true pose: the robot base on a virtual CAN bus (AF_UNIX SOCK_SEQPACKET socket), the RFID
+// reader on a pseudo-terminal and a loopback TCP port, the TLS unit on Modbus TCP plus its
+// data port. `tlsbim sim` serves them to another process; the demo and the tests run them in
+// their own process and talk to them through the real drivers.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tlsbim/common/error.hpp"
+#include "tlsbim/devices/can/virtual_can_hub.hpp"
+#include "tlsbim/simulators/rfid/rfid_simulator.hpp"
+#include "tlsbim/simulators/robot/robot_simulator.hpp"
+#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/simulators/tls/tls_unit_simulator.hpp"
+#include "tlsbim/simulators/world_state.hpp"
+
+namespace tlsbim::sim {
+
+struct SiteFaults {
+  dev::CanFaults can;
+  RfidFaults rfid;
+  TlsFaults tls;
+};
+
+// Applies one fault spec "device.key[=value]" (docs/cli/sim.md lists the keys).
+Status apply_fault_spec(const std::string& spec, SiteFaults& faults);
+
+struct SiteSimulatorsConfig {
+  std::filesystem::path dir;  // holds the CAN bus socket (can.sock)
+  double time_scale = 1.0;    // robot simulation seconds per wall second
+  int threads = 0;            // ray-casting threads of the TLS unit, 0 = all cores
+  SiteFaults faults;
+};
+
+class SiteSimulators {
+ public:
+  static Result<std::unique_ptr<SiteSimulators>> start(const Scene& scene, const std::filesystem::path& scene_file,
+                                                       const SiteSimulatorsConfig& config);
+  ~SiteSimulators();  // stops every simulator and removes the bus socket
+  SiteSimulators(const SiteSimulators&) = delete;
+  SiteSimulators& operator=(const SiteSimulators&) = delete;
+
+  // The endpoints as YAML (scene, scene_file, robot, rfid, tls), a valid station config.
+  std::string endpoints_yaml() const;
+
+  const std::string& can_bus() const;
+  const std::string& rfid_pty() const;
+  std::uint16_t rfid_tcp_port() const;
+  std::uint16_t tls_modbus_port() const;
+  std::uint16_t tls_data_port() const;
+
+  WorldState& world();
+  RobotSimulator& robot();
+  RfidSimulator& rfid();
+  TlsUnitSimulator& tls();
+
+  struct Impl;
+
+ private:
+  explicit SiteSimulators(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tlsbim::sim

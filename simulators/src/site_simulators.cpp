@@ -1,0 +1,134 @@
+#include "tlsbim/simulators/site_simulators.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "tlsbim/common/pose.hpp"
+#include "tlsbim/devices/can/virtual_can_channel.hpp"
+#include "tlsbim/simulators/scene_mesh.hpp"
+
+namespace tlsbim::sim {
+
+Status apply_fault_spec(const std::string& spec, SiteFaults& f) {
+  const auto eq = spec.find('=');
+  const std::string key = spec.substr(0, eq);
+  const std::string text = eq == std::string::npos ? "1" : spec.substr(eq + 1);
+  double v = 0.0;
+  try {
+    std::size_t used = 0;
+    v = std::stod(text, &used);
+    if (used != text.size()) throw std::invalid_argument(text);
+  } catch (const std::exception&) {
+    return make_error(Errc::invalid_argument, "--fault " + spec + ": '" + text + "' is not a number");
+  }
+  const auto as_int = [&] { return static_cast<int>(v); };
+  if (key == "can.drop") f.can.drop_probability = v;
+  else if (key == "can.delay_ms") f.can.delay = std::chrono::microseconds(static_cast<long>(v * 1000));
+  else if (key == "can.jitter_ms") f.can.delay_jitter = std::chrono::microseconds(static_cast<long>(v * 1000));
+  else if (key == "rfid.corrupt_crc") f.rfid.corrupt_crc = v;
+  else if (key == "rfid.truncate") f.rfid.truncate = v;
+  else if (key == "rfid.garbage") f.rfid.garbage = v;
+  else if (key == "rfid.silent") f.rfid.silent = v != 0.0;
+  else if (key == "rfid.disconnect_next") f.rfid.disconnect_next = as_int();
+  else if (key == "rfid.corrupt_next") f.rfid.corrupt_next = as_int();
+  else if (key == "rfid.truncate_next") f.rfid.truncate_next = as_int();
+  else if (key == "rfid.garbage_next") f.rfid.garbage_next = as_int();
+  else if (key == "rfid.clean_first") f.rfid.clean_first = as_int();
+  else if (key == "tls.exception_input_register") f.tls.exception_input_register = as_int();
+  else if (key == "tls.exception_holding_register") f.tls.exception_holding_register = as_int();
+  else if (key == "tls.drop_modbus_at_request") f.tls.drop_modbus_at_request = as_int();
+  else if (key == "tls.cut_stream_after_blocks") f.tls.cut_stream_after_blocks = as_int();
+  else if (key == "tls.cut_stream_times") f.tls.cut_stream_times = as_int();
+  else if (key == "tls.garbage_after_blocks") f.tls.garbage_after_blocks = as_int();
+  else {
+    return make_error(Errc::invalid_argument, "--fault " + spec + ": unknown fault '" + key + "' (see docs/cli/sim.md for the list)");
+  }
+  return {};
+}
+
+struct SiteSimulators::Impl {
+  std::string scene_name;
+  std::filesystem::path scene_file;
+  double time_scale = 1.0;
+  std::unique_ptr<WorldState> world;
+  std::unique_ptr<dev::VirtualCanHub> hub;
+  std::unique_ptr<dev::VirtualCanChannel> robot_node;
+  std::unique_ptr<RobotSimulator> robot;
+  std::unique_ptr<RfidSimulator> rfid;
+  std::unique_ptr<TlsUnitSimulator> tls;
+};
+
+SiteSimulators::SiteSimulators(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+SiteSimulators::~SiteSimulators() {
+  if (impl_->tls) impl_->tls->stop();
+  if (impl_->rfid) impl_->rfid->stop();
+  impl_->robot.reset();  // before its bus node and the hub
+  impl_->robot_node.reset();
+  impl_->hub.reset();  // removes the socket
+}
+
+Result<std::unique_ptr<SiteSimulators>> SiteSimulators::start(const Scene& scene, const std::filesystem::path& scene_file,
+                                                              const SiteSimulatorsConfig& config) {
+  auto impl = std::make_unique<Impl>();
+  impl->scene_name = scene.name;
+  impl->scene_file = std::filesystem::absolute(scene_file);
+  impl->time_scale = config.time_scale;
+  const auto& start = scene.robot.start;
+  const int start_room = scene.room_at(start.x(), start.y());
+  const double floor = start_room >= 0 ? scene.rooms[static_cast<std::size_t>(start_room)].floor : 0.0;
+  impl->world = std::make_unique<WorldState>(pose_from_xyz_yaw(start.x(), start.y(), floor, deg_to_rad(start.z())));
+
+  dev::VirtualCanHubConfig hub_config;
+  hub_config.path = (config.dir / "can.sock").string();
+  hub_config.faults = config.faults.can;
+  auto hub = dev::VirtualCanHub::start(hub_config);
+  if (!hub) return std::move(hub).error();
+  impl->hub = std::move(hub).value();
+  auto node = dev::VirtualCanChannel::connect(hub_config.path);
+  if (!node) return std::move(node).error();
+  impl->robot_node = std::move(node).value();
+  RobotSimulatorConfig robot_config;
+  robot_config.model = scene.robot;
+  robot_config.time_scale = config.time_scale;
+  robot_config.seed = scene.seed;
+  impl->robot = std::make_unique<RobotSimulator>(*impl->robot_node, *impl->world, robot_config);
+
+  RfidSimulatorConfig rfid_config;
+  rfid_config.faults = config.faults.rfid;
+  auto rfid = RfidSimulator::start(scene, *impl->world, rfid_config);
+  if (!rfid) return std::move(rfid).error();
+  impl->rfid = std::move(rfid).value();
+
+  TlsUnitSimulatorConfig tls_config;
+  tls_config.scanner = scene.scanner;
+  tls_config.seed = scene.seed;
+  tls_config.threads = config.threads;
+  tls_config.faults = config.faults.tls;
+  auto tls = TlsUnitSimulator::start(build_scene_mesh(scene), *impl->world, tls_config);
+  if (!tls) return std::move(tls).error();
+  impl->tls = std::move(tls).value();
+  return std::unique_ptr<SiteSimulators>(new SiteSimulators(std::move(impl)));
+}
+
+std::string SiteSimulators::endpoints_yaml() const {
+  std::ostringstream y;
+  y << "scene: " << impl_->scene_name << "\nscene_file: " << impl_->scene_file.string() << "\n";
+  y << "robot:\n  can_bus: " << impl_->hub->path() << "\n  time_scale: " << impl_->time_scale << "\n";
+  y << "rfid:\n  pty: " << impl_->rfid->pty_path() << "\n  tcp: {host: 127.0.0.1, port: " << impl_->rfid->tcp_port() << "}\n";
+  y << "tls:\n  modbus: {host: 127.0.0.1, port: " << impl_->tls->modbus_port() << "}\n  data: {host: 127.0.0.1, port: "
+    << impl_->tls->data_port() << "}\n";
+  return y.str();
+}
+
+const std::string& SiteSimulators::can_bus() const { return impl_->hub->path(); }
+const std::string& SiteSimulators::rfid_pty() const { return impl_->rfid->pty_path(); }
+std::uint16_t SiteSimulators::rfid_tcp_port() const { return impl_->rfid->tcp_port(); }
+std::uint16_t SiteSimulators::tls_modbus_port() const { return impl_->tls->modbus_port(); }
+std::uint16_t SiteSimulators::tls_data_port() const { return impl_->tls->data_port(); }
+WorldState& SiteSimulators::world() { return *impl_->world; }
+RobotSimulator& SiteSimulators::robot() { return *impl_->robot; }
+RfidSimulator& SiteSimulators::rfid() { return *impl_->rfid; }
+TlsUnitSimulator& SiteSimulators::tls() { return *impl_->tls; }
+
+}  // namespace tlsbim::sim

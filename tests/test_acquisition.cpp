@@ -1,0 +1,207 @@
+// The session store's pieces on their own: the journal (torn lines, reopen), the session
+// lock, and the station config loader (every error names file, line and key).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "tlsbim/acquisition/journal.hpp"
+#include "tlsbim/acquisition/station_config.hpp"
+
+namespace tlsbim::acq {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("tlsbim-acq-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(Journal, AppendedEntriesComeBackAfterReopening) {
+  const fs::path dir = fresh_dir("journal");
+  {
+    auto j = Journal::open(dir / "journal.jsonl");
+    ASSERT_TRUE(j) << j.error().message;
+    JournalEntry drive;
+    drive.step = Step::drive_done;
+    drive.station = 2;
+    drive.time_s = 12.5;
+    drive.T_world_base = pose_from_xyz_yaw(1.0, 2.0, 0.0, 0.5);
+    ASSERT_TRUE(j->append(drive));
+    JournalEntry scan;
+    scan.step = Step::scan_done;
+    scan.station = 2;
+    scan.count = 1351800;
+    scan.detail = "scans/002.pcd";
+    ASSERT_TRUE(j->append(scan));
+  }
+  auto j = Journal::open(dir / "journal.jsonl");
+  ASSERT_TRUE(j) << j.error().message;
+  ASSERT_EQ(j->entries().size(), 2u);
+  const JournalEntry* drive = j->find(Step::drive_done, 2);
+  ASSERT_NE(drive, nullptr);
+  EXPECT_DOUBLE_EQ(drive->time_s, 12.5);
+  ASSERT_TRUE(drive->T_world_base);
+  EXPECT_LT((drive->T_world_base->translation() - Eigen::Vector3d(1.0, 2.0, 0.0)).norm(), 1e-12);
+  EXPECT_NEAR(yaw_of(*drive->T_world_base), 0.5, 1e-12);
+  EXPECT_EQ(j->find(Step::scan_done, 2)->count, 1351800u);
+  EXPECT_EQ(j->find(Step::scan_done, 2)->detail, "scans/002.pcd");
+  EXPECT_FALSE(j->has(Step::station_done, 2));
+  fs::remove_all(dir);
+}
+
+TEST(Journal, ATornLastLineIsDroppedAndCutOff) {
+  const fs::path dir = fresh_dir("torn");
+  const fs::path file = dir / "journal.jsonl";
+  std::ofstream(file) << "{\"step\":\"session_started\",\"time_s\":0}\n{\"step\":\"drive_do";
+  {
+    auto j = Journal::open(file);
+    ASSERT_TRUE(j) << j.error().message;
+    EXPECT_EQ(j->entries().size(), 1u);
+    JournalEntry e;
+    e.step = Step::station_done;
+    e.station = 0;
+    ASSERT_TRUE(j->append(e));
+  }
+  auto j = Journal::open(file);
+  ASSERT_TRUE(j) << j.error().message;
+  ASSERT_EQ(j->entries().size(), 2u);
+  EXPECT_EQ(j->entries()[1].step, Step::station_done);
+  fs::remove_all(dir);
+}
+
+TEST(Journal, ABrokenLineInTheMiddleIsAnErrorNamingTheLine) {
+  const fs::path dir = fresh_dir("broken");
+  const fs::path file = dir / "journal.jsonl";
+  std::ofstream(file) << "{\"step\":\"session_started\"}\n{broken\n{\"step\":\"session_done\"}\n";
+  auto j = Journal::open(file);
+  ASSERT_FALSE(j);
+  EXPECT_NE(j.error().message.find("journal.jsonl:2: broken journal line"), std::string::npos) << j.error().message;
+  std::ofstream(file) << "{\"step\":\"teleported\"}\n";
+  auto k = Journal::open(file);
+  ASSERT_FALSE(k);
+  EXPECT_NE(k.error().message.find("journal.jsonl:1: step: unknown 'teleported'"), std::string::npos) << k.error().message;
+  fs::remove_all(dir);
+}
+
+TEST(SessionLock, ASecondHolderIsRefusedUntilTheFirstLetsGo) {
+  const fs::path dir = fresh_dir("lock");
+  {
+    auto first = SessionLock::acquire(dir);
+    ASSERT_TRUE(first) << first.error().message;
+    auto second = SessionLock::acquire(dir);
+    ASSERT_FALSE(second);
+    EXPECT_NE(second.error().message.find("another process (pid " + std::to_string(::getpid()) + ")"), std::string::npos)
+        << second.error().message;
+  }
+  EXPECT_TRUE(SessionLock::acquire(dir));
+  fs::remove_all(dir);
+}
+
+Result<StationConfig> load_text(const fs::path& dir, const std::string& yaml, const std::string& name = "station.yaml") {
+  std::ofstream(dir / name) << yaml;
+  return load_station_config(dir / name);
+}
+
+TEST(StationConfig, AFullConfigIsRead) {
+  const fs::path dir = fresh_dir("config");
+  auto c = load_text(dir, R"(scene: site
+robot: {can_interface: can0}
+rfid: {tcp: {host: 10.0.0.5, port: 10001}}
+tls: {modbus: {host: 10.0.0.6, port: 502}}
+scanner: {horizontal_step_deg: 0.1, vertical_step_deg: 0.1, vertical_fov_deg: [-45, 90], max_range: 60}
+T_base_scanner: [1,0,0,0, 0,1,0,0, 0,0,1,1.5, 0,0,0,1]
+start: [1, 2, 90]
+plan: [[2, 3], [4, 5, 180]]
+retries: {attempts: 5, backoff_initial_s: 0.5, backoff_max_s: 4}
+timeouts: {drive_s: 60, settle_s: 1, scan_s: 600, estop_wait_s: 30}
+inventory: {rounds_min: 4, period_s: 0.25}
+speed: {linear_mps: 0.3, angular_radps: 0.5}
+)");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_FALSE(check_complete(*c));
+  EXPECT_EQ(c->robot.can_interface, "can0");
+  EXPECT_EQ(c->rfid.tcp_host, "10.0.0.5");
+  EXPECT_EQ(c->rfid.tcp_port, 10001);
+  EXPECT_EQ(c->tls.modbus_port, 502);
+  EXPECT_DOUBLE_EQ(c->scanner->horizontal_step_deg, 0.1);
+  EXPECT_DOUBLE_EQ(c->scanner->vertical_fov_min_deg, -45.0);
+  EXPECT_NEAR(c->T_base_scanner->translation().z(), 1.5, 1e-12);
+  ASSERT_EQ(c->plan.size(), 2u);
+  EXPECT_TRUE(std::isnan(c->plan[0].z()));
+  EXPECT_DOUBLE_EQ(c->plan[1].z(), 180.0);
+  EXPECT_EQ(c->retries.attempts, 5);
+  EXPECT_EQ(c->retries.backoff_initial.count(), 500);
+  EXPECT_EQ(c->timeouts.scan.count(), 600000);
+  EXPECT_EQ(c->inventory_rounds_min, 4);
+  EXPECT_DOUBLE_EQ(c->max_linear_speed, 0.3);
+  fs::remove_all(dir);
+}
+
+TEST(StationConfig, IncludeMergesUnderneathAndTheIncluderWins) {
+  const fs::path dir = fresh_dir("include");
+  std::ofstream(dir / "endpoints.yaml") << "scene: sim\nrobot: {can_bus: /tmp/bus.sock, time_scale: 20}\nrfid: {pty: /dev/pts/9}\n"
+                                           "tls: {modbus: {host: 127.0.0.1, port: 40000}}\nplan: [[1, 1]]\n";
+  auto c = load_text(dir, "include: endpoints.yaml\nplan: [[2, 2], [3, 3]]\nretries: {attempts: 2}\n");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->robot.can_bus, "/tmp/bus.sock");
+  EXPECT_DOUBLE_EQ(c->robot.time_scale, 20.0);
+  EXPECT_EQ(c->rfid.serial, "/dev/pts/9");
+  EXPECT_EQ(c->plan.size(), 2u);
+  EXPECT_EQ(c->retries.attempts, 2);
+  fs::remove_all(dir);
+}
+
+struct BadConfig {
+  const char* name;
+  const char* yaml;
+  const char* message;  // a part of the error
+};
+
+class StationConfigErrors : public ::testing::TestWithParam<BadConfig> {};
+
+TEST_P(StationConfigErrors, NameFileLineAndKey) {
+  const fs::path dir = fresh_dir("bad");
+  auto c = load_text(dir, GetParam().yaml);
+  ASSERT_FALSE(c) << GetParam().yaml;
+  EXPECT_NE(c.error().message.find((dir / "station.yaml").string()), std::string::npos) << c.error().message;
+  EXPECT_NE(c.error().message.find(GetParam().message), std::string::npos) << c.error().message;
+  fs::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, StationConfigErrors,
+    ::testing::Values(BadConfig{"UnknownKey", "robot: {can_bus: /x}\nrfid: {ttyy: /dev/pts/1}\n", ":2: rfid.ttyy: unknown key (known: baud, pty, serial, tcp, usb)"},
+                      BadConfig{"PortOutOfRange", "tls: {modbus: {port: 70000}}\n", ":1: tls.modbus.port: a TCP port is 1..65535, not 70000"},
+                      BadConfig{"PortMissing", "tls: {modbus: {host: a}}\n", "tls.modbus: needs a port"},
+                      BadConfig{"EmptyPlan", "plan: []\n", ":1: plan: expected a non-empty list"},
+                      BadConfig{"ShortStation", "plan: [[1, 2], [3]]\n", "plan[1]: expected [x, y] or [x, y, yaw_deg]"},
+                      BadConfig{"StationNotANumber", "plan: [[1, x]]\n", "plan[0]: expected a number"},
+                      BadConfig{"ZeroStep", "scanner: {horizontal_step_deg: 0}\n", "scanner.horizontal_step_deg: must be a positive number"},
+                      BadConfig{"FovUpsideDown", "scanner: {vertical_fov_deg: [90, -60]}\n", "needs -90 <= min < max <= 90"},
+                      BadConfig{"NotRigid", "T_base_scanner: [2,0,0,0, 0,1,0,0, 0,0,1,1, 0,0,0,1]\n", "T_base_scanner: not a rigid transform"},
+                      BadConfig{"NoAttempts", "retries: {attempts: 0}\n", "retries.attempts: must be 1..100"},
+                      BadConfig{"BrokenYaml", "robot: [1, 2\n", "station.yaml:"},
+                      BadConfig{"MissingInclude", "include: missing.yaml\n", "missing.yaml: cannot open the station config"},
+                      BadConfig{"EmptyFile", "", "the station config is empty"}),
+    [](const ::testing::TestParamInfo<BadConfig>& p) { return std::string(p.param.name); });
+
+TEST(StationConfig, AnIncompleteConfigSaysWhatIsMissing) {
+  const fs::path dir = fresh_dir("incomplete");
+  auto c = load_text(dir, "robot: {can_bus: /tmp/bus.sock}\n");
+  ASSERT_TRUE(c) << c.error().message;
+  const auto missing = check_complete(*c);
+  ASSERT_TRUE(missing);
+  for (const char* part : {"rfid.pty/serial, rfid.tcp or rfid.usb", "tls.modbus.port", "plan", "scanner", "T_base_scanner"}) {
+    EXPECT_NE(missing->message.find(part), std::string::npos) << missing->message;
+  }
+  EXPECT_EQ(missing->message.find("robot"), std::string::npos) << missing->message;
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace tlsbim::acq

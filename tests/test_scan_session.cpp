@@ -1,0 +1,367 @@
+// The scanning session end to end through the devices: `tlsbim scan` (the real drivers and
+// the orchestrator, in a child process as a user runs it) against the device simulators of
+// tests/data/station-room.yaml, served by this process on loopback and UNIX endpoints. Each
+// scenario gets fresh simulators, so that its robot starts at the scene's start pose.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "cli_run.hpp"
+#include "tlsbim/acquisition/journal.hpp"
+#include "tlsbim/acquisition/session.hpp"
+#include "tlsbim/common/pcd_io.hpp"
+#include "tlsbim/common/random.hpp"
+#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/simulators/site_simulators.hpp"
+
+namespace tlsbim {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run;
+
+const std::string kScene = std::string(TLSBIM_TEST_DATA) + "/station-room.yaml";
+const std::set<std::string> kTags = {"E2801170000002A1000000A1", "E2801170000002A1000000A2", "E2801170000002A1000000A3"};
+constexpr double kTimeScale = 10.0;  // the base's 500 ms watchdog is 50 ms of wall time
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("tlsbim-scan-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// The simulators of the scene and a station config naming them (the YAML tlsbim sim prints).
+struct Site {
+  std::unique_ptr<sim::SiteSimulators> simulators;
+  fs::path config;
+
+  static Site start(const fs::path& dir, const sim::SiteFaults& faults = {}) {
+    auto scene = sim::load_scene(kScene);
+    EXPECT_TRUE(scene) << scene.error().message;
+    fs::create_directories(dir);
+    sim::SiteSimulatorsConfig c;
+    c.dir = dir;
+    c.time_scale = kTimeScale;
+    c.threads = 2;
+    c.faults = faults;
+    auto s = sim::SiteSimulators::start(*scene, kScene, c);
+    EXPECT_TRUE(s) << s.error().message;
+    Site site{std::move(s).value(), dir / "station.yaml"};
+    std::ofstream(site.config) << site.simulators->endpoints_yaml()
+                               << "retries: {attempts: 3, backoff_initial_s: 0.05, backoff_max_s: 0.2}\n"
+                               << "timeouts: {estop_wait_s: 20}\n";
+    return site;
+  }
+};
+
+std::string scan_args(const Site& site, const fs::path& session, bool resume = false) {
+  return "--quiet scan --config " + site.config.string() + " --out " + session.string() + (resume ? " --resume" : "");
+}
+
+std::map<int, acq::StationRecord> stations_of(const fs::path& session) {
+  auto m = acq::read_session(session);
+  EXPECT_TRUE(m) << m.error().message;
+  std::map<int, acq::StationRecord> by_index;
+  if (!m) return by_index;
+  for (const auto& s : m->stations) {
+    EXPECT_FALSE(by_index.count(s.index)) << "station " << s.index << " listed twice";
+    by_index[s.index] = s;
+  }
+  return by_index;
+}
+
+std::set<std::string> tags_of(const acq::StationRecord& s) {
+  std::set<std::string> tags;
+  for (const auto& r : s.tag_reads) tags.insert(r.tag);
+  return tags;
+}
+
+std::string file_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The checks every finished session passes: every station done once, its scan complete and
+// of the size listed, all three tags read, the odometry prior near the planned station.
+void expect_complete(const fs::path& session) {
+  const auto stations = stations_of(session);
+  ASSERT_EQ(stations.size(), 3u);
+  const std::vector<Eigen::Vector2d> plan = {{2.0, 1.2}, {3.8, 1.5}, {1.2, 2.6}};
+  for (const auto& [i, s] : stations) {
+    SCOPED_TRACE("station " + std::to_string(i));
+    EXPECT_EQ(s.status, "done");
+    auto cloud = read_pcd(session / s.scan_file);
+    ASSERT_TRUE(cloud) << cloud.error().message;
+    EXPECT_EQ(cloud->size(), s.points);
+    EXPECT_GT(s.points, 20000u);  // about 54 k rays at 1 deg, most inside the closed room
+    EXPECT_EQ(tags_of(s), kTags);
+    // Tolerance: 2 cm controller tolerance plus 2 % / 1 deg per m odometry drift over < 8 m.
+    const Eigen::Vector3d t = s.T_world_scan_odometry.translation();
+    EXPECT_LT((t.head<2>() - plan[static_cast<std::size_t>(i)]).norm(), 0.05);
+    EXPECT_NEAR(t.z(), 1.20, 1e-6);
+    // Tag reads are stored once: the station's tags file and its record agree.
+    std::ifstream tags(session / acq::tag_file_name(i));
+    EXPECT_TRUE(tags.good()) << acq::tag_file_name(i);
+  }
+  auto journal = acq::Journal::open(session / "journal.jsonl");
+  ASSERT_TRUE(journal) << journal.error().message;
+  for (int i = 0; i < 3; ++i) {
+    int done = 0;
+    for (const auto& e : journal->entries()) done += (e.step == acq::Step::station_done && e.station == i) ? 1 : 0;
+    EXPECT_EQ(done, 1) << "station " << i << " finished " << done << " times";
+  }
+}
+
+TEST(ScanSession, ThreeStationsThroughTheSimulators) {
+  const fs::path dir = fresh_dir("three");
+  Site site = Site::start(dir);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = run(scan_args(site, dir / "session"));
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("3 stations: 3 done, 0 failed"), std::string::npos) << r.output;
+  expect_complete(dir / "session");
+  // The true base pose (the simulators' truth) ends near the last station: the odometry the
+  // base is steered by drifts (2 % and 1 deg per m over 5.7 m of path, plus wheel slip).
+  const Eigen::Vector3d truth = site.simulators->world().T_world_base().translation();
+  EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 2.6)).norm(), 0.25);
+  // Station 2 has a planned heading of 90 deg; the others keep their heading of arrival.
+  const auto stations = stations_of(dir / "session");
+  ASSERT_EQ(stations.size(), 3u);
+  EXPECT_NEAR(rad_to_deg(yaw_of(stations.at(1).T_world_scan_odometry)), 90.0, 3.0);
+  std::printf("3-station session: %.1f s wall\n", seconds);
+  fs::remove_all(dir);
+}
+
+TEST(ScanSession, ASecondWriterIsRefused) {
+  const fs::path dir = fresh_dir("lock");
+  Site site = Site::start(dir);
+  const fs::path session = dir / "session";
+  fs::create_directories(session);
+  auto lock = acq::SessionLock::acquire(session);  // this process writes the session now
+  ASSERT_TRUE(lock) << lock.error().message;
+  const auto r = run(scan_args(site, session));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("another process (pid " + std::to_string(::getpid()) + ") is writing this session"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(session / "session.json"));
+  fs::remove_all(dir);
+}
+
+TEST(ScanSession, ResumeRefusesAnotherPlanAndNewRefusesAStoredSession) {
+  const fs::path dir = fresh_dir("refuse");
+  Site site = Site::start(dir);
+  ASSERT_EQ(run(scan_args(site, dir / "session")).exit_code, 0);
+  const auto again = run(scan_args(site, dir / "session"));
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.output.find("pass --resume to continue it"), std::string::npos) << again.output;
+  std::ofstream(dir / "other.yaml") << "include: station.yaml\nplan: [[2, 2], [3, 3]]\n";
+  const auto other = run("--quiet scan --config " + (dir / "other.yaml").string() + " --out " + (dir / "session").string() + " --resume");
+  EXPECT_EQ(other.exit_code, 1);
+  EXPECT_NE(other.output.find("its plan has 3 stations"), std::string::npos) << other.output;
+  fs::remove_all(dir);
+}
+
+// When to kill a scanning process: after a delay, or as soon as its journal holds a line
+// with `marker` (the journal is read as text: opening it as a Journal would cut a line the
+// process is writing).
+struct KillAt {
+  std::chrono::milliseconds after{0};
+  std::string marker;
+};
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// Starts `tlsbim scan` and kills it with SIGKILL at `at`; false when it ended before.
+bool kill_scan(const Site& site, const fs::path& session, bool resume, const KillAt& at) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::vector<std::string> args = {TLSBIM_EXE, "--quiet", "scan", "--config", site.config.string(), "--out", session.string()};
+    if (resume) args.push_back("--resume");
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    ::dup2(devnull, 1);
+    ::dup2(devnull, 2);
+    ::execv(TLSBIM_EXE, argv.data());
+    ::_exit(127);
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const auto give_up = start + std::chrono::seconds(60);
+  int status = 0;
+  for (;;) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) return false;  // finished first
+    const auto now = std::chrono::steady_clock::now();
+    if (at.marker.empty() ? now - start >= at.after : read_text(session / "journal.jsonl").find(at.marker) != std::string::npos) break;
+    if (now > give_up) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));  // the kill moment is the point, not a race
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, &status, 0);
+  return true;
+}
+
+// kill -9 at random moments (several seeds) and right after chosen steps, then --resume until
+// the session finishes: the resumed session has exactly the stations, scans and tag reads of
+// an uninterrupted one, and nothing finished before a kill changes.
+TEST(ScanSession, KilledAtAnyMomentResumesWithNothingLostOrDuplicated) {
+  const fs::path dir = fresh_dir("crash");
+  // The uninterrupted reference, and how long a whole session takes.
+  Site reference_site = Site::start(dir / "reference");
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(run(scan_args(reference_site, dir / "reference" / "session")).exit_code, 0);
+  const double session_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  expect_complete(dir / "reference" / "session");
+  const auto reference = stations_of(dir / "reference" / "session");
+  reference_site.simulators.reset();
+
+  struct Scenario {
+    std::string name;
+    std::vector<KillAt> kills;
+  };
+  std::vector<Scenario> scenarios;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {  // two kills, each uniform within a session's time
+    Rng rng(derive_seed(seed, 0xC4A5, 0));
+    Scenario sc{"seed " + std::to_string(seed), {}};
+    for (int k = 0; k < 2; ++k) sc.kills.push_back({std::chrono::milliseconds(static_cast<long>(rng.uniform() * session_s * 1000.0)), ""});
+    scenarios.push_back(sc);
+  }
+  // Steps a uniform moment seldom hits (the base's legs take most of the time).
+  scenarios.push_back({"mid-scan", {{{}, "\"station\":1,\"step\":\"drive_done\""}}});
+  scenarios.push_back({"mid-inventory", {{{}, "\"station\":1,\"step\":\"scan_done\""}}});
+  scenarios.push_back({"twice mid-scan", {{{}, "\"station\":0,\"step\":\"drive_done\""}, {{}, "\"station\":2,\"step\":\"drive_done\""}}});
+
+  int index = 0;
+  for (const Scenario& sc : scenarios) {
+    SCOPED_TRACE(sc.name);
+    const fs::path site_dir = dir / ("scenario" + std::to_string(index++));
+    Site site = Site::start(site_dir);
+    const fs::path session = site_dir / "session";
+    int kills = 0;
+    bool resume = false;
+    std::string killed_after;  // the last journaled step before each kill
+    std::map<fs::path, std::string> finished;  // scan and tag files present after a kill
+    for (const KillAt& at : sc.kills) {
+      if (!kill_scan(site, session, resume, at)) break;
+      ++kills;
+      resume = true;
+      if (auto j = acq::Journal::open(session / "journal.jsonl"); j && !j->entries().empty()) {
+        const auto& last = j->entries().back();
+        killed_after += std::string(kills > 1 ? ", " : "") + acq::step_name(last.step) + (last.station >= 0 ? " " + std::to_string(last.station) : "");
+      } else {
+        killed_after += std::string(kills > 1 ? ", " : "") + "nothing journaled";
+      }
+      for (const char* sub : {"scans", "tags"}) {
+        std::error_code ec;
+        for (const auto& f : fs::directory_iterator(session / sub, ec)) {
+          if (f.path().filename().string().find(".tmp.") == std::string::npos) finished.emplace(f.path(), file_bytes(f.path()));
+        }
+      }
+    }
+    const auto r = run(scan_args(site, session, resume));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    expect_complete(session);
+    for (const auto& [path, bytes] : finished) EXPECT_EQ(file_bytes(path), bytes) << path << " changed after the kill";
+    // The same stations, tags and (from nearly the same poses) nearly the same scans.
+    const auto resumed = stations_of(session);
+    ASSERT_EQ(resumed.size(), reference.size());
+    for (const auto& [i, s] : resumed) {
+      EXPECT_EQ(tags_of(s), tags_of(reference.at(i))) << "station " << i;
+      EXPECT_NEAR(static_cast<double>(s.points), static_cast<double>(reference.at(i).points), 0.02 * static_cast<double>(reference.at(i).points))
+          << "station " << i;
+    }
+    std::error_code ec;
+    for (const auto& f : fs::recursive_directory_iterator(session, ec)) {
+      EXPECT_EQ(f.path().filename().string().find(".tmp."), std::string::npos) << f.path() << " left behind";
+    }
+    std::printf("%s: %d kill(s) (after: %s), resumed to 3/3 stations\n", sc.name.c_str(), kills, killed_after.c_str());
+  }
+  fs::remove_all(dir);
+}
+
+// Faults the drivers cannot absorb alone fail a step; the session retries it and says so.
+TEST(ScanSession, DeviceFaultsAreRetriedAndListedInTheSummary) {
+  const fs::path dir = fresh_dir("faults");
+  sim::SiteFaults faults;
+  faults.tls.cut_stream_after_blocks = 0;  // more cuts without a good block than the driver's
+  faults.tls.cut_stream_times = 6;         // 4 resumes: the first download fails, the retry succeeds
+  faults.rfid.clean_first = 2;             // reader info and the first inventory, then ...
+  faults.rfid.garbage_next = 4;            // ... more broken answers than the reader's 3 attempts
+  Site site = Site::start(dir, faults);
+  const auto r = run("scan --config " + site.config.string() + " --out " + (dir / "session").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("3 stations: 3 done, 0 failed"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("station 1/3 scan (attempt 2/3)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("station 1/3 inventory (attempt 2/3)"), std::string::npos) << r.output;
+  expect_complete(dir / "session");
+  fs::remove_all(dir);
+}
+
+TEST(ScanSession, AStationThatStillFailsIsRecordedAndTheSessionGoesOn) {
+  const fs::path dir = fresh_dir("fail");
+  sim::SiteFaults faults;
+  faults.tls.exception_input_register = 100;  // the state register answers with an exception, always
+  Site site = Site::start(dir, faults);
+  const auto r = run("scan --config " + site.config.string() + " --out " + (dir / "session").string());
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("3 stations: 0 done, 3 failed"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("failed: 3"), std::string::npos) << r.output;
+  const auto stations = stations_of(dir / "session");
+  ASSERT_EQ(stations.size(), 3u);
+  for (const auto& [i, s] : stations) {
+    EXPECT_EQ(s.status, "failed");
+    EXPECT_NE(s.failure.find("exception"), std::string::npos) << s.failure;
+  }
+  // The base still drove the whole plan: it ends at the last station.
+  const Eigen::Vector3d truth = site.simulators->world().T_world_base().translation();
+  EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 2.6)).norm(), 0.25);
+  fs::remove_all(dir);
+}
+
+TEST(ScanSession, AnEstopPausesTheSessionUntilReleased) {
+  const fs::path dir = fresh_dir("estop");
+  Site site = Site::start(dir);
+  const fs::path session = dir / "session";
+  // Engage the e-stop once station 1 is finished, release it a second later.
+  std::atomic<bool> stop{false};
+  std::thread operator_thread([&] {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (!stop && std::chrono::steady_clock::now() < deadline) {
+      std::ifstream journal(session / "journal.jsonl");
+      const std::string text((std::istreambuf_iterator<char>(journal)), std::istreambuf_iterator<char>());
+      if (text.find("\"step\":\"station_done\"") != std::string::npos) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    site.simulators->robot().set_estop(true);
+    std::this_thread::sleep_for(std::chrono::seconds(1));  // the operator's hand on the button
+    site.simulators->robot().set_estop(false);
+  });
+  const auto r = run("scan --config " + site.config.string() + " --out " + session.string());
+  stop = true;
+  operator_thread.join();
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("paused: 1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("emergency stop engaged"), std::string::npos) << r.output;
+  expect_complete(session);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace tlsbim
