@@ -105,6 +105,16 @@ TEST(Cli, DemoWritesTheSessionLayout) {
   EXPECT_EQ(manifest->scene, "box-room");
   EXPECT_EQ(manifest->seed, 11u);
   ASSERT_EQ(manifest->stations.size(), 2u);
+  // Acquired through the devices: their identities, the journal, and a tags file per station.
+  EXPECT_EQ(manifest->acquisition, "devices");
+  std::map<std::string, std::string> devices(manifest->devices.begin(), manifest->devices.end());
+  ASSERT_EQ(devices.size(), 3u);
+  EXPECT_NE(devices["tls"].find("SimTLS-360"), std::string::npos) << devices["tls"];
+  EXPECT_NE(devices["rfid"].find("FEIG ISO-Host reader"), std::string::npos) << devices["rfid"];
+  EXPECT_NE(devices["robot"].find("vcan:"), std::string::npos) << devices["robot"];
+  EXPECT_TRUE(fs::is_regular_file(out / "session" / "journal.jsonl"));
+  EXPECT_TRUE(fs::is_regular_file(out / "session" / acq::tag_file_name(1)));
+  EXPECT_NE(r.output.find("2/2 stations through the devices"), std::string::npos) << r.output;
   auto truth = read_json(out / "ground_truth" / "poses.json");
   ASSERT_TRUE(truth.ok());
   ASSERT_EQ(truth.value()["stations"].size(), 2u);

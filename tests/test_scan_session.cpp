@@ -147,6 +147,42 @@ TEST(ScanSession, ThreeStationsThroughTheSimulators) {
   fs::remove_all(dir);
 }
 
+// As a user runs it: `tlsbim sim` in one terminal, `tlsbim scan` in another, with a config
+// that includes the endpoints the simulator printed.
+TEST(ScanSession, AgainstTlsbimSimInAnotherProcess) {
+  const fs::path dir = fresh_dir("sim");
+  int out[2];
+  ASSERT_EQ(::pipe(out), 0);
+  const pid_t sim = ::fork();
+  ASSERT_GE(sim, 0);
+  if (sim == 0) {
+    ::dup2(out[1], STDOUT_FILENO);
+    ::close(out[0]);
+    ::execl(TLSBIM_EXE, TLSBIM_EXE, "--quiet", "sim", "--scene", kScene.c_str(), "--time-scale", "10", "--dir", dir.c_str(), "--duration",
+            "120", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(out[1]);
+  std::FILE* lines = ::fdopen(out[0], "r");
+  std::string endpoints;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, lines) != nullptr) {
+    endpoints += buf;
+    if (std::string(buf).rfind("# end of endpoints", 0) == 0) break;
+  }
+  std::ofstream(dir / "endpoints.yaml") << endpoints;
+  std::ofstream(dir / "station.yaml") << "include: endpoints.yaml\nretries: {attempts: 3, backoff_initial_s: 0.05}\n";
+  const auto r = run("--quiet scan --config " + (dir / "station.yaml").string() + " --out " + (dir / "session").string());
+  ::kill(sim, SIGTERM);
+  int status = 0;
+  ::waitpid(sim, &status, 0);
+  std::fclose(lines);
+  ASSERT_EQ(r.exit_code, 0) << r.output << "\nendpoints:\n" << endpoints;
+  expect_complete(dir / "session");
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "tlsbim sim did not stop cleanly on SIGTERM";
+  fs::remove_all(dir);
+}
+
 TEST(ScanSession, ASecondWriterIsRefused) {
   const fs::path dir = fresh_dir("lock");
   Site site = Site::start(dir);

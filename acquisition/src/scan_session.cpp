@@ -453,9 +453,11 @@ Result<PointCloud> Session::scan_once(int index) {
   std::thread monitor([&] {
     auto watcher = dev::tls::TlsUnit::connect(config_.tls.host, config_.tls.modbus_port);
     std::size_t shown_pct = 0;
+    double points_per_s = 0.0;
     while (!downloaded.load()) {
       if (watcher) {
         if (auto st = watcher.value()->status()) {
+          points_per_s = static_cast<double>(st->point_count) / std::max(1e-3, seconds_since(t0));
           if (st->state != dev::tls::TlsState::scanning && scan_end_s.load() < 0.0) scan_end_s = seconds_since(t0);
           const auto pct = std::min<std::size_t>(100, static_cast<std::size_t>(st->state == dev::tls::TlsState::scanning ? st->progress_pct : 100.0));
           if (progress_ && pct > shown_pct) progress_->advance(pct - shown_pct), shown_pct = pct;
@@ -469,7 +471,9 @@ Result<PointCloud> Session::scan_once(int index) {
           for (const auto& r : station_reads_) distinct.insert(r.tag);
           tags = distinct.size();
         }
-        progress_->set_label(station_label(index, config_.plan.size()) + " scanning, " + std::to_string(tags) + " tags");
+        char rate[48];
+        std::snprintf(rate, sizeof rate, " scanning %.2f M points/s, ", points_per_s / 1e6);
+        progress_->set_label(station_label(index, config_.plan.size()) + rate + std::to_string(tags) + " tags");
       }
       std::this_thread::sleep_for(milliseconds(50));  // the progress register, polled
     }
