@@ -3,6 +3,8 @@
 // docs/devices/rfid-iso-host.md whose CRCs were computed by an independent script.
 #include <gtest/gtest.h>
 
+#include "hex_bytes.hpp"
+
 #include <sstream>
 
 #include "tlsbim/devices/device_error.hpp"
@@ -11,13 +13,7 @@
 namespace tlsbim::dev::rfid {
 namespace {
 
-Bytes hex(const std::string& text) {
-  Bytes out;
-  std::istringstream in(text);
-  std::string b;
-  while (in >> b) out.push_back(static_cast<std::uint8_t>(std::stoul(b, nullptr, 16)));
-  return out;
-}
+using test::hex;
 
 Bytes encoded(const Frame& f) {
   auto r = encode_frame(f);

@@ -10,6 +10,8 @@
 // umockdev-wrapper (tests/devices_rfid.cmake); started any other way every test fails and says
 // so.
 #include <gtest/gtest.h>
+
+#include "hex_bytes.hpp"
 #include <linux/ioctl.h>
 #include <linux/usbdevice_fs.h>
 #include <umockdev.h>
@@ -46,13 +48,7 @@ using dev::rfid::RfidReaderConfig;
 using dev::rfid::UsbConfig;
 using dev::rfid::UsbTransport;
 
-Bytes hex(const std::string& text) {
-  Bytes out;
-  std::istringstream in(text);
-  std::string b;
-  while (in >> b) out.push_back(static_cast<std::uint8_t>(std::stoul(b, nullptr, 16)));
-  return out;
-}
+using test::hex;
 
 std::string to_hex(const Bytes& bytes) {
   std::string s;
