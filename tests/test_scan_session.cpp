@@ -371,6 +371,23 @@ TEST(ScanSession, AStationThatStillFailsIsRecordedAndTheSessionGoesOn) {
   fs::remove_all(dir);
 }
 
+TEST(ScanSession, AScanThatStallsTimesOutAndIsAbortedWithinTheLimit) {
+  const fs::path dir = fresh_dir("stall");
+  sim::SiteFaults faults;
+  faults.tls.hold_scan_after_rows = 10;  // the unit hangs a few rows into every scan
+  Site site = Site::start(dir, faults);
+  std::ofstream(dir / "stall.yaml") << "include: station.yaml\ntimeouts: {scan_s: 0.5}\nretries: {attempts: 2, backoff_initial_s: 0.05}\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r = run("scan --config " + (dir / "stall.yaml").string() + " --out " + (dir / "session").string());
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("3 stations: 0 done, 3 failed"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("not finished within 0.5 s; aborted"), std::string::npos) << r.output;
+  // 3 stations x 2 tries x 0.5 s, plus driving: far from the 5 s a silent stream would take each.
+  EXPECT_LT(seconds, 20.0);
+  fs::remove_all(dir);
+}
+
 TEST(ScanSession, AnEstopPausesTheSessionUntilReleased) {
   const fs::path dir = fresh_dir("estop");
   Site site = Site::start(dir);

@@ -38,6 +38,12 @@ using std::chrono::milliseconds;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+std::string seconds_text(milliseconds t) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g s", static_cast<double>(t.count()) / 1000.0);
+  return buf;
+}
+
 std::string station_label(int index, std::size_t n) { return "station " + std::to_string(index + 1) + "/" + std::to_string(n); }
 
 // Where the base is in the plan frame, carried across reconnects and process restarts: the
@@ -341,7 +347,7 @@ Status Session::connect_tls() {
 Status Session::pause_for_estop(int index) {
   const auto t0 = Clock::now();
   const std::string why = station_label(index, config_.plan.size()) + ": emergency stop engaged";
-  spdlog::warn("{}: session paused; release the e-stop to continue (waiting up to {} s)", why, config_.timeouts.estop_wait.count() / 1000);
+  spdlog::warn("{}: session paused; release the e-stop to continue (waiting up to {})", why, seconds_text(config_.timeouts.estop_wait));
   if (Status s = journal(Step::paused, index, 0, why); !s) return s;
   dev::RobotBase* robot = robot_.get();  // replaced only by this thread
   const bool released =
@@ -358,8 +364,7 @@ Status Session::pause_for_estop(int index) {
     summary_.pauses.push_back(why + buf + (released ? "" : " (not released)"));
   }
   if (!released) {
-    return dev::device_error(dev::DeviceErrc::device_fault, why + " and not released within " +
-                                                                std::to_string(config_.timeouts.estop_wait.count() / 1000) + " s");
+    return dev::device_error(dev::DeviceErrc::device_fault, why + " and not released within " + seconds_text(config_.timeouts.estop_wait));
   }
   spdlog::info("{}: e-stop released after {:.1f} s, session continues", station_label(index, config_.plan.size()), paused);
   return journal(Step::resumed, index);
@@ -449,6 +454,7 @@ Result<PointCloud> Session::scan_once(int index) {
   // second Modbus connection watches the progress register for the operator meanwhile (the
   // driver serves one caller at a time); without it there is only no progress display.
   std::atomic<bool> downloaded{false};
+  std::atomic<bool> timed_out{false};
   std::atomic<double> scan_end_s{-1.0};
   std::thread monitor([&] {
     auto watcher = dev::tls::TlsUnit::connect(config_.tls.host, config_.tls.modbus_port);
@@ -456,6 +462,10 @@ Result<PointCloud> Session::scan_once(int index) {
     double points_per_s = 0.0;
     while (!downloaded.load()) {
       if (watcher) {
+        if (!timed_out.load() && Clock::now() - t0 > config_.timeouts.scan) {
+          timed_out = true;
+          (void)watcher.value()->abort();  // ends the stream: the download returns
+        }
         if (auto st = watcher.value()->status()) {
           points_per_s = static_cast<double>(st->point_count) / std::max(1e-3, seconds_since(t0));
           if (st->state != dev::tls::TlsState::scanning && scan_end_s.load() < 0.0) scan_end_s = seconds_since(t0);
@@ -486,6 +496,11 @@ Result<PointCloud> Session::scan_once(int index) {
   const double scanning_s = scan_end_s.load() >= 0.0 ? std::min(scan_end_s.load(), total_s) : total_s;
   summary_.scan_seconds += scanning_s;
   summary_.transfer_seconds += total_s - scanning_s;  // the part of the download after the last row
+  if (timed_out.load()) {
+    return dev::device_error(dev::DeviceErrc::timeout, "TLS " + config_.tls.host + ":" + std::to_string(config_.tls.modbus_port) +
+                                                          ": scan " + std::to_string(id.value()) + " not finished within " +
+                                                          seconds_text(config_.timeouts.scan) + "; aborted");
+  }
   if (!cloud) return std::move(cloud).error();
   auto status = tls.status();
   if (!status) return std::move(status).error();

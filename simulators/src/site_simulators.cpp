@@ -40,6 +40,7 @@ Status apply_fault_spec(const std::string& spec, SiteFaults& f) {
   else if (key == "tls.cut_stream_after_blocks") f.tls.cut_stream_after_blocks = as_int();
   else if (key == "tls.cut_stream_times") f.tls.cut_stream_times = as_int();
   else if (key == "tls.garbage_after_blocks") f.tls.garbage_after_blocks = as_int();
+  else if (key == "tls.hold_scan_after_rows") f.tls.hold_scan_after_rows = as_int();
   else {
     return make_error(Errc::invalid_argument, "--fault " + spec + ": unknown fault '" + key + "' (see docs/cli/sim.md for the list)");
   }
