@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
 #include "tlsbim/acquisition/journal.hpp"
+#include "tlsbim/acquisition/odometry_anchor.hpp"
 #include "tlsbim/acquisition/station_config.hpp"
 
 namespace tlsbim::acq {
@@ -201,6 +203,65 @@ TEST(StationConfig, AnIncompleteConfigSaysWhatIsMissing) {
   }
   EXPECT_EQ(missing->message.find("robot"), std::string::npos) << missing->message;
   fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace tlsbim::acq
+
+namespace tlsbim::acq {
+namespace {
+
+constexpr double kTrack = 0.58;
+
+TEST(OdometryAnchor, StraightTravelMovesAlongTheHeading) {
+  const OdometryAnchor a{pose_from_xyz_yaw(1.0, 2.0, 0.0, deg_to_rad(90.0)), {1000, 2000}};
+  const Pose T = advance(a, {1500, 2500}, kTrack);
+  EXPECT_LT((T.translation() - Eigen::Vector3d(1.0, 2.5, 0.0)).norm(), 1e-9);
+  EXPECT_NEAR(yaw_of(T), deg_to_rad(90.0), 1e-12);
+}
+
+TEST(OdometryAnchor, TurningInPlaceChangesOnlyTheHeading) {
+  const OdometryAnchor a{pose_from_xyz_yaw(3.0, -1.0, 0.0, 0.0), {0, 0}};
+  const double quarter_mm = 0.5 * M_PI * kTrack / 2.0 * 1000.0;  // each wheel's arc for +90 deg
+  const auto d = static_cast<std::int32_t>(std::lround(quarter_mm));
+  const Pose T = advance(a, {-d, d}, kTrack);
+  EXPECT_LT((T.translation() - Eigen::Vector3d(3.0, -1.0, 0.0)).norm(), 1e-9);
+  EXPECT_NEAR(rad_to_deg(yaw_of(T)), 90.0, 0.1);  // to the millimetre of the counters
+}
+
+TEST(OdometryAnchor, AnArcEndsOnItsChord) {
+  // Quarter circle of radius 1 m to the left: from (0, 0) heading +x to (1, 1) heading +y.
+  const OdometryAnchor a{Pose::Identity(), {0, 0}};
+  const double left = 0.5 * M_PI * (1.0 - kTrack / 2.0), right = 0.5 * M_PI * (1.0 + kTrack / 2.0);
+  const Pose T = advance(a, {static_cast<std::int32_t>(std::lround(left * 1000)), static_cast<std::int32_t>(std::lround(right * 1000))}, kTrack);
+  EXPECT_NEAR(rad_to_deg(yaw_of(T)), 90.0, 0.1);
+  // One arc step puts the end at the chord length (2 sin(45 deg) = 1.414) along 45 deg; the
+  // true end is (1, 1), which the chord of an arc length pi/2 misses by 11 %: why the session
+  // refreshes the anchor at the 0x311 rate while the base moves.
+  EXPECT_NEAR(T.translation().x(), T.translation().y(), 1e-3);
+}
+
+TEST(OdometryAnchor, CountersThatWrapStillGiveTheTravel) {
+  const OdometryAnchor a{Pose::Identity(), {2147483000, 2147483000}};
+  const Pose T = advance(a, {-2147483296, -2147483296}, kTrack);  // +1000 mm through the wrap
+  EXPECT_NEAR(T.translation().x(), 1.0, 1e-9);
+}
+
+TEST(OdometryAnchor, TheFileHoldsTheLastRecordWhole) {
+  const auto dir = std::filesystem::temp_directory_path() / ("tlsbim-anchor-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  AnchorFile file(dir / "robot_pose.json");
+  EXPECT_FALSE(file.read());
+  ASSERT_TRUE(file.write({pose_from_xyz_yaw(10.0, 20.0, 0.0, 1.0), {123456, -654321}}));
+  ASSERT_TRUE(file.write({pose_from_xyz_yaw(1.5, 2.5, 0.0, -0.5), {7, 8}}));  // a shorter record over a longer one
+  auto a = AnchorFile(dir / "robot_pose.json").read();
+  ASSERT_TRUE(a);
+  EXPECT_LT((a->T_world_base.translation() - Eigen::Vector3d(1.5, 2.5, 0.0)).norm(), 1e-12);
+  EXPECT_NEAR(yaw_of(a->T_world_base), -0.5, 1e-12);
+  EXPECT_EQ(a->odometer.left_mm, 7);
+  EXPECT_EQ(a->odometer.right_mm, 8);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

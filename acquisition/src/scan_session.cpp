@@ -1,23 +1,17 @@
 #include "tlsbim/acquisition/scan_session.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
-#include <cstring>
 #include <mutex>
-#include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
 
+#include "tlsbim/acquisition/odometry_anchor.hpp"
 #include "tlsbim/common/file_io.hpp"
-
 #include "tlsbim/common/log.hpp"
-#include "tlsbim/common/pose_json.hpp"
 #include "tlsbim/common/progress.hpp"
 #include "tlsbim/devices/can/socket_can_channel.hpp"
 #include "tlsbim/devices/can/virtual_can_channel.hpp"
@@ -45,74 +39,6 @@ std::string seconds_text(milliseconds t) {
 }
 
 std::string station_label(int index, std::size_t n) { return "station " + std::to_string(index + 1) + "/" + std::to_string(n); }
-
-// Where the base is in the plan frame, carried across reconnects and process restarts: the
-// last odometry pose with the cumulative wheel travel (0x311) it was taken at. A fresh driver
-// starts its odometry at identity; the travel since the anchor gives its place in the world.
-struct OdometryAnchor {
-  Pose T_world_base = Pose::Identity();
-  dev::agx::Odometry odometer;
-};
-
-// One arc of differential-drive odometry from the wheel travel between two 0x311 readings.
-Pose advance(const OdometryAnchor& a, const dev::agx::Odometry& now, double track_width) {
-  const auto diff = [](std::int32_t to, std::int32_t from) {
-    return static_cast<double>(static_cast<std::int32_t>(static_cast<std::uint32_t>(to) - static_cast<std::uint32_t>(from))) / 1000.0;
-  };
-  const double dl = diff(now.left_mm, a.odometer.left_mm), dr = diff(now.right_mm, a.odometer.right_mm);
-  const double ds = 0.5 * (dl + dr), dyaw = (dr - dl) / track_width;
-  const double yaw = yaw_of(a.T_world_base), mid = yaw + 0.5 * dyaw;
-  const Eigen::Vector3d t = a.T_world_base.translation();
-  return pose_from_xyz_yaw(t.x() + ds * std::cos(mid), t.y() + ds * std::sin(mid), t.z(), yaw + dyaw);
-}
-
-// SESSION/robot_pose.json: the anchor, rewritten in place (one pwrite of a fixed-size record,
-// which a killed process either made or did not) many times a second while the base moves.
-class AnchorFile {
- public:
-  explicit AnchorFile(fs::path path) : path_(std::move(path)) {}
-  ~AnchorFile() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  std::optional<OdometryAnchor> read() const {
-    auto text = read_text_file(path_);
-    if (!text) return std::nullopt;
-    try {
-      const auto j = nlohmann::json::parse(text.value());
-      auto T = pose_from_json(j, "T_world_base", path_.string());
-      if (!T) return std::nullopt;
-      OdometryAnchor a;
-      a.T_world_base = T.value();
-      a.odometer.left_mm = j.at("left_mm").get<std::int32_t>();
-      a.odometer.right_mm = j.at("right_mm").get<std::int32_t>();
-      return a;
-    } catch (const nlohmann::json::exception&) {
-      return std::nullopt;
-    }
-  }
-  Status write(const OdometryAnchor& a) {
-    if (fd_ < 0) {
-      fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-      if (fd_ < 0) return make_error(Errc::io_error, path_.string() + ": cannot open: " + std::strerror(errno));
-    }
-    std::string text = nlohmann::json{{"T_world_base", pose_to_json(a.T_world_base)},
-                                      {"left_mm", a.odometer.left_mm},
-                                      {"right_mm", a.odometer.right_mm}}
-                           .dump();
-    if (text.size() >= kRecord) return make_error(Errc::io_error, path_.string() + ": pose record too long");
-    text.resize(kRecord - 1, ' ');
-    text.push_back('\n');
-    if (::pwrite(fd_, text.data(), text.size(), 0) != static_cast<ssize_t>(text.size())) {
-      return make_error(Errc::io_error, path_.string() + ": cannot write: " + std::strerror(errno));
-    }
-    return {};
-  }
-
- private:
-  static constexpr std::size_t kRecord = 512;
-  fs::path path_;
-  int fd_ = -1;
-};
 
 Pose goal_pose(const Eigen::Vector3d& station, const Pose& T_world_base_now) {
   double yaw = deg_to_rad(station.z());
