@@ -43,12 +43,37 @@ const std::string kBoxRoom = std::string(TLSBIM_TEST_DATA) + "/box-room.yaml";
 TEST(Cli, HelpOnEveryCommand) {
   const CliRun top = run("--help");
   EXPECT_EQ(top.exit_code, 0);
-  for (const char* cmd : {"scenes", "check-scene", "simulate-scan", "demo", "register", "model"}) {
+  for (const char* cmd : {"scenes", "check-scene", "simulate-scan", "demo", "register", "model", "sim", "scan"}) {
     EXPECT_NE(top.output.find(cmd), std::string::npos) << cmd;
     const CliRun sub = run(std::string(cmd) + " --help");
     EXPECT_EQ(sub.exit_code, 0) << cmd << ": " << sub.output;
     EXPECT_NE(sub.output.find("Usage"), std::string::npos) << cmd;
   }
+}
+
+TEST(Cli, ScanWithABadConfigSaysWhichFileAndKey) {
+  const fs::path dir = fresh_dir("scan-config");
+  const CliRun missing = run("scan --config " + (dir / "none.yaml").string() + " --out " + (dir / "s").string());
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.output.find("none.yaml: cannot open the station config"), std::string::npos) << missing.output;
+  std::ofstream(dir / "typo.yaml") << "robot: {can_bus: /tmp/x.sock}\ntls: {modbus: {port: 5020}}\nrfid: {tpc: {port: 1}}\n";
+  const CliRun typo = run("scan --config " + (dir / "typo.yaml").string() + " --out " + (dir / "s").string());
+  EXPECT_EQ(typo.exit_code, 1);
+  EXPECT_NE(typo.output.find("typo.yaml:3: rfid.tpc: unknown key"), std::string::npos) << typo.output;
+  std::ofstream(dir / "short.yaml") << "robot: {can_bus: /tmp/x.sock}\n";
+  const CliRun incomplete = run("scan --config " + (dir / "short.yaml").string() + " --out " + (dir / "s").string());
+  EXPECT_EQ(incomplete.exit_code, 1);
+  EXPECT_NE(incomplete.output.find("the station config lacks"), std::string::npos) << incomplete.output;
+  // Nothing listens on the bus: a clear device error, and no session left half-made.
+  std::ofstream(dir / "nobody.yaml") << "robot: {can_bus: " << (dir / "none.sock").string()
+                                      << "}\ntls: {modbus: {port: 9}}\nrfid: {tcp: {port: 9}}\nplan: [[1, 1]]\n"
+                                         "scanner: {horizontal_step_deg: 1}\nT_base_scanner: [1,0,0,0, 0,1,0,0, 0,0,1,1.2, 0,0,0,1]\n"
+                                         "retries: {attempts: 1}\n";
+  const CliRun nobody = run("scan --config " + (dir / "nobody.yaml").string() + " --out " + (dir / "s").string());
+  EXPECT_EQ(nobody.exit_code, 1);
+  EXPECT_NE(nobody.output.find("none.sock"), std::string::npos) << nobody.output;
+  EXPECT_FALSE(fs::exists(dir / "s" / "session.json")) << "a session that acquired nothing is left behind";
+  fs::remove_all(dir);
 }
 
 TEST(Cli, ScenesListsTheBuiltInOnes) {

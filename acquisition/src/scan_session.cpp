@@ -746,7 +746,19 @@ Result<ScanSessionSummary> run_scan_session(const StationConfig& config, const f
     }
   }
   Session session(config, session_dir, run_options, *writer, journal.value(), epoch_s);
-  return session.run();
+  auto result = session.run();
+  if (!result && !run_options.resume) {
+    // A new session that stopped before its first step (no device there) holds nothing
+    // acquired: leave no session behind, so that the same command works once the devices do.
+    const auto& entries = journal->entries();
+    if (std::all_of(entries.begin(), entries.end(), [](const JournalEntry& e) { return e.step == Step::session_started; })) {
+      std::error_code ec;
+      for (const char* f : {"session.json", "journal.jsonl", "robot_pose.json"}) fs::remove(session_dir / f, ec);
+      fs::remove(session_dir / "scans", ec);  // only when empty
+      fs::remove(session_dir / "tags", ec);
+    }
+  }
+  return result;
 }
 
 void print_summary(std::FILE* out, const ScanSessionSummary& s) {
