@@ -1,8 +1,12 @@
 // Simulated scanning sessions for the registration tests, in process: the scene is ray-cast
 // station by station on demand (a ScanLoader), exactly as `tlsbim demo` scans it (same
 // poses, odometry and per-station seeds), so no scan needs to be kept in memory or on disk.
+// driven_priors() replaces the odometry by that of a robot driven leg by leg, whose heading
+// error bends each leg (the priors `tlsbim scan` gets from the robot driver).
 #pragma once
 
+#include <cmath>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -55,6 +59,44 @@ inline Result<SimulatedSession> simulate_session(const std::string& scene_name, 
     s.stations.push_back({static_cast<int>(k), poses.T_world_base_odometry[k] * T_base_scanner, "station " + std::to_string(k)});
   }
   return s;
+}
+
+// Odometry of a robot driven station to station (the AgileX driver integrating wheel
+// odometry): on each leg of length d the heading error grows to eps ~ N(0, (yaw_deg_per_m * d)^2)
+// by the station, so the leg bends: besides distance_pct of d per axis (along and across
+// the leg), the position is off sideways by d * eps / 2. Legs are independent; the priors
+// compound them from station 0's true pose (station 0 is the registration's world frame,
+// so its own prior error would not matter). Measured on the school floor through the
+// devices: relative errors up to 0.8 m and 11 deg on a 7 m leg, 0.1-0.4 m and 2-10 deg
+// typically, i.e. this model at 1 deg/m and 2 %.
+struct LegDrift {
+  double distance_pct = 2.0;
+  double yaw_deg_per_m = 1.0;
+  std::uint64_t seed = 1;
+};
+
+inline std::vector<reg::StationInput> driven_priors(const SimulatedSession& s, const LegDrift& drift) {
+  Rng rng(derive_seed(drift.seed, 0xD71F7ull));
+  const double sigma_rel = drift.distance_pct / 100.0;
+  const double sigma_yaw_per_m = drift.yaw_deg_per_m * 3.14159265358979323846 / 180.0;
+  std::vector<reg::StationInput> stations = s.stations;
+  if (stations.empty()) return stations;
+  stations[0].T_world_scan_prior = s.T_world_scan_true[0];
+  for (std::size_t k = 1; k < stations.size(); ++k) {
+    const Pose T_leg_true = s.T_world_scan_true[k - 1].inverse() * s.T_world_scan_true[k];  // in station k-1's frame
+    const Eigen::Vector3d t = T_leg_true.translation();
+    const double d = std::hypot(t.x(), t.y());
+    const Eigen::Vector3d along = d > 1e-6 ? Eigen::Vector3d(t.x() / d, t.y() / d, 0.0) : Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d across = Eigen::Vector3d::UnitZ().cross(along);
+    const double eps = sigma_yaw_per_m * d * rng.normal();
+    Pose T_leg = T_leg_true;
+    T_leg.translation() += sigma_rel * d * rng.normal() * along + (sigma_rel * d * rng.normal() + 0.5 * d * eps) * across;
+    T_leg.linear() = Eigen::AngleAxisd(eps, Eigen::Vector3d::UnitZ()).toRotationMatrix() * T_leg_true.linear();
+    Pose prior = stations[k - 1].T_world_scan_prior * T_leg;
+    prior.translation().z() = s.T_world_scan_true[k].translation().z();  // the base knows the floor it stands on
+    stations[k].T_world_scan_prior = prior;
+  }
+  return stations;
 }
 
 }  // namespace tlsbim::test

@@ -140,6 +140,7 @@ struct IcpCase {
   std::size_t first_level = 0;
   bool self = false;       // source = target moved by the true transform (no noise between them)
   double max_rot_deg = 0.0, max_trans_mm = 0.0;
+  double translation_search_m = 0.0;
 };
 
 void PrintTo(const IcpCase& c, std::ostream* os) { *os << c.name; }
@@ -150,6 +151,7 @@ TEST_P(IcpRecovers, KnownTransform) {
   const IcpCase& c = GetParam();
   reg::IcpConfig config;
   config.yaw_search_deg = c.yaw_search_deg;
+  config.translation_search_m = c.translation_search_m;
   const Pose T = T_true();
   const PointCloud source = c.self ? transformed(*target_, T.inverse()) : *source_;
   auto t = reg::build_pyramid(*target_, config);
@@ -178,7 +180,10 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(IcpCase{"multiscale", {0.10, -0.08, 0.02}, 4.0, 0.5, 0.0, 0, false, 0.02, 1.0},
                       IcpCase{"multiscale_yaw_search", {0.25, 0.20, 0.0}, 22.0, 0.0, 30.0, 0, false, 0.02, 1.0},
                       IcpCase{"fine_levels_only", {0.01, 0.01, -0.005}, 0.3, 0.0, 0.0, 2, false, 0.02, 1.0},
-                      IcpCase{"self_same_points", {0.05, -0.05, 0.01}, 3.0, 0.3, 0.0, 0, true, 0.002, 0.2}),
+                      IcpCase{"self_same_points", {0.05, -0.05, 0.01}, 3.0, 0.3, 0.0, 0, true, 0.002, 0.2},
+                      // A guess off by more than the coarsest level reaches (1.0 m) and the
+                      // standard yaw range: the wide search's shifted hypotheses find it.
+                      IcpCase{"wide_search", {1.3, -0.9, 0.0}, 40.0, 0.0, 45.0, 0, false, 0.02, 1.0, 2.0}),
     [](const ::testing::TestParamInfo<IcpCase>& param_info) { return param_info.param.name; });
 
 TEST_F(PairFixture, IcpGateRefusesASlideAwayFromThePrior) {
@@ -259,6 +264,39 @@ TEST(RegisterStations, ScanThatOverlapsNothingIsReportedNotForced) {
   }
   EXPECT_EQ(doc["edges"][0]["information"].size(), 36u);
   EXPECT_EQ(doc["stations"][0]["T_world_scan"].size(), 16u);
+}
+
+// The wide search is sized by the odometry model: a leg whose prior is off by 50 deg and
+// 1.2 m (beyond the standard +-30 deg) is found when the model expects such errors (8 deg/m
+// over this 2 m leg: +-48 deg), and refused, with the reason, when it does not (1 deg/m):
+// the prior is not overruled by more than it may be wrong.
+TEST(RegistrationWideSearch, AFarOffPriorIsFoundWithinTheOdometryModelOnly) {
+  auto session = test::simulate_session("living-room", 0.5);
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  std::vector<reg::StationInput> stations = session->stations;
+  Pose leg_error = Pose::Identity();
+  leg_error.linear() = Eigen::AngleAxisd(deg_to_rad(50.0), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  leg_error.translation() = Eigen::Vector3d(0.0, 1.2, 0.0);
+  const auto& T_true = session->T_world_scan_true;
+  for (std::size_t k = 0; k < stations.size(); ++k) {  // exact, but for the leg from station 1 to 2
+    stations[k].T_world_scan_prior = k < 2 ? T_true[k] : T_true[1] * leg_error * T_true[1].inverse() * T_true[k];
+  }
+  const reg::ScanLoader load = reg::make_caching_loader(session->loader(), std::size_t{1} << 30);
+  reg::RegistrationConfig config;
+  config.odometry_yaw_deg_per_m = 8.0;
+  auto found = reg::register_stations(stations, load, config);
+  ASSERT_TRUE(found.ok()) << found.error().message;
+  for (std::size_t k = 0; k < stations.size(); ++k) {
+    const reg::StationResult& s = found->stations[k];
+    ASSERT_TRUE(s.registered) << s.name << ": " << s.reason;
+    EXPECT_LT(rotation_error_deg(s.T_world_scan, T_true[k]), 0.02) << s.name;
+    EXPECT_LT(translation_error_mm(s.T_world_scan, T_true[k]), 1.0) << s.name;
+  }
+  auto refused = reg::register_stations(stations, load, reg::RegistrationConfig{});
+  ASSERT_TRUE(refused.ok()) << refused.error().message;
+  EXPECT_TRUE(refused->stations[1].registered);
+  EXPECT_FALSE(refused->stations[2].registered);
+  EXPECT_NE(refused->stations[2].reason.find("wide search against station 1"), std::string::npos) << refused->stations[2].reason;
 }
 
 TEST(RegisterStations, LoaderErrorsBecomeReasons) {

@@ -209,23 +209,38 @@ Result<IcpResult> align(const ScanPyramid& target, const ScanPyramid& source, co
     return gated && (candidate.translation() - T_target_source_guess.translation()).norm() > gate;
   };
   std::size_t level = first_level;
-  // Coarse yaw hypotheses: the odometry heading can be off by many degrees after a long leg,
-  // beyond ICP's basin of convergence; the hypothesis with the largest robust consensus wins.
-  if (config.yaw_search_deg > 0.0 && config.yaw_search_step_deg > 0.0) {
-    const int steps = static_cast<int>(std::floor(config.yaw_search_deg / config.yaw_search_step_deg + 1e-9));
+  // Coarse hypotheses: the odometry heading can be off by many degrees after a long leg, and
+  // its position by more than the coarsest level reaches, beyond ICP's basin of convergence;
+  // the hypothesis with the largest robust consensus wins.
+  const bool yaw_search = config.yaw_search_deg > 0.0 && config.yaw_search_step_deg > 0.0;
+  const bool shift_search = config.translation_search_m > 0.0 && config.translation_search_step_m > 0.0;
+  if (yaw_search || shift_search) {
+    const double yaw_range = std::min(config.yaw_search_deg, 180.0);
+    const int yaw_steps = yaw_search ? static_cast<int>(std::floor(yaw_range / config.yaw_search_step_deg + 1e-9)) : 0;
+    // A full turn: -180 and +180 deg are the same hypothesis.
+    const bool full_turn = yaw_search && yaw_steps * config.yaw_search_step_deg >= 180.0 - 1e-9;
+    const int shift_steps = shift_search ? static_cast<int>(std::floor(config.translation_search_m / config.translation_search_step_m + 1e-9)) : 0;
+    const double r2 = config.translation_search_m * config.translation_search_m + 1e-9;
     // Each hypothesis runs a light version of the level; the winner then runs it in full.
     IcpLevel light = config.levels[level];
     light.max_source_points = std::min<std::size_t>(light.max_source_points, 1500);
     light.max_iterations = std::min(light.max_iterations, 15);
     double best_score = -1.0;
     Pose best = T;
-    for (int s = -steps; s <= steps; ++s) {
-      const Pose start = rotate_about_target_z(T, deg_to_rad(s * config.yaw_search_step_deg));
-      const LevelOutcome o = run_level(target.levels[level], source.levels[level], light, start, config);
-      result.iterations += o.iterations;
-      if (!o.failed && !outside_gate(o.T) && o.last.weight_sum > best_score) {
-        best_score = o.last.weight_sum;
-        best = o.T;
+    for (int sx = -shift_steps; sx <= shift_steps; ++sx) {
+      for (int sy = -shift_steps; sy <= shift_steps; ++sy) {
+        const Eigen::Vector3d shift(sx * config.translation_search_step_m, sy * config.translation_search_step_m, 0.0);
+        if (shift.squaredNorm() > r2) continue;  // a disc around the guess
+        for (int s = full_turn ? 1 - yaw_steps : -yaw_steps; s <= yaw_steps; ++s) {
+          Pose start = rotate_about_target_z(T, deg_to_rad(s * config.yaw_search_step_deg));
+          start.translation() += shift;
+          const LevelOutcome o = run_level(target.levels[level], source.levels[level], light, start, config);
+          result.iterations += o.iterations;
+          if (!o.failed && !outside_gate(o.T) && o.last.weight_sum > best_score) {
+            best_score = o.last.weight_sum;
+            best = o.T;
+          }
+        }
       }
     }
     T = best;

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -26,6 +27,17 @@ struct Work {
   bool registered = false;
   Pose T_world = Pose::Identity();
 };
+
+// Points of a square grid of `step` within a disc of `radius` (the translation hypotheses).
+std::size_t disc_points(double radius, double step) {
+  if (!(step > 0.0)) return 1;
+  const int n = static_cast<int>(std::floor(radius / step + 1e-9));
+  std::size_t count = 0;
+  for (int x = -n; x <= n; ++x) {
+    for (int y = -n; y <= n; ++y) count += (x * x + y * y) * step * step <= radius * radius + 1e-9 ? 1 : 0;
+  }
+  return count;
+}
 
 class Registrar {
  public:
@@ -74,7 +86,9 @@ class Registrar {
   bool has_anchor() const { return out_.anchor >= 0; }
 
   // Registers station j against registered neighbours, from its prior carried along the
-  // path from the registered station nearest in driving order.
+  // path from the registered station nearest in driving order: first the standard search
+  // (yaw hypotheses, the gate of one leg), and where that fails, a wide search sized by the
+  // odometry's expected error over the legs the prediction spans.
   bool add_station(std::size_t j) {
     std::size_t k = j;
     std::size_t best_gap = work_.size() + 1;
@@ -101,25 +115,65 @@ class Registrar {
       return (a.second == k) != (b.second == k) ? a.second == k : a < b;
     });
     if (candidates.size() > config_.max_candidates) candidates.resize(config_.max_candidates);
+    if (candidates.empty()) {
+      out_.stations[j].reason = "no registered station within " + std::to_string(config_.overlap.max_pair_distance_m) + " m";
+      return false;
+    }
     IcpConfig icp = config_.icp;
     icp.yaw_search_deg = config_.yaw_search_deg;
     icp.yaw_search_step_deg = config_.yaw_search_step_deg;
     icp.gate_m = config_.new_station_gate_m;
     icp.gate_rel = config_.new_station_gate_rel;
-    std::string best_reason;
-    for (const auto& [d, i] : candidates) {
-      OverlapEdge edge = try_pair(i, j, work_[i].T_world.inverse() * T_pred, icp, 0);
+    // The wide search: heading and position hypotheses over wide_search_sigmas of the error
+    // the odometry may have accumulated from station k to j, and a gate as wide.
+    const PriorUncertainty u = prior_uncertainty(k, j);
+    const double n_sigma = config_.wide_search_sigmas;
+    IcpConfig wide = icp;
+    wide.yaw_search_deg = std::max(config_.yaw_search_deg, std::min(180.0, n_sigma * rad_to_deg(u.yaw_rad)));
+    wide.translation_search_step_m = config_.wide_search_step_m;
+    wide.translation_search_m = std::min(n_sigma * u.translation_m, config_.wide_search_max_m);
+    const std::size_t yaws = 2 * static_cast<std::size_t>(wide.yaw_search_deg / std::max(wide.yaw_search_step_deg, 1e-3)) + 1;
+    while (wide.translation_search_m > 0.0 &&
+           yaws * disc_points(wide.translation_search_m, wide.translation_search_step_m) > config_.wide_search_max_hypotheses) {
+      wide.translation_search_m = std::max(0.0, wide.translation_search_m - 0.5 * wide.translation_search_step_m);
+    }
+    wide.gate_m = config_.new_station_gate_m + n_sigma * u.translation_m;
+    // The station the prediction came from, standard then wide (the pair most likely to
+    // overlap well, e.g. a prior off by more than one leg's gate); then the others, standard,
+    // then wide. A weak pair's match is tried only after the strong pair's wide search.
+    std::vector<std::pair<std::size_t, bool>> attempts = {{candidates[0].second, false}};
+    if (config_.wide_search_candidates > 0) attempts.emplace_back(candidates[0].second, true);
+    for (std::size_t c = 1; c < candidates.size(); ++c) attempts.emplace_back(candidates[c].second, false);
+    for (std::size_t c = 1; c < std::min(candidates.size(), config_.wide_search_candidates); ++c) attempts.emplace_back(candidates[c].second, true);
+    std::string standard_reason, wide_reason;
+    bool tried = false, attempted_first = false;
+    for (const auto& [i, widened] : attempts) {
+      // The same pair from the same prediction gives the same answer: a second chance
+      // retries only what changed.
+      if (!attempted_.insert({i, j, k, widened ? 1u : 0u}).second) continue;
+      tried = true;
+      attempted_first = attempted_first || i == candidates[0].second;
+      if (widened) {
+        spdlog::debug("registration: {} against {}: wide search, prior over {} legs ({:.1f} m): +-{:.0f} deg, {:.2f} m", in_[j].name,
+                      in_[i].name, u.legs, u.path_m, wide.yaw_search_deg, wide.translation_search_m);
+      }
+      OverlapEdge edge = try_pair(i, j, work_[i].T_world.inverse() * T_pred, widened ? wide : icp, 0);
       if (edge.accepted) {
         work_[j].registered = true;
         work_[j].T_world = orthonormalised(work_[i].T_world * edge.icp.T_target_source);
         accept(edge);
         return true;
       }
-      if (best_reason.empty()) best_reason = "against " + out_.stations[i].name + ": " + edge.reason;
+      std::string& reason = widened ? wide_reason : standard_reason;
+      if (reason.empty()) reason = "against " + out_.stations[i].name + ": " + edge.reason;
       reject(edge);
     }
-    out_.stations[j].reason = candidates.empty() ? "no registered station within " + std::to_string(config_.overlap.max_pair_distance_m) + " m"
-                                                 : "overlaps no registered station (" + best_reason + ")";
+    // A second chance that did not retry the pair from the prediction's station keeps the
+    // reason the first attempt gave.
+    if (tried && (attempted_first || out_.stations[j].reason.empty())) {
+      out_.stations[j].reason = "overlaps no registered station (" + (standard_reason.empty() ? wide_reason : standard_reason) +
+                                (standard_reason.empty() || wide_reason.empty() ? "" : "; wide search " + wide_reason) + ")";
+    }
     return false;
   }
 
@@ -231,6 +285,39 @@ class Registrar {
     return edge;
   }
 
+  struct PriorUncertainty {
+    double yaw_rad = 0.0;        // heading, one sigma
+    double translation_m = 0.0;  // position, one sigma (both horizontal axes together)
+    double path_m = 0.0;
+    int legs = 0;
+  };
+
+  // The expected error of station j's prior relative to station k's: the legs between them
+  // in driving order (from the priors), each with its own errors (RegistrationConfig::
+  // odometry_*), independent from leg to leg.
+  PriorUncertainty prior_uncertainty(std::size_t k, std::size_t j) const {
+    PriorUncertainty u;
+    const double rel = config_.odometry_distance_pct / 100.0;
+    const double yaw_per_m = deg_to_rad(config_.odometry_yaw_deg_per_m);
+    const Eigen::Vector3d p_j = in_[j].T_world_scan_prior.translation();
+    double var_yaw = 0.0, var_t = 0.0;
+    for (std::size_t a = std::min(k, j); a < std::max(k, j); ++a) {
+      const Eigen::Vector3d p0 = in_[a].T_world_scan_prior.translation(), p1 = in_[a + 1].T_world_scan_prior.translation();
+      const double d = (p1 - p0).head<2>().norm();
+      // The leg's own heading error bends it (d * yaw / 2, either way round); it also turns
+      // the path beyond it, from its end nearer j on.
+      const double lever = std::min((p_j - p0).head<2>().norm(), (p_j - p1).head<2>().norm());
+      const double yaw = yaw_per_m * d;
+      var_yaw += yaw * yaw;
+      var_t += 2.0 * (rel * d) * (rel * d) + (0.5 * d * yaw) * (0.5 * d * yaw) + (yaw * lever) * (yaw * lever);
+      u.path_m += d;
+      ++u.legs;
+    }
+    u.yaw_rad = std::sqrt(var_yaw);
+    u.translation_m = std::sqrt(var_t);
+    return u;
+  }
+
   void accept(const OverlapEdge& edge) { accepted_.push_back(edge); }
   void reject(OverlapEdge edge) {
     edge.from = in_[static_cast<std::size_t>(edge.from)].index;
@@ -243,6 +330,7 @@ class Registrar {
   std::vector<Work> work_;
   std::vector<OverlapEdge> accepted_;  // node positions, not station indices
   std::set<std::pair<std::size_t, std::size_t>> tried_;
+  std::set<std::array<std::size_t, 4>> attempted_;  // (target, source, prediction from, wide) of new-station attempts
   SessionRegistration out_;
 };
 

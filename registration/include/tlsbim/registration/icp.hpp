@@ -40,8 +40,13 @@ struct IcpConfig {
   double min_normal_cos = 0.5;                // matched normals within 60 deg (walls seen from both sides do not match)
   double converged_rotation_rad = 1e-5;       // an update below both thresholds ends a level
   double converged_translation_m = 1e-5;
-  double yaw_search_deg = 0.0;                // > 0: coarse hypotheses of +-this about the target's z axis
+  double yaw_search_deg = 0.0;                // > 0: coarse hypotheses of +-this about the target's z axis (180: a full turn)
   double yaw_search_step_deg = 5.0;
+  // > 0: coarse hypotheses also shifted on a grid of this step over a disc of this radius in
+  // the target's xy plane (each with every yaw hypothesis), for a guess whose position may be
+  // off by more than the coarsest level's correspondence distance.
+  double translation_search_m = 0.0;
+  double translation_search_step_m = 1.0;
   // Gate against the guess: a yaw hypothesis, or the result, whose translation moved more than
   // gate_m + gate_rel * |t_guess| from the guess is refused. In a corridor the overlap, and
   // so the consensus, grows by sliding one scan along the other; the prior says it cannot.

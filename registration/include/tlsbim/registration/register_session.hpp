@@ -52,6 +52,19 @@ struct RegistrationConfig {
   // over one leg, and for loop closures, whose guess comes from registered poses.
   double new_station_gate_m = 0.5, new_station_gate_rel = 0.10;
   double loop_gate_m = 0.2, loop_gate_rel = 0.02;
+  // The odometry's expected error, one sigma per leg of length d: distance_pct of d along and
+  // across the leg, and a heading error of yaw_deg_per_m * d that also bends the leg sideways
+  // by d * heading / 2 (the robot driver's wheel odometry). Compounded over the legs a
+  // prediction spans, it sizes the wide search for a station the standard one failed.
+  double odometry_distance_pct = 2.0;
+  double odometry_yaw_deg_per_m = 1.0;
+  double wide_search_sigmas = 3.0;    // the wide search covers this many sigmas of heading and position
+  double wide_search_step_m = 1.0;    // its translation hypotheses' spacing (the coarsest level reaches 1.0 m)
+  // Bounds on its cost (a light coarse ICP run of a few ms per hypothesis): the translation
+  // radius is capped, then shrunk until yaw x translation hypotheses fit the budget.
+  double wide_search_max_m = 3.0;
+  std::size_t wide_search_max_hypotheses = 500;
+  std::size_t wide_search_candidates = 2;  // neighbours it is tried against
   std::size_t loop_first_level = 1;   // loop-closure pairs skip the coarsest ICP level
   double merge_voxel_m = 0.004;       // registered.pcd grid
   int threads = 0;                    // 0 = all cores
