@@ -139,6 +139,20 @@ TEST(ScanSession, ThreeStationsThroughTheSimulators) {
   // base is steered by drifts (2 % and 1 deg per m over 5.7 m of path, plus wheel slip).
   const Eigen::Vector3d truth = site.simulators->world().T_world_base().translation();
   EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 2.6)).norm(), 0.25);
+  // Each scan after the first placed the base against the earlier ones (the station's own
+  // localisation): the last placement is where the base truly stands, up to the frame error
+  // of station 1's odometry (a 1 m first leg: 2 cm and 1 deg, about 5 cm two metres on).
+  auto journal = acq::Journal::open(dir / "session" / "journal.jsonl");
+  ASSERT_TRUE(journal) << journal.error().message;
+  ASSERT_TRUE(journal->has(acq::Step::localised, 1));
+  const acq::JournalEntry* placed = journal->find(acq::Step::localised, 2);
+  ASSERT_NE(placed, nullptr);
+  const Pose T_true = site.simulators->world().T_world_base();
+  const double placed_off = (placed->T_world_base->translation() - T_true.translation()).head<2>().norm();
+  const double odometry_off = (journal->find(acq::Step::drive_done, 2)->T_world_base->translation() - T_true.translation()).head<2>().norm();
+  std::printf("station 3: placed %.3f m from the truth, odometry %.3f m\n", placed_off, odometry_off);
+  EXPECT_LT(placed_off, 0.10);
+  EXPECT_LT(std::abs(rad_to_deg(wrap_angle(yaw_of(*placed->T_world_base) - yaw_of(T_true)))), 1.5);
   // Station 2 has a planned heading of 90 deg; the others keep their heading of arrival.
   const auto stations = stations_of(dir / "session");
   ASSERT_EQ(stations.size(), 3u);

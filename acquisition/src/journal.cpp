@@ -15,7 +15,7 @@ namespace tlsbim::acq {
 namespace {
 
 using nlohmann::json;
-constexpr Step kSteps[] = {Step::session_started, Step::drive_done,   Step::scan_done, Step::inventory_done,
+constexpr Step kSteps[] = {Step::session_started, Step::drive_done,   Step::scan_done, Step::inventory_done, Step::localised,
                            Step::station_done,    Step::station_failed, Step::retry,   Step::paused,
                            Step::resumed,         Step::session_done};
 
@@ -49,6 +49,7 @@ const char* step_name(Step step) {
     case Step::drive_done: return "drive_done";
     case Step::scan_done: return "scan_done";
     case Step::inventory_done: return "inventory_done";
+    case Step::localised: return "localised";
     case Step::station_done: return "station_done";
     case Step::station_failed: return "station_failed";
     case Step::retry: return "retry";

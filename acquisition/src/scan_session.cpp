@@ -78,6 +78,7 @@ class Session {
   void inventory_loop(int index);
 
   Status journal(Step step, int station, std::size_t count = 0, std::string detail = {}, std::optional<Pose> T = {});
+  Status localise(int index, const PointCloud& cloud_scanner, const Pose& T_world_scan_prior);
   void note_retry(const std::string& what, int attempt, const Error& why);
   milliseconds backoff(int attempt) const;
   double now_s() const;
@@ -151,6 +152,30 @@ void Session::note_retry(const std::string& what, int attempt, const Error& why)
   spdlog::warn("retrying {}", line);
   std::lock_guard lock(summary_mutex_);
   summary_.retries.push_back(line);
+}
+
+Status Session::localise(int index, const PointCloud& cloud_scanner, const Pose& T_world_scan_prior) {
+  if (!config_.localise || !options_.localise) return {};
+  const std::optional<Pose> T_world_scan = options_.localise(index, cloud_scanner, T_world_scan_prior);
+  if (!T_world_scan) return {};
+  // The base moves in the plane: keep x, y and yaw of the placement, the height of the prior.
+  const Pose T_world_base_placed = *T_world_scan * config_.T_base_scanner->inverse();
+  const Pose T_world_base_prior = T_world_scan_prior * config_.T_base_scanner->inverse();
+  const Pose T_world_base = pose_from_xyz_yaw(T_world_base_placed.translation().x(), T_world_base_placed.translation().y(),
+                                              T_world_base_prior.translation().z(), yaw_of(T_world_base_placed));
+  {
+    // The base stands where it scanned: its odometry now continues from the placed pose.
+    std::lock_guard lock(robot_mutex_);
+    if (!robot_) return {};
+    const dev::RobotBaseState s = robot_->state();
+    if (!s.odometer) return {};
+    T_world_odom_ = T_world_base * s.T_odom_base.inverse();
+    anchor_ = {T_world_base, *s.odometer};
+    if (Status w = anchor_file_.write(anchor_); !w) return w;
+  }
+  const Eigen::Vector3d moved = T_world_base.translation() - T_world_base_prior.translation();
+  spdlog::debug("{}: placed by its scan, {:.3f} m from odometry", station_label(index, config_.plan.size()), moved.head<2>().norm());
+  return journal(Step::localised, index, 0, {}, T_world_base);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -524,6 +549,10 @@ Status Session::run_station(int index) {
           return s;  // a disk that refuses the scan is not a device fault: stop the session
         }
         if (Status s = journal(Step::scan_done, index, cloud->size(), scan_file_name(index)); !s) {
+          stop_inventory();
+          return s;
+        }
+        if (Status s = localise(index, cloud.value(), record.T_world_scan_odometry); !s) {
           stop_inventory();
           return s;
         }

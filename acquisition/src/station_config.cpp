@@ -73,7 +73,7 @@ std::chrono::milliseconds seconds_ms(double s) { return std::chrono::millisecond
 
 Status apply(const YAML::Node& root, const Reader& in, StationConfig& c) {
   if (auto e = in.only(root, "", {"include", "scene", "scene_file", "seed", "robot", "rfid", "tls", "scanner", "T_base_scanner",
-                                  "start", "plan", "retries", "timeouts", "inventory", "speed"})) {
+                                  "start", "plan", "retries", "timeouts", "inventory", "speed", "localise"})) {
     return *e;
   }
   if (root["scene"]) TRY_SET(c.scene, in.get<std::string>(root["scene"], "scene"));
@@ -182,6 +182,7 @@ Status apply(const YAML::Node& root, const Reader& in, StationConfig& c) {
     double v = 0;
     if (i["period_s"]) { TRY_SET(v, in.positive(i["period_s"], "inventory.period_s")); c.inventory_period = seconds_ms(v); }
   }
+  if (root["localise"]) TRY_SET(c.localise, in.get<bool>(root["localise"], "localise"));
   if (const auto s = root["speed"]) {
     if (auto e = in.only(s, "speed", {"linear_mps", "angular_radps"})) return *e;
     if (s["linear_mps"]) TRY_SET(c.max_linear_speed, in.positive(s["linear_mps"], "speed.linear_mps"));

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "scan_localiser.hpp"
 #include "tlsbim/acquisition/scan_session.hpp"
 #include "tlsbim/common/file_io.hpp"
 #include "tlsbim/common/log.hpp"
@@ -95,6 +96,10 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   const Pose T_base_scanner = *config.T_base_scanner;
   acq::ScanSessionOptions session_options;
   session_options.quiet = global.quiet;
+  ScanLocaliserConfig localiser_config;
+  localiser_config.threads = global.threads;
+  ScanLocaliser localiser(localiser_config);
+  session_options.localise = [&](int station, const PointCloud& cloud, const Pose& prior) { return localiser.place(station, cloud, prior); };
   session_options.on_step = [&](const acq::JournalEntry& e) {
     if (e.step == acq::Step::drive_done) T_world_scan_true[e.station] = site.value()->world().T_world_base() * T_base_scanner;
   };

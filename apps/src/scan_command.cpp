@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "commands.hpp"
+#include "scan_localiser.hpp"
 #include "tlsbim/acquisition/scan_session.hpp"
 #include "tlsbim/simulators/odometry.hpp"
 #include "tlsbim/simulators/scene_loader.hpp"
@@ -35,6 +36,10 @@ int run_scan(const GlobalOptions& global, const ScanOptions& options) {
   acq::ScanSessionOptions session_options;
   session_options.resume = options.resume;
   session_options.quiet = global.quiet;
+  ScanLocaliserConfig localiser_config;
+  localiser_config.threads = global.threads;
+  ScanLocaliser localiser(localiser_config);
+  session_options.localise = [&](int station, const PointCloud& cloud, const Pose& prior) { return localiser.place(station, cloud, prior); };
   auto summary = acq::run_scan_session(config.value(), options.out, session_options);
   if (!summary) return fail(summary.error());
   acq::print_summary(stdout, summary.value());

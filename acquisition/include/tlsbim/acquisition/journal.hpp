@@ -20,6 +20,7 @@ enum class Step {
   drive_done,       // the robot stands still at the station; T_world_base is its odometry pose
   scan_done,        // scans/NNN.pcd is complete; count = points
   inventory_done,   // tags/NNN.json is complete; count = tag reads
+  localised,        // the scan placed the base: T_world_base, the corrected pose odometry continues from
   station_done,     // session.json lists the station
   station_failed,   // retries exhausted; detail = why
   retry,            // a step failed and is tried again; detail = step and why

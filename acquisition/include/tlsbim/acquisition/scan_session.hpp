@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,10 @@ struct ScanSessionOptions {
   bool quiet = false;   // no progress bar (it is drawn only on a terminal anyway)
   // Called on the session thread after every journaled step (the demo records true poses).
   std::function<void(const JournalEntry&)> on_step;
+  // Places a stored scan (scanner frame) in the plan frame from its odometry prior, e.g. by
+  // matching it to earlier scans; nullopt when it cannot. The base's odometry then continues
+  // from the placed pose, so that drift does not carry into the next legs (config.localise).
+  std::function<std::optional<Pose>(int station, const PointCloud& cloud_scanner, const Pose& T_world_scan_prior)> localise;
 };
 
 struct ScanSessionSummary {

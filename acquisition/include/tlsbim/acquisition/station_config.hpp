@@ -66,6 +66,7 @@ struct StationConfig {
   int inventory_rounds_min = 3;               // inventories at each station, at least
   std::chrono::milliseconds inventory_period{100};  // between inventory rounds
   double max_linear_speed = 0.5, max_angular_speed = 0.8;  // m/s, rad/s
+  bool localise = true;  // correct the odometry from each scan (ScanSessionOptions::localise)
 };
 
 // Reads a config; `include: FILE` (relative to the config) merges another one underneath.
