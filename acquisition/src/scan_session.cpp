@@ -156,7 +156,9 @@ void Session::note_retry(const std::string& what, int attempt, const Error& why)
 
 Status Session::localise(int index, const PointCloud& cloud_scanner, const Pose& T_world_scan_prior) {
   if (!config_.localise || !options_.localise) return {};
+  const auto t0 = Clock::now();
   const std::optional<Pose> T_world_scan = options_.localise(index, cloud_scanner, T_world_scan_prior);
+  summary_.localise_seconds += seconds_since(t0);
   if (!T_world_scan) return {};
   // The base moves in the plane: keep x, y and yaw of the placement, the height of the prior.
   const Pose T_world_base_placed = *T_world_scan * config_.T_base_scanner->inverse();
@@ -794,8 +796,9 @@ void print_summary(std::FILE* out, const ScanSessionSummary& s) {
   std::fprintf(out, "scan session: %zu stations: %zu done, %zu failed", s.stations, s.done, s.failed);
   if (s.already_done) std::fprintf(out, ", %zu finished before the resume", s.already_done);
   std::fprintf(out, "\n  %zu points, %zu tag reads, %zu distinct tags in the session\n", s.points, s.tag_reads, s.distinct_tags);
-  std::fprintf(out, "  %.1f s: driving %.1f s, scanning %.1f s, transfer %.1f s, other %.1f s\n", s.seconds, s.drive_seconds, s.scan_seconds,
-               s.transfer_seconds, std::max(0.0, s.seconds - s.drive_seconds - s.scan_seconds - s.transfer_seconds));
+  std::fprintf(out, "  %.1f s: driving %.1f s, scanning %.1f s, transfer %.1f s, localising %.1f s, other %.1f s\n", s.seconds,
+               s.drive_seconds, s.scan_seconds, s.transfer_seconds, s.localise_seconds,
+               std::max(0.0, s.seconds - s.drive_seconds - s.scan_seconds - s.transfer_seconds - s.localise_seconds));
   std::fprintf(out, "  retried: %zu\n", s.retries.size());
   for (const auto& r : s.retries) std::fprintf(out, "    %s\n", r.c_str());
   if (!s.pauses.empty()) std::fprintf(out, "  paused: %zu\n", s.pauses.size());

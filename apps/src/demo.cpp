@@ -127,8 +127,8 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   std::printf("  acquisition   %zu/%zu stations through the devices, %zu points (%.2f M per station), %zu tag reads of %zu tags, %.1f s\n",
               a.done, a.stations, a.points, static_cast<double>(a.points) / static_cast<double>(std::max<std::size_t>(a.done, 1)) / 1e6,
               a.tag_reads, a.distinct_tags, acquisition_s);
-  std::printf("                driving %.1f s, scanning %.1f s, transfer %.1f s; %zu retries, %zu failed\n", a.drive_seconds,
-              a.scan_seconds, a.transfer_seconds, a.retries.size(), a.failures.size());
+  std::printf("                driving %.1f s, scanning %.1f s, transfer %.1f s, localising %.1f s; %zu retries, %zu failed\n",
+              a.drive_seconds, a.scan_seconds, a.transfer_seconds, a.localise_seconds, a.retries.size(), a.failures.size());
   for (const auto& r : a.retries) std::printf("                retried %s\n", r.c_str());
   for (const auto& f : a.failures) std::printf("                failed  %s\n", f.c_str());
   std::printf("  session       %s (session.json, journal.jsonl, scans/ in scanner frame, tags/)\n", session_dir.c_str());

@@ -40,7 +40,8 @@ struct ScanSessionSummary {
   double seconds = 0.0;        // wall clock of this run
   double drive_seconds = 0.0;  // waiting on the base (driving, settling)
   double scan_seconds = 0.0;   // waiting on the scanner (start coil until the unit leaves scanning)
-  double transfer_seconds = 0.0;  // downloading scans
+  double transfer_seconds = 0.0;  // downloading scans (the part after the last row)
+  double localise_seconds = 0.0;  // placing scans (ScanSessionOptions::localise)
 };
 
 Result<ScanSessionSummary> run_scan_session(const StationConfig& config, const std::filesystem::path& session_dir,
