@@ -355,7 +355,9 @@ TEST(ScanSession, DeviceFaultsAreRetriedAndListedInTheSummary) {
   faults.rfid.clean_first = 2;             // reader info and the first inventory, then ...
   faults.rfid.garbage_next = 4;            // ... more broken answers than the reader's 3 attempts
   Site site = Site::start(dir, faults);
-  const auto r = run("scan --config " + site.config.string() + " --out " + (dir / "session").string());
+  // Without the reference scan at the start (localisation off) the first scan meets the cuts.
+  std::ofstream(dir / "no-reference.yaml") << "include: station.yaml\nlocalise: false\n";
+  const auto r = run("scan --config " + (dir / "no-reference.yaml").string() + " --out " + (dir / "session").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("3 stations: 3 done, 0 failed"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("station 1/3 scan (attempt 2/3)"), std::string::npos) << r.output;

@@ -38,7 +38,9 @@ std::string seconds_text(milliseconds t) {
   return buf;
 }
 
-std::string station_label(int index, std::size_t n) { return "station " + std::to_string(index + 1) + "/" + std::to_string(n); }
+std::string station_label(int index, std::size_t n) {
+  return index < 0 ? std::string("start") : "station " + std::to_string(index + 1) + "/" + std::to_string(n);
+}
 
 Pose goal_pose(const Eigen::Vector3d& station, const Pose& T_world_base_now) {
   double yaw = deg_to_rad(station.z());
@@ -666,6 +668,24 @@ Result<ScanSessionSummary> Session::run() {
   }
   if (Status s = writer_.set_devices(devices); !s) return s.error();
   start_keeper();
+  // A reference scan where the base starts, the one pose it knows without odometry: the
+  // stations are then placed in the plan frame itself, not in the first leg's drifted one.
+  if (!options_.resume && config_.localise && options_.localise && config_.start) {
+    for (int attempt = 0;; ++attempt) {
+      auto cloud = scan_once(-1);
+      if (cloud) {
+        (void)options_.localise(-1, cloud.value(), anchor_.T_world_base * *config_.T_base_scanner);
+        break;
+      }
+      if (attempt + 1 >= config_.retries.attempts) {
+        spdlog::warn("no reference scan at the start pose ({}); stations are placed from the first one", cloud.error().message);
+        break;
+      }
+      note_retry("start scan", attempt + 1, cloud.error());
+      tls_.reset();
+      std::this_thread::sleep_for(backoff(attempt + 1));
+    }
+  }
 
   ProgressOptions po;
   po.quiet = options_.quiet;
