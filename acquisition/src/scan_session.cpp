@@ -51,6 +51,12 @@ Pose goal_pose(const Eigen::Vector3d& station, const Pose& T_world_base_now) {
   return pose_from_xyz_yaw(station.x(), station.y(), T_world_base_now.translation().z(), yaw);
 }
 
+std::size_t distinct_tags(const std::vector<TagRead>& reads) {
+  std::set<std::string> tags;
+  for (const auto& r : reads) tags.insert(r.tag);
+  return tags.size();
+}
+
 bool is_estop(const dev::RobotBaseState& s) { return s.system.vehicle_state == dev::agx::VehicleState::estop; }
 
 class Session {
@@ -77,6 +83,8 @@ class Session {
   Status drive_once(int index);
   Status pause_for_estop(int index);
   Result<PointCloud> scan_once(int index);
+  // scan_once with the retry policy: reconnects the unit between tries; index -1: the start.
+  Result<PointCloud> scan_with_retries(int index, int& attempts);
   void inventory_loop(int index);
 
   Status journal(Step step, int station, std::size_t count = 0, std::string detail = {}, std::optional<Pose> T = {});
@@ -432,9 +440,7 @@ Result<PointCloud> Session::scan_once(int index) {
         std::size_t tags = 0;
         {
           std::lock_guard lock(inventory_mutex_);
-          std::set<std::string> distinct;
-          for (const auto& r : station_reads_) distinct.insert(r.tag);
-          tags = distinct.size();
+          tags = distinct_tags(station_reads_);
         }
         char rate[48];
         std::snprintf(rate, sizeof rate, " scanning %.2f M points/s, ", points_per_s / 1e6);
@@ -469,6 +475,22 @@ Result<PointCloud> Session::scan_once(int index) {
                                                            std::to_string(status->point_count));
   }
   return cloud;
+}
+
+Result<PointCloud> Session::scan_with_retries(int index, int& attempts) {
+  const std::string label = station_label(index, config_.plan.size());
+  for (int attempt = 0;; ++attempt) {
+    ++attempts;
+    if (progress_) progress_->set_label(label + " scanning");
+    auto cloud = scan_once(index);
+    if (cloud || attempt + 1 >= config_.retries.attempts) return cloud;
+    note_retry(label + " scan", attempt + 1, cloud.error());
+    if (index >= 0) {
+      if (Status j = journal(Step::retry, index, 0, "scan: " + cloud.error().message); !j) return j.error();
+    }
+    tls_.reset();  // reconnect: a new Modbus link and data stream
+    std::this_thread::sleep_for(backoff(attempt + 1));
+  }
 }
 
 void Session::inventory_loop(int index) {
@@ -531,52 +553,24 @@ Status Session::run_station(int index) {
   }
   std::thread inventory;
   if (need_inventory) inventory = std::thread([this, index] { inventory_loop(index); });
-  const auto stop_inventory = [&] {
-    if (!inventory.joinable()) return;
+
+  Status scan_status;
+  if (need_scan) {
+    auto cloud = scan_with_retries(index, attempts);
+    if (!cloud) scan_status = cloud.error();
+    else if (Status w = writer_.write_scan(index, cloud.value()); !w) scan_status = w;  // the store refused: stops the session
+    else if (Status j = journal(Step::scan_done, index, cloud->size(), scan_file_name(index)); !j) scan_status = j;
+    else scan_status = localise(index, cloud.value(), record.T_world_scan_odometry);
+  }
+  if (inventory.joinable()) {  // at least rounds_min rounds, then it stops
     {
       std::lock_guard lock(inventory_mutex_);
       inventory_stop_ = true;
       inventory_changed_.notify_all();
     }
     inventory.join();
-  };
-
-  std::optional<Error> scan_error;
-  if (need_scan) {
-    for (int attempt = 0;; ++attempt) {
-      ++attempts;
-      if (progress_) progress_->set_label(label + " scanning");
-      auto cloud = scan_once(index);
-      if (cloud) {
-        if (Status s = writer_.write_scan(index, cloud.value()); !s) {
-          stop_inventory();
-          return s;  // a disk that refuses the scan is not a device fault: stop the session
-        }
-        if (Status s = journal(Step::scan_done, index, cloud->size(), scan_file_name(index)); !s) {
-          stop_inventory();
-          return s;
-        }
-        if (Status s = localise(index, cloud.value(), record.T_world_scan_odometry); !s) {
-          stop_inventory();
-          return s;
-        }
-        break;
-      }
-      if (attempt + 1 >= config_.retries.attempts) {
-        scan_error = cloud.error();
-        break;
-      }
-      note_retry(label + " scan", attempt + 1, cloud.error());
-      if (Status j = journal(Step::retry, index, 0, "scan: " + cloud.error().message); !j) {
-        stop_inventory();
-        return j;
-      }
-      tls_.reset();  // reconnect: a new Modbus link and data stream
-      std::this_thread::sleep_for(backoff(attempt + 1));
-    }
   }
-  stop_inventory();
-  if (scan_error) return *scan_error;
+  if (!scan_status) return scan_status;
 
   const JournalEntry* scanned = journal_.find(Step::scan_done, index);
   record.scan_file = scan_file_name(index);
@@ -604,8 +598,7 @@ Status Session::run_station(int index) {
     record.tag_reads = std::move(reads).value();
   }
   record.attempts = std::max(1, attempts);
-  std::set<std::string> distinct;
-  for (const auto& r : record.tag_reads) distinct.insert(r.tag);
+  const std::size_t distinct = distinct_tags(record.tag_reads);
   {
     std::lock_guard lock(summary_mutex_);
     summary_.points += record.points;
@@ -613,7 +606,7 @@ Status Session::run_station(int index) {
   }
   spdlog::info("{}: {} points ({:.1f} M points/s), {} tag reads ({} tags){}", label, record.points,
                static_cast<double>(record.points) / std::max(1e-3, seconds_since(station_t0)) / 1e6, record.tag_reads.size(),
-               distinct.size(), record.failure.empty() ? "" : "; " + record.failure);
+               distinct, record.failure.empty() ? "" : "; " + record.failure);
   if (Status s = writer_.put_station(std::move(record)); !s) return s;
   return journal(Step::station_done, index);
 }
@@ -671,19 +664,11 @@ Result<ScanSessionSummary> Session::run() {
   // A reference scan where the base starts, the one pose it knows without odometry: the
   // stations are then placed in the plan frame itself, not in the first leg's drifted one.
   if (!options_.resume && config_.localise && options_.localise && config_.start) {
-    for (int attempt = 0;; ++attempt) {
-      auto cloud = scan_once(-1);
-      if (cloud) {
-        (void)options_.localise(-1, cloud.value(), anchor_.T_world_base * *config_.T_base_scanner);
-        break;
-      }
-      if (attempt + 1 >= config_.retries.attempts) {
-        spdlog::warn("no reference scan at the start pose ({}); stations are placed from the first one", cloud.error().message);
-        break;
-      }
-      note_retry("start scan", attempt + 1, cloud.error());
-      tls_.reset();
-      std::this_thread::sleep_for(backoff(attempt + 1));
+    int attempts = 0;
+    if (auto cloud = scan_with_retries(-1, attempts)) {
+      (void)options_.localise(-1, cloud.value(), anchor_.T_world_base * *config_.T_base_scanner);
+    } else {
+      spdlog::warn("no reference scan at the start pose ({}); stations are placed from the first one", cloud.error().message);
     }
   }
 

@@ -20,7 +20,6 @@
 #include "tlsbim/simulators/ground_truth.hpp"
 #include "tlsbim/simulators/odometry.hpp"
 #include "tlsbim/simulators/scene_loader.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
 #include "tlsbim/simulators/site_simulators.hpp"
 
 namespace tlsbim::app {
@@ -107,12 +106,12 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
                config.plan.size(), config.robot.can_bus, config.rfid.serial, config.tls.modbus_port, options.time_scale);
   auto session = acq::run_scan_session(config, session_dir, session_options);
   if (!session) return fail(session.error());
-  site.value().reset();
   const double acquisition_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   if (Status s = sim::write_ground_truth(truth_dir, *scene); !s) return fail(s.error());
   if (Status s = write_true_poses(truth_dir / "poses.json", scene->name, T_world_scan_true); !s) return fail(s.error());
-  if (Status s = write_ply(truth_dir / "scene.ply", sim::build_scene_mesh(*scene)); !s) return fail(s.error());
+  if (Status s = write_ply(truth_dir / "scene.ply", site.value()->mesh_world()); !s) return fail(s.error());
+  site.value().reset();
   if (Status s = eval::record_stage_time(out / "metrics.json", "acquisition", acquisition_s); !s) return fail(s.error());
   if (session->done == 0) return fail(session_dir.string() + ": no station was scanned; see the failures above");
 

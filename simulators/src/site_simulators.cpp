@@ -51,6 +51,7 @@ struct SiteSimulators::Impl {
   std::string scene_name;
   std::filesystem::path scene_file;
   double time_scale = 1.0;
+  TriangleMesh mesh_world;
   std::unique_ptr<WorldState> world;
   std::unique_ptr<dev::VirtualCanHub> hub;
   std::unique_ptr<dev::VirtualCanChannel> robot_node;
@@ -106,7 +107,8 @@ Result<std::unique_ptr<SiteSimulators>> SiteSimulators::start(const Scene& scene
   tls_config.seed = scene.seed;
   tls_config.threads = config.threads;
   tls_config.faults = config.faults.tls;
-  auto tls = TlsUnitSimulator::start(build_scene_mesh(scene), *impl->world, tls_config);
+  impl->mesh_world = build_scene_mesh(scene);
+  auto tls = TlsUnitSimulator::start(impl->mesh_world, *impl->world, tls_config);
   if (!tls) return std::move(tls).error();
   impl->tls = std::move(tls).value();
   return std::unique_ptr<SiteSimulators>(new SiteSimulators(std::move(impl)));
@@ -127,6 +129,7 @@ const std::string& SiteSimulators::rfid_pty() const { return impl_->rfid->pty_pa
 std::uint16_t SiteSimulators::rfid_tcp_port() const { return impl_->rfid->tcp_port(); }
 std::uint16_t SiteSimulators::tls_modbus_port() const { return impl_->tls->modbus_port(); }
 std::uint16_t SiteSimulators::tls_data_port() const { return impl_->tls->data_port(); }
+const TriangleMesh& SiteSimulators::mesh_world() const { return impl_->mesh_world; }
 WorldState& SiteSimulators::world() { return *impl_->world; }
 RobotSimulator& SiteSimulators::robot() { return *impl_->robot; }
 RfidSimulator& SiteSimulators::rfid() { return *impl_->rfid; }

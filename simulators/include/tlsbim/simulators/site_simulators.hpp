@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "tlsbim/common/error.hpp"
+#include "tlsbim/common/mesh.hpp"
 #include "tlsbim/devices/can/virtual_can_hub.hpp"
 #include "tlsbim/simulators/rfid/rfid_simulator.hpp"
 #include "tlsbim/simulators/robot/robot_simulator.hpp"
@@ -53,6 +54,7 @@ class SiteSimulators {
   std::uint16_t tls_modbus_port() const;
   std::uint16_t tls_data_port() const;
 
+  const TriangleMesh& mesh_world() const;  // the scene mesh the TLS unit casts against
   WorldState& world();
   RobotSimulator& robot();
   RfidSimulator& rfid();
