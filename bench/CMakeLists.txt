@@ -24,3 +24,9 @@ target_compile_options(bench_registration PRIVATE -Wno-array-bounds -Wno-use-aft
 foreach(part devices_can devices_rfid devices_tls)
   include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake OPTIONAL)
 endforeach()
+
+# A simulated session timed stage by stage with its accuracy (scene, scanner profile, step,
+# seed): the density sweep, the profiles and the seeds of issue 10.
+add_executable(bench_session bench_session.cpp)
+target_link_libraries(bench_session PRIVATE tlsbim::registration tlsbim::processing tlsbim::evaluation tlsbim::simulators)
+tlsbim_target_defaults(bench_session)

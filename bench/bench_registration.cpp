@@ -234,7 +234,7 @@ void BM_LivingRoomSession(benchmark::State& state) {
       return;
     }
     std::vector<reg::StationInput> inputs;
-    for (const auto& s : manifest->stations) inputs.push_back({s.index, s.T_world_scan_odometry, s.scan_file});
+    for (const auto& s : manifest->stations) inputs.push_back({s.index, s.T_world_scan_odometry, s.scan_file, s.inclination});
     const auto& records = manifest->stations;
     const fs::path dir = r.session_dir;
     const reg::ScanLoader load =

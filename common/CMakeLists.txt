@@ -2,6 +2,7 @@ tlsbim_library(common
   SOURCES
     src/error.cpp
     src/file_io.cpp
+    src/inclination.cpp
     src/log.cpp
     src/mesh.cpp
     src/pcd_io.cpp
@@ -10,6 +11,7 @@ tlsbim_library(common
     src/pose.cpp
     src/pose_json.cpp
     src/progress.cpp
+    src/surface_statistics.cpp
   DEPS Eigen3::Eigen spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE_DEPS ${PCL_LIBRARIES})
 # PCL's headers (and their Boost/Eigen warnings) stay private to the two .cpp files using them.

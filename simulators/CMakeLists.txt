@@ -11,10 +11,12 @@ tlsbim_library(simulators
     src/geometry2d.cpp
     src/ground_truth.cpp
     src/odometry.cpp
+    src/scanner_profiles.cpp
     src/scene.cpp
     src/scene_loader.cpp
     src/scene_mesh.cpp
     src/scene_validation.cpp
+    src/simulated_session.cpp
     src/site_simulators.cpp
     src/tls_simulator.cpp
     ${TLSBIM_SIMULATORS_DEVICE_SOURCES}

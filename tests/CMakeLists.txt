@@ -51,7 +51,7 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND TLSBIM_BUILD_FUZZERS)
   endforeach()
 endif()
 tlsbim_test(test_registration
-  SOURCES test_registration.cpp test_registration_accuracy.cpp
+  SOURCES test_registration.cpp test_registration_accuracy.cpp test_scan_conditioning.cpp
   DEPS tlsbim::registration tlsbim::evaluation tlsbim::simulators tlsbim::common)
 add_dependencies(test_registration tlsbim)
 

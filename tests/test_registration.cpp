@@ -230,8 +230,8 @@ TEST(RegisterStations, ScanThatOverlapsNothingIsReportedNotForced) {
   auto school = test::simulate_session("school-floor", 0.5);
   ASSERT_TRUE(living.ok() && school.ok());
   std::vector<reg::StationInput> stations(living->stations.begin(), living->stations.begin() + 3);
-  stations.push_back({3, living->stations[3].T_world_scan_prior, "station 3 (another building)"});
-  stations.push_back({4, living->stations[4].T_world_scan_prior, "station 4 (empty scan)"});
+  stations.push_back({3, living->stations[3].T_world_scan_prior, "station 3 (another building)", std::nullopt});
+  stations.push_back({4, living->stations[4].T_world_scan_prior, "station 4 (empty scan)", std::nullopt});
   reg::ScanLoader load = [&](std::size_t k) -> Result<PointCloud> {
     if (k == 3) return school->scan(3);  // classroom-1
     if (k == 4) return PointCloud{};
@@ -242,7 +242,7 @@ TEST(RegisterStations, ScanThatOverlapsNothingIsReportedNotForced) {
   ASSERT_EQ(r->stations.size(), 5u);
   for (int k = 0; k < 3; ++k) EXPECT_TRUE(r->stations[static_cast<std::size_t>(k)].registered) << r->stations[static_cast<std::size_t>(k)].reason;
   EXPECT_FALSE(r->stations[3].registered);
-  EXPECT_NE(r->stations[3].reason.find("overlaps no registered station"), std::string::npos) << r->stations[3].reason;
+  EXPECT_NE(r->stations[3].reason.find("overlaps no station"), std::string::npos) << r->stations[3].reason;
   EXPECT_FALSE(r->stations[4].registered);
   EXPECT_NE(r->stations[4].reason.find("empty"), std::string::npos) << r->stations[4].reason;
   EXPECT_EQ(r->registered_count(), 3u);
@@ -292,15 +292,18 @@ TEST(RegistrationWideSearch, AFarOffPriorIsFoundWithinTheOdometryModelOnly) {
     EXPECT_LT(rotation_error_deg(s.T_world_scan, T_true[k]), 0.02) << s.name;
     EXPECT_LT(translation_error_mm(s.T_world_scan, T_true[k]), 1.0) << s.name;
   }
+  // With the default model the two sides of the leg stay apart: stations 2-4 form a group
+  // (the larger one, which becomes the world), 0 and 1 another, each reported.
   auto refused = reg::register_stations(stations, load, reg::RegistrationConfig{});
   ASSERT_TRUE(refused.ok()) << refused.error().message;
-  EXPECT_TRUE(refused->stations[1].registered);
-  EXPECT_FALSE(refused->stations[2].registered);
-  EXPECT_NE(refused->stations[2].reason.find("wide search against station 1"), std::string::npos) << refused->stations[2].reason;
+  EXPECT_NE(refused->stations[1].registered, refused->stations[2].registered);
+  const reg::StationResult& apart = refused->stations[refused->stations[1].registered ? 2 : 1];
+  EXPECT_NE(apart.reason.find("no verified link to the anchor's group"), std::string::npos) << apart.reason;
+  EXPECT_FALSE(refused->notes.empty());
 }
 
 TEST(RegisterStations, LoaderErrorsBecomeReasons) {
-  std::vector<reg::StationInput> stations = {{0, Pose::Identity(), "station 0"}, {1, Pose::Identity(), "station 1"}};
+  std::vector<reg::StationInput> stations = {{0, Pose::Identity(), "station 0", std::nullopt}, {1, Pose::Identity(), "station 1", std::nullopt}};
   reg::ScanLoader load = [](std::size_t k) -> Result<PointCloud> {
     return make_error(Errc::not_found, "scans/00" + std::to_string(k) + ".pcd: no such file");
   };
@@ -411,7 +414,8 @@ TEST(RegisterCommand, SessionDirectoryToCloudPosesAndMetrics) {
   EXPECT_EQ((*poses)["source"], "registration");
   EXPECT_EQ((*poses)["stations"].size(), 5u);
   EXPECT_GE((*poses)["edges"].size(), 4u);
-  EXPECT_DOUBLE_EQ((*poses)["voxel_size"].get<double>(), 0.004);
+  // The grid follows the measured noise: 1 cm for the simulator's 2 mm.
+  EXPECT_DOUBLE_EQ((*poses)["voxel_size"].get<double>(), 0.01);
   for (const auto& s : (*poses)["stations"]) {
     EXPECT_TRUE(s["registered"].get<bool>());
     EXPECT_TRUE(pose_from_json(s, "T_world_scan", "poses.json").ok());

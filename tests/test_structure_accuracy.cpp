@@ -29,7 +29,7 @@ Simulated simulate(const std::string& name) {
   EXPECT_TRUE(session.ok()) << session.error().message;
   if (!session) return s;
   s.scene = session->scene;
-  s.cloud_world.reserve(session->simulator->pattern().rays() * session->T_world_scan_true.size());
+  s.cloud_world.reserve(session->simulation->simulator().pattern().rays() * session->T_world_scan_true.size());
   for (std::size_t k = 0; k < session->T_world_scan_true.size(); ++k) {
     const Pose& T_world_scan = session->T_world_scan_true[k];
     s.cloud_world.append(transformed(session->scan(k), T_world_scan));

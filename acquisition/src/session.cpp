@@ -37,6 +37,9 @@ json to_json(const SessionManifest& m) {
                         {"tag_reads", reads}});
     if (!s.failure.empty()) stations.back()["failure"] = s.failure;
     if (s.attempts != 1) stations.back()["attempts"] = s.attempts;
+    if (s.inclination) {
+      stations.back()["inclination"] = {{"x_deg", rad_to_deg(s.inclination->x_rad)}, {"y_deg", rad_to_deg(s.inclination->y_rad)}};
+    }
   }
   json devices = json::object();
   for (const auto& [name, what] : m.devices) devices[name] = what;
@@ -214,6 +217,17 @@ Result<SessionManifest> read_session(const std::filesystem::path& dir) {
     if (auto status = get<std::string>(s, "status", ws)) r.status = status.value();
     r.failure = s.value("failure", "");
     r.attempts = s.value("attempts", 1);
+    if (s.contains("inclination")) {
+      const json& inc = s["inclination"];
+      auto x = get<double>(inc, "x_deg", ws + ".inclination");
+      auto y = get<double>(inc, "y_deg", ws + ".inclination");
+      if (!x) return std::move(x).error();
+      if (!y) return std::move(y).error();
+      if (!std::isfinite(x.value()) || !std::isfinite(y.value()) || std::abs(x.value()) > 45.0 || std::abs(y.value()) > 45.0) {
+        return make_error(Errc::invalid_data, ws + ".inclination: angles must be finite and within 45 degrees");
+      }
+      r.inclination = Inclination{deg_to_rad(x.value()), deg_to_rad(y.value())};
+    }
     if (r.status == "done" && !std::filesystem::is_regular_file(dir / r.scan_file)) {
       return make_error(Errc::not_found, ws + ": scan file " + (dir / r.scan_file).string() + " is missing");
     }

@@ -10,6 +10,7 @@
 
 #include "tlsbim/acquisition/station_config.hpp"
 #include "tlsbim/common/error.hpp"
+#include "tlsbim/simulators/scene.hpp"
 
 namespace tlsbim::app {
 
@@ -21,6 +22,7 @@ struct GlobalOptions {
 
 struct SimulateScanOptions {
   std::string scene = "living-room";
+  std::string scanner_profile;     // replaces the scene's scanner profile (scanner_profiles.hpp)
   std::string at;  // "x,y,z[,yaw_deg]"
   std::string out;
   std::optional<std::uint64_t> seed;
@@ -29,6 +31,7 @@ struct SimulateScanOptions {
 
 struct DemoOptions {
   std::string scene = "living-room";
+  std::string scanner_profile;
   std::string out;  // default: tlsbim-demo-<scene>
   std::optional<std::uint64_t> seed;
   bool overwrite = false;
@@ -52,7 +55,7 @@ struct RegisterOptions {
 
 // What the registration stage did, for the command's and the demo's summaries.
 struct RegistrationSummary {
-  std::size_t stations = 0, registered = 0, edges = 0, dropped_edges = 0, cloud_points = 0;
+  std::size_t stations = 0, registered = 0, unverified = 0, edges = 0, dropped_edges = 0, cloud_points = 0;
   std::filesystem::path cloud_path, poses_path;
   bool evaluated = false;  // ground truth was found and metrics.json's block written
   double rot_err_deg_max = 0.0, trans_err_mm_max = 0.0, rot_err_deg_mean = 0.0, trans_err_mm_mean = 0.0;
@@ -90,6 +93,7 @@ void print_model_summary(const ModelSummary& summary);
 
 struct SimOptions {
   std::string scene = "living-room";
+  std::string scanner_profile;
   std::vector<std::string> faults;  // "device.key[=value]"
   std::string dir;                  // where the CAN bus socket lives; default a fresh temp folder
   double time_scale = 1.0;          // robot simulation seconds per wall second
@@ -109,6 +113,10 @@ int run_simulate_scan(const GlobalOptions& global, const SimulateScanOptions& op
 int run_demo(const GlobalOptions& global, const DemoOptions& options);
 int run_register(const GlobalOptions& global, const RegisterOptions& options);
 int run_model(const GlobalOptions& global, const ModelOptions& options);
+
+// The command line's say over the simulated scanner: a profile replaces the scene's
+// (sim::apply_scanner_profile), then --step overrides its angular steps.
+Status apply_scanner_options(sim::Scene& scene, const std::string& profile, std::optional<double> step_deg);
 
 // Prints "tlsbim: error: <message>" and returns exit code 1.
 int fail(const Error& error);

@@ -42,7 +42,7 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   auto scene = sim::load_scene(path.value());
   if (!scene) return fail(scene.error());
   if (options.seed) scene->seed = *options.seed;
-  if (options.step_deg) scene->scanner.horizontal_step_deg = scene->scanner.vertical_step_deg = *options.step_deg;
+  if (Status s = apply_scanner_options(*scene, options.scanner_profile, options.step_deg); !s) return fail(s.error());
   const fs::path out = options.out.empty() ? fs::path("tlsbim-demo-" + scene->name) : fs::path(options.out);
   const fs::path session_dir = out / "session", truth_dir = out / "ground_truth";
 
@@ -88,11 +88,15 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   config.tls.modbus_port = site.value()->tls_modbus_port();
   if (Status s = complete_from_scene(config); !s) return fail(s.error());
   config.seed = scene->seed;
-  if (options.step_deg) config.scanner->horizontal_step_deg = config.scanner->vertical_step_deg = *options.step_deg;
+  // The program the station sends the unit: the profile's steps (the file's, or --step).
+  config.scanner->horizontal_step_deg = scene->scanner.horizontal_step_deg;
+  config.scanner->vertical_step_deg = scene->scanner.vertical_step_deg;
 
   // The truth a real station never knows: where the base really stood at each station.
   std::map<int, Pose> T_world_scan_true;
-  const Pose T_base_scanner = *config.T_base_scanner;
+  // The head as it really sits on the base (tilted when the profile says so), not as the
+  // station's nominal T_base_scanner has it.
+  const Pose T_base_scanner = sim::T_base_scanner_true(scene->scanner);
   acq::ScanSessionOptions session_options;
   session_options.quiet = global.quiet;
   ScanLocaliserConfig localiser_config;

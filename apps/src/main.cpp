@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   simulate->add_option("--at", scan.at, "Optical centre x,y,z in world metres, optional yaw in degrees: x,y,z[,yaw_deg]")->required();
   simulate->add_option("--out", scan.out, "Output .pcd file")->required();
   simulate->add_option("--seed", scan.seed, "Random seed (default: the scene's)");
+  simulate->add_option("--scanner-profile", scan.scanner_profile, "Scanner profile: default, dense, sparse, noisy, rough (default: the scene's)");
   simulate->add_option("--step", scan.step_deg, "Angular step in degrees, horizontal and vertical (default: the scene's scanner)")
       ->check(CLI::Range(0.01, 45.0));
 
@@ -35,6 +36,7 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--scene", demo.scene, "Scene name or .yaml path")->capture_default_str();
   demo_cmd->add_option("--out", demo.out, "Output directory (default: tlsbim-demo-<scene>)");
   demo_cmd->add_option("--seed", demo.seed, "Random seed (default: the scene's)");
+  demo_cmd->add_option("--scanner-profile", demo.scanner_profile, "Scanner profile: default, dense, sparse, noisy, rough (default: the scene's)");
   demo_cmd->add_option("--step", demo.step_deg, "Angular step in degrees, horizontal and vertical (default: the scene's scanner)")
       ->check(CLI::Range(0.01, 45.0));
   demo_cmd->add_flag("--overwrite", demo.overwrite, "Replace a session already stored in the output directory");
@@ -63,6 +65,7 @@ int main(int argc, char** argv) {
   SimOptions sim_options;
   auto* sim_cmd = app.add_subcommand("sim", "Run the scene's device simulators on real endpoints and print them as YAML");
   sim_cmd->add_option("--scene", sim_options.scene, "Scene name or .yaml path")->capture_default_str();
+  sim_cmd->add_option("--scanner-profile", sim_options.scanner_profile, "Scanner profile: default, dense, sparse, noisy, rough (default: the scene's)");
   sim_cmd->add_option("--fault", sim_options.faults, "Inject a fault, device.key[=value] (repeatable; see docs/cli/sim.md)");
   sim_cmd->add_option("--dir", sim_options.dir, "Folder for the CAN bus socket (default: a new temporary folder)");
   sim_cmd->add_option("--time-scale", sim_options.time_scale, "Robot simulation seconds per wall second")->check(CLI::Range(0.1, 100.0));

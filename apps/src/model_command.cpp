@@ -56,15 +56,20 @@ Eigen::Isometry3d truth_from_model(const fs::path& dir) {
   auto estimated = read_json(dir / "poses.json");
   auto truth = read_json(dir / "ground_truth" / "poses.json");
   if (!estimated || !truth) return Eigen::Isometry3d::Identity();
-  const auto& est = (*estimated)["stations"];
-  const auto& gt = (*truth)["stations"];
-  for (std::size_t i = 0; i < est.size() && i < gt.size(); ++i) {
-    if (est[i].contains("registered") && !est[i]["registered"].get<bool>()) continue;
-    auto T_est = pose_from_json(est[i], "T_world_scan", "poses.json");
-    auto T_gt = pose_from_json(gt[i], "T_world_scan", "ground_truth/poses.json");
-    if (T_est && T_gt) return T_gt.value() * T_est->inverse();
-    break;
-  }
+  // The anchor (the registration's world frame) by its index in both files.
+  const int anchor = estimated->value("anchor", -1);
+  const auto find = [anchor](const nlohmann::json& list) -> const nlohmann::json* {
+    for (const auto& s : list) {
+      if (s.value("index", -2) == anchor) return &s;
+    }
+    return nullptr;
+  };
+  const nlohmann::json* est = find((*estimated)["stations"]);
+  const nlohmann::json* gt = find((*truth)["stations"]);
+  if (est == nullptr || gt == nullptr) return Eigen::Isometry3d::Identity();
+  auto T_est = pose_from_json(*est, "T_world_scan", "poses.json");
+  auto T_gt = pose_from_json(*gt, "T_world_scan", "ground_truth/poses.json");
+  if (T_est && T_gt) return T_gt.value() * T_est->inverse();
   return Eigen::Isometry3d::Identity();
 }
 

@@ -47,7 +47,6 @@ Result<RegistrationSummary> run_registration_stage(const GlobalOptions& global, 
   reg::RegistrationConfig config;
   config.threads = global.threads;
   if (voxel_size > 0.0) config.merge_voxel_m = voxel_size;
-  voxel_size = config.merge_voxel_m;
   const auto t0 = std::chrono::steady_clock::now();
   auto manifest = acq::read_session(session_dir);
   if (!manifest) return std::move(manifest).error();
@@ -62,23 +61,36 @@ Result<RegistrationSummary> run_registration_stage(const GlobalOptions& global, 
 
   std::vector<reg::StationInput> inputs;
   for (const acq::StationRecord& r : records) {
-    inputs.push_back({r.index, r.T_world_scan_odometry, "station " + std::to_string(r.index) + " (" + r.scan_file + ")"});
+    inputs.push_back({r.index, r.T_world_scan_odometry, "station " + std::to_string(r.index) + " (" + r.scan_file + ")", r.inclination});
   }
   const fs::path dir = session_dir;
-  // Scans stay in memory between registration and merging while they fit in 2 GiB.
-  const reg::ScanLoader load = reg::make_caching_loader(
-      [&dir, &records](std::size_t k) { return read_pcd(dir / records[k].scan_file); }, std::size_t{2} << 30);
+  // Each scan is read once: registration keeps its points on the merge grid.
+  const reg::ScanLoader load = [&dir, &records](std::size_t k) { return read_pcd(dir / records[k].scan_file); };
 
   ProgressOptions progress;
   progress.quiet = global.quiet;
   auto registration = reg::register_stations(inputs, load, config, progress);
   if (!registration) return std::move(registration).error();
+  for (const std::string& note : registration->notes) spdlog::warn("registration: {}", note);
   for (const reg::StationResult& s : registration->stations) {
-    if (!s.registered) spdlog::warn("{} is not registered: {}", s.name, s.reason);
+    if (s.placed && !s.registered) {
+      spdlog::warn("{} is placed but not verified, and left out of registered.pcd: {}", s.name, s.reason);
+    } else if (!s.registered) {
+      spdlog::warn("{} is not registered: {}", s.name, s.reason);
+    }
   }
   if (registration->registered_count() == 0) {
-    return make_error(Errc::invalid_data, (session_dir / "session.json").string() + ": no station could be registered (" +
-                                              registration->stations.front().reason + ")");
+    std::string why = registration->stations.front().reason;
+    for (const auto& s : registration->stations) {
+      if (!s.reason.empty()) {
+        why = s.reason;
+        break;
+      }
+    }
+    return make_error(Errc::invalid_data, (session_dir / "session.json").string() + ": no station could be registered (" + why + ")");
+  }
+  if (registration->registered_count() == 1 && registration->stations.size() > 1) {
+    spdlog::warn("only the anchor station {} is registered: the model will show what one scan saw", registration->anchor);
   }
 
   RegistrationSummary summary;
@@ -91,6 +103,8 @@ Result<RegistrationSummary> run_registration_stage(const GlobalOptions& global, 
   summary.poses_path = out_dir / "poses.json";
 
   const auto t_merge = std::chrono::steady_clock::now();
+  if (!(voxel_size > 0.0)) voxel_size = registration->thresholds.merge_voxel_m;
+  summary.unverified = registration->placed_count() - registration->registered_count();
   auto cloud = reg::merge_registered(*registration, load, voxel_size, progress, global.threads);
   if (!cloud) return std::move(cloud).error();
   summary.cloud_points = cloud->size();
@@ -128,6 +142,7 @@ int run_register(const GlobalOptions& global, const RegisterOptions& options) {
   std::printf("tlsbim register: %zu/%zu stations registered, %zu edges (%zu dropped), %zu points in %s, %.1f s\n", summary->registered,
               summary->stations, summary->edges, summary->dropped_edges, summary->cloud_points, summary->cloud_path.c_str(),
               summary->seconds);
+  if (summary->unverified > 0) std::printf("  unverified    %zu stations placed but not verified (see poses.json)\n", summary->unverified);
   std::printf("  poses         %s\n", summary->poses_path.c_str());
   if (summary->evaluated) {
     std::printf("  vs truth      rotation error max %.4f deg (mean %.4f), translation error max %.2f mm (mean %.2f)\n",

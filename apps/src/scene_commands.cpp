@@ -7,7 +7,9 @@
 #include "tlsbim/common/pcd_io.hpp"
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/simulators/building.hpp"
+#include "tlsbim/simulators/odometry.hpp"
 #include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/simulators/scanner_profiles.hpp"
 #include "tlsbim/simulators/scene_mesh.hpp"
 #include "tlsbim/simulators/tls_simulator.hpp"
 
@@ -51,6 +53,14 @@ Result<std::vector<double>> parse_numbers(const std::string& text, const std::st
 
 }  // namespace
 
+Status apply_scanner_options(sim::Scene& scene, const std::string& profile, std::optional<double> step_deg) {
+  if (!profile.empty()) {
+    if (Status s = sim::apply_scanner_profile(profile, scene.scanner); !s) return make_error(Errc::invalid_argument, "--scanner-profile: " + s.error().message);
+  }
+  if (step_deg) scene.scanner.horizontal_step_deg = scene.scanner.vertical_step_deg = *step_deg;
+  return {};
+}
+
 int fail(const Error& error) { return fail(error.message); }
 
 int fail(const std::string& message) {
@@ -88,10 +98,12 @@ int run_simulate_scan(const GlobalOptions& global, const SimulateScanOptions& op
   if (scene->room_at((*at)[0], (*at)[1]) < 0) {
     spdlog::warn("--at ({}, {}) is outside every room of scene '{}'", (*at)[0], (*at)[1], scene->name);
   }
-  if (options.step_deg) scene->scanner.horizontal_step_deg = scene->scanner.vertical_step_deg = *options.step_deg;
+  if (Status s = apply_scanner_options(*scene, options.scanner_profile, options.step_deg); !s) return fail(s.error());
   auto simulator = sim::TlsSimulator::create(sim::build_scene_mesh(*scene), scene->scanner);
   if (!simulator) return fail(simulator.error());
-  const Pose T_world_scanner = pose_from_xyz_yaw((*at)[0], (*at)[1], (*at)[2], deg_to_rad(at->size() > 3 ? (*at)[3] : 0.0));
+  // The head stands where --at says, tilted as the scanner profile's mount tilts it.
+  Pose T_world_scanner = pose_from_xyz_yaw((*at)[0], (*at)[1], (*at)[2], deg_to_rad(at->size() > 3 ? (*at)[3] : 0.0));
+  T_world_scanner.linear() = T_world_scanner.linear() * sim::T_base_scanner_true(scene->scanner).linear();
   sim::ScanOptions scan_options;
   scan_options.seed = options.seed.value_or(scene->seed);
   scan_options.threads = global.threads;

@@ -21,6 +21,7 @@ int run_sim(const GlobalOptions& global, const SimOptions& options) {
   if (!path) return fail(path.error());
   auto scene = sim::load_scene(path.value());
   if (!scene) return fail(scene.error());
+  if (Status s = apply_scanner_options(*scene, options.scanner_profile, std::nullopt); !s) return fail(s.error());
   sim::SiteSimulatorsConfig config;
   for (const auto& spec : options.faults) {
     if (Status s = sim::apply_fault_spec(spec, config.faults); !s) return fail(s.error());

@@ -1,8 +1,13 @@
-// Room segmentation by the ceiling slab seen from above, seeded by the scan stations
-// (station-based clustering, seed 003 sec. 4.3 in spirit): at ceiling height neighbouring
-// rooms are separated by the full thickness of their wall (door heads stop below the
-// ceiling), so the ceiling slab falls into one connected region per room. Stations that
-// stand in the same region are one room; a region without a station is reported, not modelled.
+// Room segmentation from above (station-based clustering, seed 003 sec. 4.3 in spirit). The
+// ceiling slab says where there is a room; the tops of the walls, the points just below the
+// ceiling (above every door and window head), say where one room ends: at ceiling height
+// neighbouring rooms are separated by their wall. A room is what a scan station reaches in
+// the closed ceiling without crossing a wall top; a region no station stands in is reported,
+// not modelled.
+//
+// Sparse scans sample the ceiling near the walls in rings tens of centimetres apart, so the
+// ceiling is closed over the gaps its spacing leaves (StructureScale::ceiling_gap_m) and the
+// wall tops, dilated over theirs (wall_top_gap_m), keep that closing from joining rooms.
 #include <opencv2/imgproc.hpp>
 
 #include <map>
@@ -23,49 +28,38 @@ cv::Mat fill_holes(const cv::Mat& region) {
   return filled(cv::Rect(1, 1, region.cols, region.rows)).clone();
 }
 
+cv::Mat disc(double radius_m, double pixel) {
+  const int r = std::max(1, static_cast<int>(std::lround(radius_m / pixel)));
+  return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1));
+}
+
 }  // namespace
 
 std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid, const Slabs& slabs,
                                       const std::vector<Eigen::Vector3d>& stations, const StructureConfig& config,
-                                      std::vector<std::string>& notes) {
+                                      const StructureScale& scale, std::vector<std::string>& notes) {
   cv::Mat ceiling = cv::Mat::zeros(grid.rows, grid.cols, CV_8U);
+  cv::Mat wall_top = cv::Mat::zeros(grid.rows, grid.cols, CV_8U);
   const double half = 0.5 * slabs.epsilon;
+  // The wall tops start clear of the ceiling slab's own noise.
+  const double top_from = std::max(half, 3.0 * scale.noise_m) + 0.01;
+  const double top_to = std::max(top_from + 0.05, config.wall_top_band_m);
   for (const auto& p : cloud.points) {
-    if (std::abs(height_above(slabs.ceiling_plane, p)) >= half) continue;
+    const double below = height_above(slabs.ceiling_plane, p);  // the ceiling's normal points down: below the ceiling is positive
     int c = 0, r = 0;
-    if (grid.to_pixel(p.x(), p.y(), c, r)) ceiling.at<std::uint8_t>(r, c) = 255;
+    if (!grid.to_pixel(p.x(), p.y(), c, r)) continue;
+    if (std::abs(below) < half) ceiling.at<std::uint8_t>(r, c) = 255;
+    else if (below > top_from && below < top_to) wall_top.at<std::uint8_t>(r, c) = 255;
   }
-  // Close the gaps between scan lines far from the stations (a few cm), never a wall's thickness.
-  const int radius = std::max(1, static_cast<int>(std::lround(0.04 / grid.pixel)));
-  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
-  cv::morphologyEx(ceiling, ceiling, cv::MORPH_CLOSE, kernel);
-  // Stray slab points inside a wall (mixed pixels at the lintel of a door) can bridge two
-  // rooms by a thin neck: label the regions after an erosion that breaks necks thinner than
-  // a wall, then grow the labels back over the closed slab.
-  const int neck = std::max(1, static_cast<int>(std::lround(0.05 / grid.pixel)));
-  cv::Mat core;
-  cv::erode(ceiling, core, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * neck + 1, 2 * neck + 1)));
+  cv::Mat closed;
+  cv::bitwise_or(ceiling, wall_top, closed);
+  cv::morphologyEx(closed, closed, cv::MORPH_CLOSE, disc(scale.ceiling_gap_m, grid.pixel));
+  cv::Mat barrier;
+  cv::dilate(wall_top, barrier, disc(scale.wall_top_gap_m, grid.pixel));
+  cv::Mat allowed = closed.clone();
+  allowed.setTo(0, barrier);
   cv::Mat labels;
-  const int count = cv::connectedComponents(core, labels, 8, CV_32S);
-  for (int step = 0; step < neck + 1; ++step) {
-    cv::Mat grown = labels.clone();
-    for (int r = 0; r < labels.rows; ++r) {
-      for (int c = 0; c < labels.cols; ++c) {
-        if (labels.at<int>(r, c) != 0 || ceiling.at<std::uint8_t>(r, c) == 0) continue;
-        for (int dr = -1; dr <= 1 && grown.at<int>(r, c) == 0; ++dr) {
-          for (int dc = -1; dc <= 1; ++dc) {
-            const int rr = r + dr, cc = c + dc;
-            if (rr < 0 || cc < 0 || rr >= labels.rows || cc >= labels.cols) continue;
-            if (labels.at<int>(rr, cc) > 0) {
-              grown.at<int>(r, c) = labels.at<int>(rr, cc);
-              break;
-            }
-          }
-        }
-      }
-    }
-    labels = grown;
-  }
+  const int count = cv::connectedComponents(allowed, labels, 4, CV_32S);
 
   std::map<int, std::vector<int>> stations_of_label;
   for (std::size_t s = 0; s < stations.size(); ++s) {
@@ -74,7 +68,7 @@ std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid,
       notes.push_back("station " + std::to_string(s) + " lies outside the scanned area");
       continue;
     }
-    // The nearest ceiling pixel within 0.5 m above the station.
+    // The nearest open ceiling pixel within 0.5 m of the station.
     int best = 0;
     double best_d = 1e300;
     const int reach = static_cast<int>(0.5 / grid.pixel);
@@ -97,11 +91,23 @@ std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid,
     stations_of_label[best].push_back(static_cast<int>(s));
   }
 
-  std::vector<RoomRegion> rooms;
   std::vector<double> area_of(static_cast<std::size_t>(count), 0.0);
   for (int r = 0; r < labels.rows; ++r) {
     for (int c = 0; c < labels.cols; ++c) area_of[static_cast<std::size_t>(labels.at<int>(r, c))] += grid.pixel * grid.pixel;
   }
+  // A room grows back over the barrier it was cut by (up to the wall face), and on over the
+  // ceiling closed only over the gaps of dense sampling, so that what stands in front of a wall
+  // at the top (a curtain box) does not cut the room short; every pixel goes to the room that
+  // reaches it first, so rooms never overlap.
+  cv::Mat fine;
+  cv::bitwise_or(ceiling, wall_top, fine);
+  cv::morphologyEx(fine, fine, cv::MORPH_CLOSE, disc(0.04, grid.pixel));
+  cv::Mat domain;
+  cv::dilate(allowed, domain, disc(scale.wall_top_gap_m + grid.pixel, grid.pixel));
+  cv::bitwise_and(domain, closed, domain);
+  cv::bitwise_or(domain, fine, domain);
+  std::vector<int> room_of_label(static_cast<std::size_t>(count), -1);
+  std::vector<RoomRegion> rooms;
   for (int l = 1; l < count; ++l) {
     const auto it = stations_of_label.find(l);
     const double area = area_of[static_cast<std::size_t>(l)];
@@ -118,11 +124,43 @@ std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid,
                       std::to_string(area).substr(0, 4) + " m^2; not modelled as a room");
       continue;
     }
+    room_of_label[static_cast<std::size_t>(l)] = static_cast<int>(rooms.size());
     RoomRegion room;
-    room.mask = fill_holes(labels == l);
     room.stations = it->second;
-    room.area = static_cast<double>(cv::countNonZero(room.mask)) * grid.pixel * grid.pixel;
     rooms.push_back(std::move(room));
+  }
+  // Multi-source breadth-first growth over the domain, from every room's own pixels.
+  cv::Mat owner(grid.rows, grid.cols, CV_32S, cv::Scalar(-1));
+  std::vector<cv::Point> frontier;
+  for (int r = 0; r < labels.rows; ++r) {
+    for (int c = 0; c < labels.cols; ++c) {
+      const int room = room_of_label[static_cast<std::size_t>(labels.at<int>(r, c))];
+      if (room >= 0) {
+        owner.at<int>(r, c) = room;
+        frontier.emplace_back(c, r);
+      }
+    }
+  }
+  while (!frontier.empty()) {
+    std::vector<cv::Point> next;
+    for (const cv::Point& q : frontier) {
+      const int room = owner.at<int>(q.y, q.x);
+      for (const cv::Point d : {cv::Point(1, 0), cv::Point(-1, 0), cv::Point(0, 1), cv::Point(0, -1)}) {
+        const cv::Point n = q + d;
+        if (n.x < 0 || n.y < 0 || n.x >= grid.cols || n.y >= grid.rows) continue;
+        if (owner.at<int>(n.y, n.x) >= 0 || domain.at<std::uint8_t>(n.y, n.x) == 0) continue;
+        owner.at<int>(n.y, n.x) = room;
+        next.push_back(n);
+      }
+    }
+    frontier = std::move(next);
+  }
+  for (std::size_t k = 0; k < rooms.size(); ++k) {
+    // Pixel-sized dents along the boundary (unsampled pixels at the face) closed.
+    cv::Mat own = owner == static_cast<int>(k);
+    cv::morphologyEx(own, own, cv::MORPH_CLOSE, disc(2.0 * grid.pixel, grid.pixel));
+    rooms[k].mask = fill_holes(own);
+    rooms[k].area = static_cast<double>(cv::countNonZero(rooms[k].mask)) * grid.pixel * grid.pixel;
   }
   return rooms;
 }

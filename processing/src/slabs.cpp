@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <string>
 
 #include "structure_internal.hpp"
 #include <Eigen/Eigenvalues>
@@ -69,7 +70,8 @@ double height_above(const Eigen::Vector4d& plane, const Eigen::Vector3f& p) {
 }
 
 Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>& subset, double fixed_epsilon,
-                         const Slabs* hint) {
+                         const Slabs* hint, const std::vector<Eigen::Vector3d>& stations, double self_return_radius, double noise_hint,
+                         std::vector<std::string>* notes) {
   const std::size_t n = subset.empty() ? cloud.size() : subset.size();
   if (n < 1000) return make_error(Errc::invalid_data, "too few points (" + std::to_string(n) + ") to find a floor and a ceiling");
   double z_lo = std::numeric_limits<double>::infinity(), z_hi = -z_lo;
@@ -112,6 +114,39 @@ Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>
     }
   }
   std::sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) { return a.mass > b.mass; });
+  // The platform's own returns form a dense horizontal ring around each station: a layer
+  // whose points almost all lie within self_return_radius of a station is no floor or ceiling.
+  if (!stations.empty() && self_return_radius > 0.0) {
+    const double r2 = self_return_radius * self_return_radius;
+    std::vector<Peak> kept;
+    for (const Peak& peak : peaks) {
+      std::size_t in_layer = 0, near = 0;
+      const std::size_t stride = std::max<std::size_t>(1, n / 400000);
+      std::size_t seen = 0;
+      for_each_index(cloud, subset, [&](std::size_t i) {
+        if (seen++ % stride != 0) return;
+        const Eigen::Vector3f& p = cloud.points[i];
+        if (std::abs(p.z() - peak.z) > 0.01) return;
+        ++in_layer;
+        for (const auto& st : stations) {
+          if ((p.head<2>().cast<double>() - st.head<2>()).squaredNorm() < r2) {
+            ++near;
+            break;
+          }
+        }
+      });
+      if (in_layer > 0 && static_cast<double>(near) > 0.8 * static_cast<double>(in_layer)) {
+        if (notes != nullptr) {
+          char buf[200];
+          std::snprintf(buf, sizeof buf, "a horizontal layer at z = %.2f m lies around the stations (the platform's own returns); not a floor or ceiling", peak.z);
+          notes->emplace_back(buf);
+        }
+        continue;
+      }
+      kept.push_back(peak);
+    }
+    peaks = std::move(kept);
+  }
   const Peak* floor_peak = nullptr;
   const Peak* ceiling_peak = nullptr;
   if (hint != nullptr) {
@@ -141,11 +176,13 @@ Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>
   }
 
   Slabs s;
-  // Noise across the floor slab: 1.4826 x median absolute deviation of z within +-3 cm.
+  // Noise across the floor slab: 1.4826 x median absolute deviation of z within +-3 cm (or
+  // 4 sigma of the cloud's measured noise, when larger).
   std::vector<float> dz;
+  const double noise_window = std::max(0.03, 4.0 * noise_hint);
   for_each_index(cloud, subset, [&](std::size_t i) {
     const double d = cloud.points[i].z() - floor_peak->z;
-    if (std::abs(d) < 0.03) dz.push_back(static_cast<float>(d));
+    if (std::abs(d) < noise_window) dz.push_back(static_cast<float>(d));
   });
   auto median = [](std::vector<float> v) {
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());

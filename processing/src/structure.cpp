@@ -7,11 +7,14 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <optional>
+#include <string>
 
 #include "columns.hpp"
 #include "structure_internal.hpp"
 #include "tlsbim/common/log.hpp"
 #include "tlsbim/common/random.hpp"
+#include "tlsbim/common/surface_statistics.hpp"
 #include "tlsbim/processing/brep.hpp"
 #include "wall_fit.hpp"
 
@@ -29,6 +32,42 @@ double din18202_tolerance(FlatnessClass c, double measuring_distance) {
   while (i + 2 < kDistance.size() && d > kDistance[i + 1]) ++i;
   const double t = (d - kDistance[i]) / (kDistance[i + 1] - kDistance[i]);
   return 0.001 * (row[i] + t * (row[i + 1] - row[i]));
+}
+
+std::string StructureScale::summary() const {
+  char buf[400];
+  std::snprintf(buf, sizeof buf,
+                "noise %.1f mm, spacing %.1f mm (sparse end %.1f mm): pixel %.1f cm, ceiling gaps %.1f cm, wall-top gaps %.1f cm, "
+                "wall cells %.1f x %.1f cm, bands %.0f/%.0f cm, column fit %.1f cm",
+                1e3 * noise_m, 1e3 * spacing_m, 1e3 * spacing_p90_m, 100 * pixel_m, 100 * ceiling_gap_m, 100 * wall_top_gap_m,
+                100 * wall_cell_m, 100 * wall_cell_depth_m, 100 * wall_band_inside_m, 100 * wall_band_outside_m, 100 * column_max_fit_rms_m);
+  return buf;
+}
+
+StructureScale structure_scale(const PointCloud& cloud, const StructureConfig& config) {
+  StructureScale s;
+  s.pixel_m = config.pixel_size;
+  s.wall_band_inside_m = config.wall_band_inside;
+  s.wall_band_outside_m = config.wall_band_outside;
+  s.column_max_fit_rms_m = config.column_max_fit_rms;
+  if (!config.adapt_to_data) return s;
+  SurfaceStatisticsConfig sc;
+  sc.max_points = 600000;
+  const SurfaceStatistics m = measure_surfaces(cloud.points, std::nullopt, sc);
+  if (!m.measured()) return s;
+  s.noise_m = m.noise_m;
+  s.spacing_m = m.spacing_m;
+  s.spacing_p90_m = m.spacing_p90_m;
+  const double sparse = m.spacing_p90_m, sigma = m.noise_m;
+  s.pixel_m = std::clamp(0.4 * sparse, config.pixel_size, 0.05);
+  s.ceiling_gap_m = std::clamp(1.5 * sparse, 0.04, 0.15);
+  s.wall_top_gap_m = std::clamp(sparse, 0.02, 0.10);
+  s.wall_cell_m = std::clamp(std::max({0.05, 3.0 * sparse, 12.0 * sigma}), 0.05, 0.30);
+  s.wall_cell_depth_m = std::max(0.03, 4.0 * sigma);
+  s.wall_band_inside_m = std::max(config.wall_band_inside, 6.0 * sigma);
+  s.wall_band_outside_m = std::max(config.wall_band_outside, 4.0 * sigma);
+  s.column_max_fit_rms_m = std::max(config.column_max_fit_rms, 2.5 * sigma);
+  return s;
 }
 
 namespace {
@@ -96,7 +135,7 @@ struct RoomWork {
 }  // namespace
 
 Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vector<Eigen::Vector3d>& stations,
-                                        const StructureConfig& config) {
+                                        const StructureConfig& given) {
   BuildingModel model;
   if (cloud.empty()) return make_error(Errc::invalid_data, "structure: the point cloud is empty");
   if (!is_consistent(cloud)) return make_error(Errc::invalid_data, "structure: the point cloud's arrays have different lengths");
@@ -111,8 +150,18 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
   }
   if (stations.empty()) return make_error(Errc::invalid_argument, "structure: no scan stations given; rooms are seeded by the stations");
 
+  // 0. What the cloud measures (noise, spacing), and the sizes that follow from it.
+  const StructureScale scale = structure_scale(cloud, given);
+  StructureConfig config = given;
+  config.pixel_size = scale.pixel_m;
+  config.wall_band_inside = scale.wall_band_inside_m;
+  config.wall_band_outside = scale.wall_band_outside_m;
+  config.column_max_fit_rms = scale.column_max_fit_rms_m;
+  model.scale = scale.summary();
+  spdlog::debug("structure: {}", model.scale);
+
   // 1. Floor and ceiling of the whole cloud, and the voxel size.
-  auto global = detail::find_slabs(cloud, {}, config.voxel_size, nullptr);
+  auto global = detail::find_slabs(cloud, {}, config.voxel_size, nullptr, stations, config.self_return_radius_m, scale.noise_m, &model.notes);
   if (!global) return make_error(Errc::invalid_data, "structure: " + global.error().message);
   model.voxel_size = global->epsilon;
   model.noise_sigma = global->sigma;
@@ -122,7 +171,7 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
   if (static_cast<double>(grid.cols) * grid.rows > 60e6) {
     return make_error(Errc::invalid_data, fmt("structure: the ceiling spans %.0f x %.0f m, too large for one storey", grid.cols * grid.pixel, grid.rows * grid.pixel));
   }
-  std::vector<RoomRegion> regions = detail::segment_rooms(cloud, grid, *global, stations, config, model.notes);
+  std::vector<RoomRegion> regions = detail::segment_rooms(cloud, grid, *global, stations, config, scale, model.notes);
   if (regions.empty()) return make_error(Errc::invalid_data, "structure: no room found: no ceiling region holds a scan station");
   std::sort(regions.begin(), regions.end(), [](const auto& a, const auto& b) { return a.stations.front() < b.stations.front(); });
 
@@ -160,7 +209,7 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
       if (seen[ri]++ % stride == 0) subsets[ri].push_back(i);
     }
     for (std::size_t r = 0; r < rooms.size(); ++r) {
-      auto slabs = detail::find_slabs(cloud, subsets[r], global->epsilon, &*global);
+      auto slabs = detail::find_slabs(cloud, subsets[r], global->epsilon, &*global, {}, 0.0, scale.noise_m);
       if (slabs) {
         rooms[r].slabs = slabs.value();
       } else {
@@ -249,7 +298,7 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
     for (std::size_t k = 0; k < n; ++k) {
       const WallCandidate& c = work.candidates[k];
       const double zf = z_on(work.slabs.floor_plane, c.point), zc = z_on(work.slabs.ceiling_plane, c.point);
-      fits[k] = detail::fit_wall(cloud, bands[static_cast<std::size_t>(work.wall_index[k])], c, zf, zc, c.u1 - c.u0, config,
+      fits[k] = detail::fit_wall(cloud, bands[static_cast<std::size_t>(work.wall_index[k])], c, zf, zc, c.u1 - c.u0, config, scale,
                                  derive_seed(config.seed, r, k));
       if (fits[k].ok) {
         planes[k] = fits[k].plane;

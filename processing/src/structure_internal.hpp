@@ -38,8 +38,11 @@ struct Slabs {
 };
 
 // Floor and ceiling of the points `subset` (all points when empty), near `hint` when given.
+// A layer whose points lie within `self_return_radius` (horizontally) of the stations is the
+// platform's own returns and is never taken (none when `stations` is empty).
 Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>& subset, double fixed_epsilon,
-                         const Slabs* hint);
+                         const Slabs* hint, const std::vector<Eigen::Vector3d>& stations = {}, double self_return_radius = 0.0,
+                         double noise_hint = 0.0, std::vector<std::string>* notes = nullptr);
 
 double height_above(const Eigen::Vector4d& plane, const Eigen::Vector3f& p);
 
@@ -52,7 +55,7 @@ struct RoomRegion {
 // Rooms as connected regions of the ceiling slab seen from above, each holding a station.
 std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid, const Slabs& slabs,
                                       const std::vector<Eigen::Vector3d>& stations, const StructureConfig& config,
-                                      std::vector<std::string>& notes);
+                                      const StructureScale& scale, std::vector<std::string>& notes);
 
 // A wall hypothesis from the top view: a line through the room boundary, in loop order.
 struct WallCandidate {

@@ -169,7 +169,7 @@ std::vector<WallCandidate> hough_wall_candidates(const RoomRegion& region, const
     std::vector<double> d;
     for (const auto& p : other.points) d.push_back(std::abs(n.dot(grid.centre(p.x, p.y) - line.point)));
     std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-    return d[d.size() / 2] < 1.0 * grid.pixel;
+    return d[d.size() / 2] < 1.5 * grid.pixel;  // a pixel step of the raster is still one line
   };
   std::vector<WallCandidate> walls;
   for (const Run& run : runs) walls.push_back(fit_run(run));

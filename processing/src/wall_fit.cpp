@@ -17,9 +17,6 @@
 namespace tlsbim::proc::detail {
 namespace {
 
-constexpr double kCell = 0.05;       // u and z
-constexpr double kCellDepth = 0.03;  // w
-
 struct Cell {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
@@ -29,10 +26,10 @@ struct Cell {
   bool planar = false;
 };
 
-std::uint64_t cell_key(double u, double z, double w) {
-  const auto iu = static_cast<std::int64_t>(std::floor(u / kCell)) + (1 << 20);
-  const auto iz = static_cast<std::int64_t>(std::floor(z / kCell)) + (1 << 20);
-  const auto iw = static_cast<std::int64_t>(std::floor(w / kCellDepth + 0.5)) + (1 << 20);
+std::uint64_t cell_key(double u, double z, double w, double cell, double depth) {
+  const auto iu = static_cast<std::int64_t>(std::floor(u / cell)) + (1 << 20);
+  const auto iz = static_cast<std::int64_t>(std::floor(z / cell)) + (1 << 20);
+  const auto iw = static_cast<std::int64_t>(std::floor(w / depth + 0.5)) + (1 << 20);
   return (static_cast<std::uint64_t>(iu) << 42) | (static_cast<std::uint64_t>(iz) << 21) | static_cast<std::uint64_t>(iw);
 }
 
@@ -42,7 +39,8 @@ bool within(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double cos_max) 
 }  // namespace
 
 WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, const WallCandidate& candidate,
-                 double z_floor, double z_ceiling, double length, const StructureConfig& config, std::uint64_t seed) {
+                 double z_floor, double z_ceiling, double length, const StructureConfig& config, const StructureScale& scale,
+                 std::uint64_t seed) {
   WallFit fit;
   const Eigen::Vector3d origin(candidate.point.x(), candidate.point.y(), 0.0);
   const Eigen::Vector3d u_axis(candidate.direction.x(), candidate.direction.y(), 0.0);
@@ -55,9 +53,11 @@ WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, 
   std::vector<int> cell_of_point(band.size(), -1);
   for (std::size_t k = 0; k < band.size(); ++k) {
     const Eigen::Vector3d p = cloud.points[band[k]].cast<double>();
-    if (p.z() < z_floor + 0.03 || p.z() > z_ceiling - 0.03) continue;
+    const double clearance = std::max(0.03, 3.0 * scale.noise_m);  // off the floor and ceiling slabs
+    if (p.z() < z_floor + clearance || p.z() > z_ceiling - clearance) continue;
     const Eigen::Vector3d q = p - origin;
-    const auto [it, fresh] = cell_of_key.emplace(cell_key(q.dot(u_axis), p.z(), q.dot(w_axis)), static_cast<int>(cells.size()));
+    const auto [it, fresh] = cell_of_key.emplace(cell_key(q.dot(u_axis), p.z(), q.dot(w_axis), scale.wall_cell_m, scale.wall_cell_depth_m),
+                                                 static_cast<int>(cells.size()));
     if (fresh) cells.emplace_back();
     Cell& c = cells[static_cast<std::size_t>(it->second)];
     c.sum += q;
@@ -114,13 +114,14 @@ WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, 
   const auto distance = [&](std::size_t k, const Eigen::Vector4d& plane) {
     return plane.head<3>().dot(cloud.points[band[k]].cast<double>() - origin) + plane.w();
   };
-  // Robust: 1.4826 x the median absolute deviation of the distances within 1 cm of the
+  // Robust: 1.4826 x the median absolute deviation of the distances within max(1 cm, 3 sigma) of the
   // RANSAC plane, so that a door leaf or a molding a few cm off does not count as noise.
   std::vector<float> near;
+  const double near_window = std::max(0.01, 3.0 * scale.noise_m);
   for (std::size_t k = 0; k < band.size(); ++k) {
     if (cell_of_point[k] < 0) continue;
     const double e = distance(k, best);
-    if (std::abs(e) < 0.01) near.push_back(static_cast<float>(e));
+    if (std::abs(e) < near_window) near.push_back(static_cast<float>(e));
   }
   if (near.size() < 10) {
     fit.why = "no points on the RANSAC plane";

@@ -20,7 +20,8 @@ struct WallFit {
 
 // `band`: indices of the points near the candidate line; `length`: the wall's expected width.
 WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, const WallCandidate& candidate,
-                 double z_floor, double z_ceiling, double length, const StructureConfig& config, std::uint64_t seed);
+                 double z_floor, double z_ceiling, double length, const StructureConfig& config, const StructureScale& scale,
+                 std::uint64_t seed);
 
 bool on_wall(const WallFit& fit, const Eigen::Vector3f& p);
 

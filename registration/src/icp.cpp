@@ -43,6 +43,7 @@ Accumulator linearise(const ScanPyramid::Level& target, const ScanPyramid::Level
   const Eigen::Matrix3f R = T.linear().cast<float>();
   const Eigen::Vector3f t = T.translation().cast<float>();
   const float max_d2 = static_cast<float>(level.max_correspondence_m * level.max_correspondence_m);
+  const auto spacing_reach = static_cast<float>(config.correspondence_spacings * config.angular_step_rad);
   const double k2 = level.kernel_scale_m * level.kernel_scale_m;
   const double inlier_limit = 3.0 * level.kernel_scale_m;
   const float min_cos = static_cast<float>(config.min_normal_cos);
@@ -57,7 +58,12 @@ Accumulator linearise(const ScanPyramid::Level& target, const ScanPyramid::Level
       const Eigen::Vector3f p = R * src[i] + t;
       std::uint32_t j = 0;
       float d2 = 0.0f;
-      if (!target.tree.nearest(p, max_d2, j, d2)) continue;
+      float bound2 = max_d2;
+      if (spacing_reach > 0.0f) {
+        const float reach = spacing_reach * std::max(src[i].norm(), p.norm());  // ranges from both scanners
+        bound2 = std::max(bound2, reach * reach);
+      }
+      if (!target.tree.nearest(p, bound2, j, d2)) continue;
       const Eigen::Vector3f& n = target.normals[j];
       if (n.squaredNorm() < 0.5f) continue;  // no normal there (corner, clutter)
       const Eigen::Vector3f& ns = source.normals[i];
@@ -105,6 +111,11 @@ LevelOutcome run_level(const ScanPyramid::Level& target, const ScanPyramid::Leve
                        const IcpConfig& config) {
   LevelOutcome out;
   const std::vector<std::size_t> subset = strided_subset(source.tree.size(), level.max_source_points);
+  // Where sparse or noisy data make correspondences flip between iterations the update never
+  // vanishes but the pose stops going anywhere: settled when the last kSettle poses stay
+  // within settled_factor times the convergence thresholds of each other.
+  constexpr int kSettle = 6;
+  std::vector<Pose> recent;
   for (int it = 0; it < level.max_iterations; ++it) {
     Accumulator acc = linearise(target, source, subset, T, level, config);
     out.last = acc;
@@ -126,6 +137,19 @@ LevelOutcome run_level(const ScanPyramid::Level& target, const ScanPyramid::Leve
     if (delta.head<3>().norm() < config.converged_rotation_rad && delta.tail<3>().norm() < config.converged_translation_m) {
       out.converged = true;
       break;
+    }
+    recent.push_back(T);
+    if (recent.size() > kSettle) recent.erase(recent.begin());
+    if (recent.size() == kSettle && config.settled_factor > 0.0) {
+      bool settled = true;
+      for (const Pose& P : recent) {
+        settled = settled && (P.translation() - T.translation()).norm() < config.settled_factor * config.converged_translation_m &&
+                  Eigen::AngleAxisd(P.linear().transpose() * T.linear()).angle() < config.settled_factor * config.converged_rotation_rad;
+      }
+      if (settled) {
+        out.converged = true;
+        break;
+      }
     }
   }
   out.T = T;
@@ -183,6 +207,10 @@ Result<ScanPyramid> build_pyramid(const PointCloud& cloud_scan, const IcpConfig&
     NormalConfig normals = config.normals;
     normals.threads = config.threads;
     if (normals.max_radius <= 0.0f) normals.max_radius = static_cast<float>(4.0 * L.voxel_size);
+    if (config.angular_step_rad > 0.0 && normals.radius_spacings <= 0.0f) {
+      normals.radius_spacings = static_cast<float>(config.normal_radius_spacings);
+      normals.angular_step_rad = static_cast<float>(config.angular_step_rad);
+    }
     L.normals = estimate_normals(L.tree, Eigen::Vector3f::Zero(), normals);
   }
   return pyramid;

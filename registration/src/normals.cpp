@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "parallel.hpp"
@@ -12,12 +13,19 @@ std::vector<Eigen::Vector3f> estimate_normals(const KdTree& tree, const Eigen::V
   const auto& points = tree.points();
   std::vector<Eigen::Vector3f> normals(points.size(), Eigen::Vector3f::Zero());
   const std::size_t k = static_cast<std::size_t>(std::max(3, config.neighbours));
-  const float max_d2 = config.max_radius > 0.0f ? config.max_radius * config.max_radius : std::numeric_limits<float>::max();
+  const float max_d2_fixed = config.max_radius > 0.0f ? config.max_radius * config.max_radius : std::numeric_limits<float>::max();
+  const float min_cos_incidence = config.max_incidence_deg > 0.0f ? std::cos(config.max_incidence_deg * 0.017453292f) : 0.0f;
   detail::parallel_for(points.size(), config.threads, [&](std::size_t begin, std::size_t end, std::size_t) {
     std::vector<std::uint32_t> idx(k);
     std::vector<float> d2(k);
+    const bool grows = config.radius_spacings > 0.0f && config.angular_step_rad > 0.0f;
     for (std::size_t i = begin; i < end; ++i) {
       const std::size_t found = tree.knn(points[i], k, idx.data(), d2.data());
+      float max_d2 = max_d2_fixed;
+      if (grows) {
+        const float r = config.radius_spacings * config.angular_step_rad * (points[i] - viewpoint).norm();
+        max_d2 = std::max(max_d2, r * r);
+      }
       Eigen::Vector3d mean = Eigen::Vector3d::Zero();
       std::size_t n = 0;
       for (std::size_t j = 0; j < found; ++j) {
@@ -37,9 +45,12 @@ std::vector<Eigen::Vector3f> estimate_normals(const KdTree& tree, const Eigen::V
       const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
       const double total = lambda.sum();
       if (!(total > 0.0) || lambda(0) / total > static_cast<double>(config.max_curvature)) continue;
-      Eigen::Vector3f normal = eig.eigenvectors().col(0).cast<float>();
-      if (normal.dot(viewpoint - points[i]) < 0.0f) normal = -normal;
-      normals[i] = normal.normalized();
+      if (lambda(1) < static_cast<double>(config.min_spread) * lambda(2)) continue;
+      Eigen::Vector3f normal = eig.eigenvectors().col(0).cast<float>().normalized();
+      const Eigen::Vector3f to_view = viewpoint - points[i];
+      if (normal.dot(to_view) < 0.0f) normal = -normal;
+      if (min_cos_incidence > 0.0f && normal.dot(to_view) < min_cos_incidence * to_view.norm()) continue;
+      normals[i] = normal;
     }
   });
   return normals;

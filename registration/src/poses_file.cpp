@@ -24,6 +24,7 @@ nlohmann::json edge_json(const OverlapEdge& e) {
           {"overlap", e.icp.overlap},
           {"condition", e.icp.condition},
           {"free_space_violation", e.free_space_violation},
+          {"method", e.method},
           {"T_from_to", pose_to_json(e.icp.T_target_source)}};
 }
 
@@ -32,13 +33,22 @@ nlohmann::json edge_json(const OverlapEdge& e) {
 nlohmann::json poses_to_json(const SessionRegistration& registration, const std::string& scene, double voxel_size) {
   nlohmann::json stations = nlohmann::json::array();
   for (const StationResult& s : registration.stations) {
-    nlohmann::json j = {{"index", s.index}, {"registered", s.registered}, {"points", s.points}};
+    nlohmann::json j = {{"index", s.index}, {"registered", s.registered}, {"verified", s.registered}, {"points", s.points}};
+    if (s.placed) j["T_world_scan"] = pose_to_json(s.T_world_scan);
     if (s.registered) {
-      j["T_world_scan"] = pose_to_json(s.T_world_scan);
+      j["verification"] = s.verification;
     } else {
       j["reason"] = s.reason;
     }
     j["T_world_scan_prior"] = pose_to_json(s.T_world_scan_prior);
+    const ScanReport& r = s.scan;
+    nlohmann::json scan = {{"input_points", r.input_points},     {"non_finite", r.non_finite},
+                           {"near_range", r.near_range},         {"mixed_pixels", r.mixed_pixels}, {"kept_points", r.kept_points},
+                           {"level_source", to_string(r.level_source)}, {"tilt_deg", r.tilt_deg},
+                           {"range_noise_mm", r.range_noise_mm}, {"angular_step_deg", r.angular_step_deg},
+                           {"median_range_m", r.median_range_m}, {"notes", r.notes}};
+    if (r.level_disagreement_deg) scan["level_disagreement_deg"] = *r.level_disagreement_deg;
+    j["scan"] = std::move(scan);
     stations.push_back(std::move(j));
   }
   nlohmann::json edges = nlohmann::json::array();
@@ -69,6 +79,14 @@ nlohmann::json poses_to_json(const SessionRegistration& registration, const std:
             {"iterations", registration.graph.iterations},
             {"initial_cost", registration.graph.initial_cost},
             {"final_cost", registration.graph.final_cost}}},
+          {"data",
+           {{"typical_range_m", registration.data.typical_range_m},
+            {"range_noise_mm", 1e3 * registration.data.range_noise_m},
+            {"noise_at_zero_mm", 1e3 * registration.data.noise_at_zero_m},
+            {"noise_mm_per_m", 1e3 * registration.data.noise_per_m},
+            {"angular_step_deg", rad_to_deg(registration.data.angular_step_rad)},
+            {"thresholds", registration.thresholds.summary}}},
+          {"notes", registration.notes},
           {"voxel_size", voxel_size},
           {"seconds", registration.seconds}};
 }

@@ -46,24 +46,29 @@ struct Bounds {
   std::size_t finite = 0;
 };
 
-// The centroids (and mean intensity, mean normal) of the sorted items [begin, end).
-void reduce_runs(const PointCloud& cloud, const std::vector<KeyIndex>& items, std::size_t begin, std::size_t end, PointCloud& out) {
+// The centroids (and mean intensity, mean normal) of the sorted items [begin, end), each
+// point weighted by `weights` when given; `counts` receives each voxel's total weight.
+void reduce_runs(const PointCloud& cloud, const std::vector<std::uint32_t>* weights, const std::vector<KeyIndex>& items, std::size_t begin,
+                 std::size_t end, PointCloud& out, std::vector<std::uint32_t>* counts) {
   const bool normals = cloud.has_normals();
   const bool intensity = cloud.intensity.size() == cloud.size();
   for (std::size_t b = begin; b < end;) {
     std::size_t e = b;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     Eigen::Vector3f nsum = Eigen::Vector3f::Zero();
-    double isum = 0.0;
+    double isum = 0.0, wsum = 0.0;
     while (e < end && items[e].key == items[b].key) {
       const std::uint32_t i = items[e].index;
-      sum += cloud.points[i].cast<double>();
-      if (intensity) isum += static_cast<double>(cloud.intensity[i]);
-      if (normals) nsum += cloud.normals[i];
+      const double w = weights != nullptr ? static_cast<double>((*weights)[i]) : 1.0;
+      sum += w * cloud.points[i].cast<double>();
+      if (intensity) isum += w * static_cast<double>(cloud.intensity[i]);
+      if (normals) nsum += static_cast<float>(w) * cloud.normals[i];
+      wsum += w;
       ++e;
     }
-    const double n = static_cast<double>(e - b);
+    const double n = std::max(wsum, 1e-12);
     out.push_back((sum / n).cast<float>(), static_cast<float>(isum / n));
+    if (counts != nullptr) counts->push_back(static_cast<std::uint32_t>(std::lround(wsum)));
     if (normals) {
       const float len = nsum.norm();
       out.normals.push_back(len > 1e-6f ? Eigen::Vector3f(nsum / len) : cloud.normals[items[b].index]);
@@ -72,9 +77,12 @@ void reduce_runs(const PointCloud& cloud, const std::vector<KeyIndex>& items, st
   }
 }
 
-}  // namespace
-
-Result<PointCloud> voxel_downsample(const PointCloud& cloud, double voxel_size, int threads) {
+Result<PointCloud> downsample(const PointCloud& cloud, const std::vector<std::uint32_t>* weights, double voxel_size, int threads,
+                              std::vector<std::uint32_t>* counts) {
+  if (counts != nullptr) counts->clear();
+  if (weights != nullptr && weights->size() != cloud.size()) {
+    return make_error(Errc::invalid_argument, "voxel grid: " + std::to_string(weights->size()) + " weights for " + std::to_string(cloud.size()) + " points");
+  }
   if (!(voxel_size > 0.0)) return make_error(Errc::invalid_argument, "voxel size must be positive, got " + std::to_string(voxel_size));
   if ((!cloud.intensity.empty() && cloud.intensity.size() != cloud.size()) || (cloud.has_normals() && cloud.normals.size() != cloud.size())) {
     return make_error(Errc::invalid_argument, "voxel grid: point cloud arrays have different lengths");
@@ -161,20 +169,35 @@ Result<PointCloud> voxel_downsample(const PointCloud& cloud, double voxel_size, 
     cut[c] = at;
   }
   std::vector<PointCloud> pieces(chunks);
+  std::vector<std::vector<std::uint32_t>> piece_counts(chunks);
   detail::parallel_for(
       chunks, threads, [&](std::size_t begin, std::size_t end, std::size_t) {
         for (std::size_t c = begin; c < end; ++c) {
           pieces[c].reserve((cut[c + 1] - cut[c]) / 2 + 1);
-          reduce_runs(cloud, items, cut[c], cut[c + 1], pieces[c]);
+          reduce_runs(cloud, weights, items, cut[c], cut[c + 1], pieces[c], counts != nullptr ? &piece_counts[c] : nullptr);
         }
       },
       1);
+  if (counts != nullptr) {
+    for (const auto& c : piece_counts) counts->insert(counts->end(), c.begin(), c.end());
+  }
   if (chunks == 1) return std::move(pieces[0]);
   std::size_t total = 0;
   for (const auto& p : pieces) total += p.size();
   out.reserve(total);
   for (const auto& p : pieces) out.append(p);
   return out;
+}
+
+}  // namespace
+
+Result<PointCloud> voxel_downsample(const PointCloud& cloud, double voxel_size, int threads) {
+  return downsample(cloud, nullptr, voxel_size, threads, nullptr);
+}
+
+Result<PointCloud> voxel_downsample_weighted(const PointCloud& cloud, const std::vector<std::uint32_t>* weights, double voxel_size,
+                                             std::vector<std::uint32_t>& counts, int threads) {
+  return downsample(cloud, weights, voxel_size, threads, &counts);
 }
 
 std::vector<std::size_t> strided_subset(std::size_t n, std::size_t max_points) {

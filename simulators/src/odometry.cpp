@@ -19,6 +19,14 @@ Eigen::Isometry3d T_base_scanner(const ScannerModel& scanner) {
   return pose_from_xyz_yaw(0.0, 0.0, scanner.height, 0.0);
 }
 
+Eigen::Isometry3d T_base_scanner_true(const ScannerModel& scanner) {
+  const double azimuth = deg_to_rad(scanner.tilt_azimuth_deg);
+  const Eigen::Vector3d axis(std::cos(azimuth), std::sin(azimuth), 0.0);
+  Eigen::Isometry3d T = T_base_scanner(scanner);
+  T.linear() = Eigen::AngleAxisd(deg_to_rad(scanner.tilt_deg), axis).toRotationMatrix();
+  return T;
+}
+
 StationPoses plan_station_poses(const Scene& scene, std::uint64_t seed) {
   StationPoses out;
   Rng rng(derive_seed(seed, 0x0D0E7E5ull));

@@ -1,4 +1,5 @@
 #include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/simulators/scanner_profiles.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -220,6 +221,10 @@ YAML::Node sequence(MapReader& top, const char* key, bool required) {
 }
 
 void parse_scanner(MapReader r, ScannerModel& s) {
+  if (r.has("profile")) {
+    const std::string name = r.text("profile");
+    if (Status st = apply_scanner_profile(name, s); !st) r.fail(SceneErrc::bad_value, "profile", st.error().message);
+  }
   s.horizontal_step_deg = r.positive("horizontal_step_deg", s.horizontal_step_deg);
   s.vertical_step_deg = r.positive("vertical_step_deg", s.vertical_step_deg);
   if (s.horizontal_step_deg > 45 || s.vertical_step_deg > 45) {
@@ -239,6 +244,32 @@ void parse_scanner(MapReader r, ScannerModel& s) {
   s.range_noise_per_m = r.non_negative("range_noise_per_m", s.range_noise_per_m);
   s.max_range = r.positive("max_range", s.max_range);
   s.mixed_pixels = r.boolean("mixed_pixels", s.mixed_pixels);
+  s.tilt_deg = r.non_negative("tilt_deg", s.tilt_deg);
+  if (s.tilt_deg > 30) r.fail(SceneErrc::bad_value, "tilt_deg", "a scanner tilted more than 30 degrees is not scanning a room");
+  s.tilt_azimuth_deg = r.number("tilt_azimuth_deg", s.tilt_azimuth_deg);
+  if (r.has("self_returns")) {
+    const YAML::Node n = r.node("self_returns");
+    if (n.IsScalar()) {
+      if (!r.boolean("self_returns", false)) s.self_returns.reset();
+      else if (!s.self_returns) s.self_returns = SelfReturns{};
+    } else {
+      MapReader d = r.child("self_returns");
+      SelfReturns ring = s.self_returns.value_or(SelfReturns{});
+      ring.depth = d.positive("depth", ring.depth);
+      ring.inner_radius = d.positive("inner_radius", ring.inner_radius);
+      ring.outer_radius = d.positive("outer_radius", ring.outer_radius);
+      if (!(ring.inner_radius < ring.outer_radius)) d.fail(SceneErrc::bad_value, "outer_radius", "must be larger than inner_radius");
+      d.finish();
+      s.self_returns = ring;
+    }
+  }
+  s.wall_bow = r.non_negative("wall_bow", s.wall_bow);
+  if (s.wall_bow > 0.05) r.fail(SceneErrc::bad_value, "wall_bow", "a bulge of more than 5 cm is not a wall");
+  s.dropout_intensity = r.non_negative("dropout_intensity", s.dropout_intensity);
+  s.dropout_probability = r.non_negative("dropout_probability", s.dropout_probability);
+  if (s.dropout_probability > 1) r.fail(SceneErrc::bad_value, "dropout_probability", "a probability is at most 1");
+  s.inclinometer_sigma_deg = r.non_negative("inclinometer_sigma_deg", s.inclinometer_sigma_deg);
+  s.inclinometer_range_deg = r.non_negative("inclinometer_range_deg", s.inclinometer_range_deg);
   r.finish();
 }
 

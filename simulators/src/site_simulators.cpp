@@ -50,6 +50,7 @@ Status apply_fault_spec(const std::string& spec, SiteFaults& f) {
 struct SiteSimulators::Impl {
   std::string scene_name;
   std::filesystem::path scene_file;
+  ScannerModel scanner;
   double time_scale = 1.0;
   TriangleMesh mesh_world;
   std::unique_ptr<WorldState> world;
@@ -75,6 +76,7 @@ Result<std::unique_ptr<SiteSimulators>> SiteSimulators::start(const Scene& scene
   auto impl = std::make_unique<Impl>();
   impl->scene_name = scene.name;
   impl->scene_file = std::filesystem::absolute(scene_file);
+  impl->scanner = scene.scanner;
   impl->time_scale = config.time_scale;
   const auto& start = scene.robot.start;
   const int start_room = scene.room_at(start.x(), start.y());
@@ -119,6 +121,9 @@ std::string SiteSimulators::endpoints_yaml() const {
   y << "scene: " << impl_->scene_name << "\nscene_file: " << impl_->scene_file.string() << "\n";
   y << "robot:\n  can_bus: " << impl_->hub->path() << "\n  time_scale: " << impl_->time_scale << "\n";
   y << "rfid:\n  pty: " << impl_->rfid->pty_path() << "\n  tcp: {host: 127.0.0.1, port: " << impl_->rfid->tcp_port() << "}\n";
+  // The program that scans as the simulated head was set up (the scene's profile or --scanner-profile).
+  y << "scanner: {horizontal_step_deg: " << impl_->scanner.horizontal_step_deg << ", vertical_step_deg: " << impl_->scanner.vertical_step_deg
+    << "}\n";
   y << "tls:\n  modbus: {host: 127.0.0.1, port: " << impl_->tls->modbus_port() << "}\n  data: {host: 127.0.0.1, port: "
     << impl_->tls->data_port() << "}\n";
   return y.str();

@@ -183,15 +183,41 @@ class EmbreeTls final : public TlsSimulator {
       const Eigen::Vector3f d_world = frame.R_world_scanner * Eigen::Vector3f(ce * ca, ce * sa, se);
       RTCRayHit rh = make_ray(frame.origin_world, d_world);
       rtcIntersect1(scene_, &context, &rh);
-      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) {
+      const bool hit = rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+      // The platform's deck, fixed to the head: a ring `depth` below the optical centre.
+      if (scanner_.self_returns && se < 0.0f) {
+        const SelfReturns& ring = *scanner_.self_returns;
+        const float t = static_cast<float>(ring.depth) / -se;
+        const float radius = t * ce;
+        if (radius >= ring.inner_radius && radius <= ring.outer_radius && (!hit || t < rh.ray.tfar)) {
+          out.range[c] = t;
+          out.intensity[c] = intensity_of(Material::plastic, -se, t);
+          continue;
+        }
+      }
+      if (!hit) {
         out.range[c] = kNoReturn;
         continue;
       }
       const Eigen::Vector3f ng(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
-      const float cos_incidence = std::abs(ng.dot(d_world)) / std::max(ng.norm(), 1e-20f);
-      out.range[c] = rh.ray.tfar;
-      out.intensity[c] = intensity_of(static_cast<Material>(materials_[rh.hit.primID]), cos_incidence, rh.ray.tfar);
+      const float ng_norm = std::max(ng.norm(), 1e-20f);
+      const float cos_incidence = std::abs(ng.dot(d_world)) / ng_norm;
+      const auto material = static_cast<Material>(materials_[rh.hit.primID]);
+      float range = rh.ray.tfar;
+      if (scanner_.wall_bow > 0.0 && std::abs(ng.z()) < 0.25f * ng_norm && (material == Material::plaster || material == Material::paint)) {
+        // The surface stands off its plane by bow * f(p) towards the scanner: the ray meets it earlier.
+        const Eigen::Vector3f p = frame.origin_world + range * d_world;
+        range -= static_cast<float>(scanner_.wall_bow * wall_bow_shape(p)) / std::max(cos_incidence, 0.2f);
+      }
+      out.range[c] = range;
+      out.intensity[c] = intensity_of(material, cos_incidence, range);
     }
+  }
+
+  // A smooth bulge of amplitude 1 over walls: waves of a few metres along and up the wall.
+  static double wall_bow_shape(const Eigen::Vector3f& p) {
+    constexpr double kTwoPi = 6.283185307179586;
+    return std::sin(kTwoPi * (p.x() + 0.6 * p.y()) / 3.1 + 0.4) * std::cos(kTwoPi * p.z() / 6.0 + 0.3);
   }
 
   // Noise and mixed pixels for row r, written to its slot of the output; one random stream
@@ -216,6 +242,11 @@ class EmbreeTls final : public TlsSimulator {
           rho += static_cast<float>(rng.uniform()) * (far - rho);
           ++mixed;
         }
+      }
+      // Dark or grazing returns are lost (only drawn when the profile has dropouts).
+      if (scanner_.dropout_probability > 0.0 && row.intensity[c] < scanner_.dropout_intensity &&
+          rng.uniform() < scanner_.dropout_probability) {
+        continue;
       }
       const double sigma = scanner_.range_noise + scanner_.range_noise_per_m * rho;
       rho += static_cast<float>(sigma * rng.normal());

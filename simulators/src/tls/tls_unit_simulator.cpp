@@ -299,7 +299,7 @@ std::uint8_t TlsUnitSimulatorImpl::start_scan_locked() {
   model.vertical_fov_min_deg = program.vertical_fov_min_deg;
   model.vertical_fov_max_deg = program.vertical_fov_max_deg;
   model.max_range = program.max_range_m;
-  const Eigen::Isometry3d T_world_scanner = world_.T_world_base() * T_base_scanner(model);
+  const Eigen::Isometry3d T_world_scanner = world_.T_world_base() * T_base_scanner_true(model);
   const std::uint32_t generation = ++generation_;
   status_.scan_id = static_cast<std::uint16_t>(status_.scan_id == 0xFFFF ? 1 : status_.scan_id + 1);
   status_.state = TlsState::scanning;

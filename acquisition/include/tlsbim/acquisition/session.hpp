@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "tlsbim/common/error.hpp"
+#include "tlsbim/common/inclination.hpp"
 #include "tlsbim/common/point_cloud.hpp"
 #include "tlsbim/common/pose.hpp"
 
@@ -40,6 +41,8 @@ struct StationRecord {
   std::string status = "done";  // "done" or "failed" (then scan_file may be empty)
   std::string failure;          // why the station, or only its inventory, failed
   int attempts = 1;             // tries of its steps, retries included
+  // The TLS unit's dual-axis compensator during the scan (common/inclination.hpp), when it has one.
+  std::optional<Inclination> inclination;
 };
 
 struct SessionManifest {

@@ -88,6 +88,7 @@ struct BuildingModel {
   std::vector<std::string> notes;  // what could not be found, and why
   double voxel_size = 0.0;         // epsilon of the floor/ceiling voxel space
   double noise_sigma = 0.0;        // range noise estimated from the floor slab
+  std::string scale;               // what the cloud measured and the sizes derived from it (StructureScale)
 };
 
 const char* to_string(BRep::FaceKind kind);

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "tlsbim/common/error.hpp"
@@ -20,9 +21,30 @@ enum class FlatnessClass { line5 = 5, line6 = 6, line7 = 7 };
 // Limit value [m] for a measuring-point distance [m] (linear between the table's columns).
 double din18202_tolerance(FlatnessClass c, double measuring_distance);
 
+// What the cloud measures about itself (surface_statistics.hpp) and the sizes the structure
+// stage derives from it, when StructureConfig::adapt_to_data; the fixed values otherwise.
+//   top-view pixel     = clamp(0.4 s90, 2 cm, 5 cm)            (s90: the sparse end of the point spacing)
+//   ceiling gaps       = clamp(1.5 s90, 4 cm, 15 cm)            closed between scan lines
+//   wall-top barrier   = clamp(s90, 2 cm, 10 cm)                bridges gaps along a wall's top
+//   wall cells         = clamp(max(5 cm, 3 s90, 12 sigma), 5 cm, 30 cm), depth max(3 cm, 4 sigma)
+//                        (a cell is flat when lambda_min < 0.1 lambda_mid: its side must exceed ~11 sigma)
+//   wall bands         = max(12 cm, 6 sigma) in front, max(5 cm, 4 sigma) behind
+//   column fit RMS     = max(1 cm, 2.5 sigma)
+struct StructureScale {
+  double noise_m = 0.0;          // across the surfaces (planar patches of the cloud)
+  double spacing_m = 0.0, spacing_p90_m = 0.0;
+  double pixel_m = 0.02;
+  double ceiling_gap_m = 0.04;
+  double wall_top_gap_m = 0.02;
+  double wall_cell_m = 0.05, wall_cell_depth_m = 0.03;
+  double wall_band_inside_m = 0.12, wall_band_outside_m = 0.05;
+  double column_max_fit_rms_m = 0.01;
+  std::string summary() const;
+};
+
 struct StructureConfig {
   double voxel_size = 0.0;            // epsilon; 0 = fit to the scanner noise (6 sigma of the floor slab)
-  double pixel_size = 0.02;           // top-view image resolution
+  double pixel_size = 0.02;           // top-view image resolution (the finest; sparse clouds get coarser)
   FlatnessClass flatness = FlatnessClass::line6;
   // Measuring-point distance at which the flatness tolerance is read: the inlier threshold
   // judges local flatness (1 m: 5 mm for line 6), never below 3 sigma of the measured noise.
@@ -37,8 +59,18 @@ struct StructureConfig {
   double column_max_fit_rms = 0.01;
   double column_min_size = 0.08;
   double column_max_size = 1.5;
+  // Walls above door and window heads bound the rooms: points this far below the ceiling.
+  double wall_top_band_m = 0.30;
+  // A horizontal layer whose points lie this close (horizontally) to the scan stations is the
+  // platform's own returns, never a floor or a ceiling.
+  double self_return_radius_m = 1.2;
+  bool adapt_to_data = true;          // StructureScale from the cloud; false: the fixed values above
+  int threads = 0;                    // 0 = all cores
   std::uint64_t seed = 1;             // RANSAC sampling
 };
+
+// The sizes for this cloud (StructureScale's rules), or the fixed ones when !adapt_to_data.
+StructureScale structure_scale(const PointCloud& cloud_world, const StructureConfig& config);
 
 // `cloud_world`: the registered cloud; `stations_world`: scanner positions, which seed the
 // rooms (a region without a station is not reported as a room).

@@ -40,6 +40,9 @@ struct IcpConfig {
   double min_normal_cos = 0.5;                // matched normals within 60 deg (walls seen from both sides do not match)
   double converged_rotation_rad = 1e-5;       // an update below both thresholds ends a level
   double converged_translation_m = 1e-5;
+  // Or settled: the last six poses within this many times those thresholds of the last one
+  // (correspondences that flip on sparse or noisy data keep the update from vanishing).
+  double settled_factor = 20.0;
   double yaw_search_deg = 0.0;                // > 0: coarse hypotheses of +-this about the target's z axis (180: a full turn)
   double yaw_search_step_deg = 5.0;
   // > 0: coarse hypotheses also shifted on a grid of this step over a disc of this radius in
@@ -53,6 +56,12 @@ struct IcpConfig {
   double gate_m = 0.0;                        // 0 and 0: no gate
   double gate_rel = 0.0;
   std::size_t min_inliers = 100;
+  // The scans' angular step (0: unknown). Where it is known, a point's neighbourhood for its
+  // normal and its correspondence search reach this many times the point spacing at its
+  // range, when that is farther than the level's own bounds: far surfaces of a sparse scan.
+  double angular_step_rad = 0.0;
+  double normal_radius_spacings = 3.0;
+  double correspondence_spacings = 0.0;
   int threads = 0;                            // 0 = all cores
 };
 

@@ -12,8 +12,19 @@ namespace tlsbim::reg {
 
 struct NormalConfig {
   int neighbours = 12;           // k of the k-nearest neighbourhood
-  float max_radius = 0.0f;       // neighbours farther than this are ignored (0 = no limit)
+  float max_radius = 0.0f;       // neighbours farther than this are ignored (0 = no limit) ...
+  // ... or than this many times the scan's point spacing at the point's range (its angular
+  // step times its distance from the viewpoint), where that is larger: far surfaces of a
+  // sparse scan have neighbours farther apart than near ones (0 = no such growth).
+  float radius_spacings = 0.0f;
+  float angular_step_rad = 0.0f;
   float max_curvature = 0.12f;   // lambda_min / (sum of lambdas) above this: no normal (corners, clutter)
+  // A neighbourhood spread along one line (lambda_mid / lambda_max below this) has no normal:
+  // an edge, a pipe, or the comet tail of mixed pixels behind a depth edge.
+  float min_spread = 0.0f;
+  // A surface seen at more than this angle from its normal has no normal: at grazing incidence
+  // ranges are unreliable and mixed-pixel tails, which run along the rays, look like one (0 = no test).
+  float max_incidence_deg = 0.0f;
   int threads = 0;               // 0 = all cores
 };
 

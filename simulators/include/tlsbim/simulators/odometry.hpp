@@ -24,4 +24,9 @@ StationPoses plan_station_poses(const Scene& scene, std::uint64_t seed);
 // The scanner's optical centre on the base: T_base_scanner = translation (0, 0, height).
 Eigen::Isometry3d T_base_scanner(const ScannerModel& scanner);
 
+// Where the head really sits: T_base_scanner turned by the mount's tilt (ScannerModel::
+// tilt_deg about the horizontal axis at tilt_azimuth_deg of the base frame). The station
+// knows only the nominal T_base_scanner; its compensator measures the difference.
+Eigen::Isometry3d T_base_scanner_true(const ScannerModel& scanner);
+
 }  // namespace tlsbim::sim

@@ -12,7 +12,19 @@
 
 namespace tlsbim::sim {
 
+// Returns from the station's own platform (the robot's deck and antenna plate under the head):
+// a horizontal ring `depth` below the optical centre between two radii, fixed to the head.
+// Real scans show such a ring of self-returns around the origin; it is a horizontal surface
+// as dense as the floor and must never be taken for it. The defaults put it at 0.64-0.71 m
+// range, elevations -51 to -60 deg.
+struct SelfReturns {
+  double depth = 0.55;         // m below the optical centre
+  double inner_radius = 0.32;  // m, horizontal
+  double outer_radius = 0.45;
+};
+
 struct ScannerModel {
+  std::string profile = "default";  // the scanner profile these values started from (scanner_profile())
   double horizontal_step_deg = 0.2;
   double vertical_step_deg = 0.2;
   double vertical_fov_min_deg = -60.0;
@@ -22,6 +34,18 @@ struct ScannerModel {
   double range_noise_per_m = 0.0001;  // ... plus this much per metre of range
   double max_range = 40.0;
   bool mixed_pixels = true;
+  // The head's tilt from level on its mount (an unlevelled scanner): tilt_deg about the
+  // horizontal axis at tilt_azimuth_deg in the base frame. The station does not know it; the
+  // compensator measures it.
+  double tilt_deg = 0.0;
+  double tilt_azimuth_deg = 30.0;
+  std::optional<SelfReturns> self_returns;
+  double wall_bow = 0.0;            // m: amplitude of a smooth bulge of wall surfaces (non-flat walls)
+  double dropout_intensity = 0.0;   // returns weaker than this intensity ...
+  double dropout_probability = 0.0; // ... are lost with this probability (dark materials, grazing incidence)
+  // The dual-axis compensator: its reading's sigma, and its range (beyond: out of range).
+  double inclinometer_sigma_deg = 0.003;
+  double inclinometer_range_deg = 5.0;
 };
 
 struct OdometryDrift {
