@@ -16,6 +16,7 @@
 
 #include "tlsbim/common/file_io.hpp"
 #include "tlsbim/common/log.hpp"
+#include "tlsbim/common/pcd_io.hpp"
 #include "tlsbim/common/pose_json.hpp"
 #include "tlsbim/registration/poses_file.hpp"
 #include "tlsbim/registration/voxel_grid.hpp"
@@ -192,6 +193,7 @@ int main(int argc, char** argv) {
     nlohmann::json list = nlohmann::json::array();
     for (std::size_t k = 0; k < truth.size(); ++k) list.push_back({{"index", k}, {"T_world_scan", pose_to_json(truth[k])}});
     (void)write_json(std::filesystem::path(write_dir) / "truth.json", {{"format", "tlsbim-poses/1"}, {"stations", list}});
+    (void)write_pcd(std::filesystem::path(write_dir) / "registered.pcd", *merged);
   }
   std::vector<std::optional<Pose>> estimated;
   for (const auto& s : registration->stations) estimated.push_back(s.registered ? std::optional<Pose>(s.T_world_scan) : std::nullopt);

@@ -12,6 +12,7 @@ tlsbim_library(registration
     src/overlap_graph.cpp
     src/pose_graph.cpp
     src/register_session.cpp
+    src/merge.cpp
     src/poses_file.cpp
   DEPS tlsbim::common
   PRIVATE_DEPS Ceres::ceres ${PCL_LIBRARIES})

@@ -92,6 +92,13 @@ Result<Journal> Journal::open(const std::filesystem::path& file) {
         if (!T) return std::move(T).error();
         e.T_world_base = T.value();
       }
+      if (j.contains("inclination_x_deg") && j.contains("inclination_y_deg")) {
+        try {
+          e.inclination = Inclination{deg_to_rad(j.at("inclination_x_deg").get<double>()), deg_to_rad(j.at("inclination_y_deg").get<double>())};
+        } catch (const json::exception&) {
+          return make_error(Errc::invalid_data, where + ": inclination_x_deg/inclination_y_deg: expected numbers");
+        }
+      }
       entries.push_back(std::move(e));
       at = end + 1;
       good_bytes = at;
@@ -121,6 +128,10 @@ Status Journal::append(const JournalEntry& e) {
   if (e.count > 0) j["count"] = e.count;
   if (!e.detail.empty()) j["detail"] = e.detail;
   if (e.T_world_base) j["T_world_base"] = pose_to_json(*e.T_world_base);
+  if (e.inclination) {
+    j["inclination_x_deg"] = rad_to_deg(e.inclination->x_rad);
+    j["inclination_y_deg"] = rad_to_deg(e.inclination->y_rad);
+  }
   if (Status s = write_all(fd_, j.dump() + "\n", file_); !s) return s;
   if (::fsync(fd_) != 0) return os_error(file_, "cannot sync the journal");
   entries_.push_back(e);

@@ -87,7 +87,8 @@ class Session {
   Result<PointCloud> scan_with_retries(int index, int& attempts);
   void inventory_loop(int index);
 
-  Status journal(Step step, int station, std::size_t count = 0, std::string detail = {}, std::optional<Pose> T = {});
+  Status journal(Step step, int station, std::size_t count = 0, std::string detail = {}, std::optional<Pose> T = {},
+                 std::optional<Inclination> inclination = {});
   Status localise(int index, const PointCloud& cloud_scanner, const Pose& T_world_scan_prior);
   void note_retry(const std::string& what, int attempt, const Error& why);
   milliseconds backoff(int attempt) const;
@@ -121,6 +122,7 @@ class Session {
   std::unique_ptr<dev::rfid::RfidTransport> rfid_link_;
   std::unique_ptr<dev::rfid::RfidReader> reader_;
   std::unique_ptr<dev::tls::TlsUnit> tls_;
+  std::optional<Inclination> last_inclination_;  // of the last scan_once
 
   // Inventory of the current station, filled by its thread.
   std::mutex inventory_mutex_;
@@ -143,8 +145,10 @@ milliseconds Session::backoff(int attempt) const {
   return std::min(d, config_.retries.backoff_max);
 }
 
-Status Session::journal(Step step, int station, std::size_t count, std::string detail, std::optional<Pose> T) {
+Status Session::journal(Step step, int station, std::size_t count, std::string detail, std::optional<Pose> T,
+                        std::optional<Inclination> inclination) {
   JournalEntry e;
+  e.inclination = inclination;
   e.step = step;
   e.station = station;
   e.time_s = now_s();
@@ -474,6 +478,16 @@ Result<PointCloud> Session::scan_once(int index) {
                                                            std::to_string(cloud->size()) + " points, the unit reported " +
                                                            std::to_string(status->point_count));
   }
+  // The head's tilt as its compensator read it for this scan (registration levels with it).
+  last_inclination_.reset();
+  auto compensator = tls.compensator();
+  if (!compensator) return std::move(compensator).error();
+  if (compensator->state == dev::tls::CompensatorState::valid) {
+    last_inclination_ = Inclination{compensator->x_rad, compensator->y_rad};
+  } else if (compensator->state == dev::tls::CompensatorState::out_of_range) {
+    spdlog::warn("{}: the TLS compensator is out of its range (the head is tilted too far); registration will level the scan from "
+                 "its floor and ceiling, or refuse it", station_label(index, config_.plan.size()));
+  }
   return cloud;
 }
 
@@ -559,7 +573,7 @@ Status Session::run_station(int index) {
     auto cloud = scan_with_retries(index, attempts);
     if (!cloud) scan_status = cloud.error();
     else if (Status w = writer_.write_scan(index, cloud.value()); !w) scan_status = w;  // the store refused: stops the session
-    else if (Status j = journal(Step::scan_done, index, cloud->size(), scan_file_name(index)); !j) scan_status = j;
+    else if (Status j = journal(Step::scan_done, index, cloud->size(), scan_file_name(index), std::nullopt, last_inclination_); !j) scan_status = j;
     else scan_status = localise(index, cloud.value(), record.T_world_scan_odometry);
   }
   if (inventory.joinable()) {  // at least rounds_min rounds, then it stops
@@ -575,6 +589,7 @@ Status Session::run_station(int index) {
   const JournalEntry* scanned = journal_.find(Step::scan_done, index);
   record.scan_file = scan_file_name(index);
   record.points = scanned->count;
+  record.inclination = scanned->inclination;
   if (need_inventory) {
     std::vector<TagRead> reads;
     std::optional<Error> failed;

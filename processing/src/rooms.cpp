@@ -9,6 +9,8 @@
 // ceiling is closed over the gaps its spacing leaves (StructureScale::ceiling_gap_m) and the
 // wall tops, dilated over theirs (wall_top_gap_m), keep that closing from joining rooms.
 #include <opencv2/imgproc.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <cstdlib>
 
 #include <map>
 
@@ -39,18 +41,23 @@ std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid,
                                       const std::vector<Eigen::Vector3d>& stations, const StructureConfig& config,
                                       const StructureScale& scale, std::vector<std::string>& notes) {
   cv::Mat ceiling = cv::Mat::zeros(grid.rows, grid.cols, CV_8U);
-  cv::Mat wall_top = cv::Mat::zeros(grid.rows, grid.cols, CV_8U);
+  cv::Mat top_count = cv::Mat::zeros(grid.rows, grid.cols, CV_16U);
   const double half = 0.5 * slabs.epsilon;
-  // The wall tops start clear of the ceiling slab's own noise.
-  const double top_from = std::max(half, 3.0 * scale.noise_m) + 0.01;
+  // The wall tops start clear of the ceiling slab's own noise (its tail beyond 4 sigma).
+  const double top_from = std::max(half, 4.0 * scale.noise_m) + 0.01;
   const double top_to = std::max(top_from + 0.05, config.wall_top_band_m);
   for (const auto& p : cloud.points) {
     const double below = height_above(slabs.ceiling_plane, p);  // the ceiling's normal points down: below the ceiling is positive
     int c = 0, r = 0;
     if (!grid.to_pixel(p.x(), p.y(), c, r)) continue;
-    if (std::abs(below) < half) ceiling.at<std::uint8_t>(r, c) = 255;
-    else if (below > top_from && below < top_to) wall_top.at<std::uint8_t>(r, c) = 255;
+    if (std::abs(below) < half) {
+      ceiling.at<std::uint8_t>(r, c) = 255;
+    } else if (below > top_from && below < top_to) {
+      auto& n = top_count.at<std::uint16_t>(r, c);
+      if (n < 65535) ++n;
+    }
   }
+  const cv::Mat wall_top = top_count >= 1;
   cv::Mat closed;
   cv::bitwise_or(ceiling, wall_top, closed);
   cv::morphologyEx(closed, closed, cv::MORPH_CLOSE, disc(scale.ceiling_gap_m, grid.pixel));
@@ -60,6 +67,16 @@ std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid,
   allowed.setTo(0, barrier);
   cv::Mat labels;
   const int count = cv::connectedComponents(allowed, labels, 4, CV_32S);
+  if (std::getenv("TLSBIM_DUMP")) {
+    cv::Mat vis(grid.rows, grid.cols, CV_8UC3, cv::Scalar(0,0,0));
+    vis.setTo(cv::Scalar(80,80,80), closed);
+    vis.setTo(cv::Scalar(255,255,255), ceiling);
+    vis.setTo(cv::Scalar(0,0,120), barrier);
+    vis.setTo(cv::Scalar(0,0,255), wall_top);
+    for (const auto& st : stations) { int c=0,r=0; if (grid.to_pixel(st.x(), st.y(), c, r)) cv::circle(vis, cv::Point(c,r), 4, cv::Scalar(0,255,0), -1); }
+    cv::flip(vis, vis, 0);
+    cv::imwrite(std::getenv("TLSBIM_DUMP"), vis);
+  }
 
   std::map<int, std::vector<int>> stations_of_label;
   for (std::size_t s = 0; s < stations.size(); ++s) {

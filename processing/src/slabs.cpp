@@ -115,7 +115,7 @@ Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>
   }
   std::sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) { return a.mass > b.mass; });
   // The platform's own returns form a dense horizontal ring around each station: a layer
-  // whose points almost all lie within self_return_radius of a station is no floor or ceiling.
+  // whose points all (97 %) lie within self_return_radius of a station is no floor or ceiling.
   if (!stations.empty() && self_return_radius > 0.0) {
     const double r2 = self_return_radius * self_return_radius;
     std::vector<Peak> kept;
@@ -135,7 +135,8 @@ Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>
           }
         }
       });
-      if (in_layer > 0 && static_cast<double>(near) > 0.8 * static_cast<double>(in_layer)) {
+      // A floor or ceiling reaches beyond the stations' feet; the platform's ring does not.
+      if (in_layer > 0 && static_cast<double>(near) > 0.97 * static_cast<double>(in_layer)) {
         if (notes != nullptr) {
           char buf[200];
           std::snprintf(buf, sizeof buf, "a horizontal layer at z = %.2f m lies around the stations (the platform's own returns); not a floor or ceiling", peak.z);

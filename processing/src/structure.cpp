@@ -165,6 +165,8 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
   if (!global) return make_error(Errc::invalid_data, "structure: " + global.error().message);
   model.voxel_size = global->epsilon;
   model.noise_sigma = global->sigma;
+  spdlog::debug("structure: floor z = {:.3f} m ({} points), ceiling z = {:.3f} m ({} points), noise {:.1f} mm, epsilon {:.1f} cm", global->floor_z,
+                global->floor_points, global->ceiling_z, global->ceiling_points, 1e3 * global->sigma, 100.0 * global->epsilon);
 
   // 2. Rooms from the ceiling slab's top view.
   const Grid grid = grid_over_ceiling(cloud, *global, config.pixel_size);

@@ -159,17 +159,22 @@ std::vector<WallCandidate> hough_wall_candidates(const RoomRegion& region, const
     w.u1 = (last - mean).dot(dir);
     return w;
   };
-  // Two consecutive runs are one wall when the shorter run's pixels lie on the longer run's
-  // line (a short run's own direction is too noisy to compare).
-  const auto collinear = [&](std::size_t i, std::size_t j, const std::vector<WallCandidate>& fitted) {
-    const bool i_longer = runs[i].points.size() >= runs[j].points.size();
-    const WallCandidate& line = fitted[i_longer ? i : j];
-    const Run& other = runs[i_longer ? j : i];
+  // Two consecutive runs are one wall when one line fits the pixels of both: their median
+  // distance to the line through their union within 1.5 pixels (a raster step, a ragged
+  // boundary of sparse data), and each run's own median within it too (a step of a wall
+  // a few pixels deep, a pilaster, stays two walls).
+  const auto collinear = [&](std::size_t i, std::size_t j, const std::vector<WallCandidate>&) {
+    Run both = runs[i];
+    both.points.insert(both.points.end(), runs[j].points.begin(), runs[j].points.end());
+    const WallCandidate line = fit_run(both);
     const Eigen::Vector2d n(-line.direction.y(), line.direction.x());
-    std::vector<double> d;
-    for (const auto& p : other.points) d.push_back(std::abs(n.dot(grid.centre(p.x, p.y) - line.point)));
-    std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-    return d[d.size() / 2] < 1.5 * grid.pixel;  // a pixel step of the raster is still one line
+    for (const Run* run : {&runs[i], &runs[j]}) {
+      std::vector<double> d;
+      for (const auto& p : run->points) d.push_back(std::abs(n.dot(grid.centre(p.x, p.y) - line.point)));
+      std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+      if (d[d.size() / 2] >= 1.5 * grid.pixel) return false;
+    }
+    return true;
   };
   std::vector<WallCandidate> walls;
   for (const Run& run : runs) walls.push_back(fit_run(run));
@@ -204,7 +209,30 @@ std::vector<WallCandidate> hough_wall_candidates(const RoomRegion& region, const
     }
   }
   for (auto& w : walls) w.inward = {-w.direction.y(), w.direction.x()};
-  return walls;
+  // Two consecutive walls that run parallel, a step apart, meet through a wall too short for
+  // the Hough lines (the side of a shallow pilaster or niche): it is put in between, across
+  // the step, where one run ends and the next begins.
+  std::vector<WallCandidate> stepped;
+  for (std::size_t i = 0; i < walls.size(); ++i) {
+    stepped.push_back(walls[i]);
+    const WallCandidate& a = walls[i];
+    const WallCandidate& b = walls[(i + 1) % walls.size()];
+    if (std::abs(a.direction.dot(b.direction)) < std::cos(5.0 * M_PI / 180.0) || a.direction.dot(b.direction) < 0.0) continue;
+    const Eigen::Vector2d end_a = a.point + a.u1 * a.direction, start_b = b.point + b.u0 * b.direction;
+    const double step = (start_b - a.point).dot(a.inward);  // b's line relative to a's, positive into the room
+    if (std::abs(step) < 3.0 * grid.pixel) continue;
+    WallCandidate across;
+    const Eigen::Vector2d foot_a = end_a, foot_b = start_b - (start_b - end_a).dot(a.direction) * a.direction;
+    across.direction = step > 0 ? a.inward : Eigen::Vector2d(-a.inward);
+    across.point = 0.5 * (foot_a + foot_b) + 0.5 * (start_b - end_a).dot(a.direction) * a.direction;
+    across.u0 = -0.5 * std::abs(step);
+    across.u1 = 0.5 * std::abs(step);
+    across.inward = {-across.direction.y(), across.direction.x()};
+    spdlog::debug("top view: a {:.2f} m step between two parallel walls at ({:.2f}, {:.2f}): a short wall across it", std::abs(step),
+                  across.point.x(), across.point.y());
+    stepped.push_back(across);
+  }
+  return stepped;
 }
 
 }  // namespace tlsbim::proc::detail

@@ -38,22 +38,24 @@ SessionDataProfile summarise(const std::vector<SurfaceStatistics>& per_station) 
   return p;
 }
 
-DataThresholds derive_thresholds(const SessionDataProfile& d, const IcpConfig& base_icp, const OverlapConfig& base_overlap) {
+DataThresholds derive_thresholds(const SessionDataProfile& d, const IcpConfig& base_icp, const OverlapConfig& base_overlap,
+                                 const PoseGraphConfig& base_graph) {
   DataThresholds t;
   t.icp = base_icp;
   t.overlap = base_overlap;
+  t.graph = base_graph;
   const double sigma = std::max(d.range_noise_m, 1e-4);
   const double spacing = std::max(d.spacing_m(), 1e-3);
   const double v = std::clamp(std::max({0.03, 0.8 * spacing, 3.0 * sigma}), 0.03, 0.12);
   const double per_voxel = std::max(1.0, (v / spacing) * (v / spacing));
   const double sigma_c = sigma / std::sqrt(per_voxel);
   const double sigma_p = std::sqrt(2.0) * sigma_c;
-  const double k = std::max(0.004, 2.0 * sigma_p);
+  const double k = std::max(0.004, sigma_p);
   t.pair_sigma_m = sigma_p;
 
   // Four levels, coarse to fine; the coarser ones keep their reach and grow with the finest.
   const std::vector<IcpLevel> defaults = {{0.30, 1.00, 0.15, 30, 4000}, {0.12, 0.40, 0.05, 25, 8000}, {0.05, 0.15, 0.02, 20, 15000},
-                                          {0.03, 0.06, 0.004, 40, 60000}};
+                                          {0.03, 0.06, 0.004, 100, 60000}};
   t.icp.levels = defaults;
   IcpLevel& fine = t.icp.levels[3];
   fine.voxel_size = v;
@@ -71,6 +73,9 @@ DataThresholds derive_thresholds(const SessionDataProfile& d, const IcpConfig& b
   coarsest.voxel_size = std::max(coarsest.voxel_size, 4.0 * v);
   coarsest.max_correspondence_m = std::max(coarsest.max_correspondence_m, 3.0 * coarsest.voxel_size);
   t.icp.angular_step_rad = d.angular_step_rad;
+  // A normal's tilt from noise falls as the square root of the neighbours PCA sees: noisy
+  // scans take more of them (8 at the default noise, up to 16).
+  t.icp.normals.neighbours = static_cast<int>(std::clamp(std::lround(8.0 + 4.0 * std::log2(std::max(1.0, sigma_p / 0.00115))), 8L, 16L));
   t.icp.converged_translation_m = std::max(base_icp.converged_translation_m, 0.005 * sigma_p);
   t.icp.converged_rotation_rad = std::max(base_icp.converged_rotation_rad, t.icp.converged_translation_m / 2.0);
 
@@ -79,14 +84,23 @@ DataThresholds derive_thresholds(const SessionDataProfile& d, const IcpConfig& b
   t.overlap.free_space_noise_per_m = 4.0 * std::sqrt(2.0) * d.noise_per_m;
   t.overlap.range_image_step_deg = std::max(0.5, 2.0 * rad_to_deg(d.angular_step_rad));
   t.merge_voxel_m = std::clamp(sigma, 0.01, 0.03);
+  // The systematic error of a pair grows with the noise it was matched at.
+  constexpr double kDefaultPairSigma = 0.00115;
+  const double scale = std::max(1.0, sigma_p / kDefaultPairSigma);
+  t.graph.floor_rotation_deg = base_graph.floor_rotation_deg * scale;
+  t.graph.floor_translation_m = base_graph.floor_translation_m * scale;
+  t.graph.drop_min_rotation_deg = base_graph.drop_min_rotation_deg * scale;
+  t.graph.drop_min_translation_m = base_graph.drop_min_translation_m * scale;
 
   char buf[400];
   std::snprintf(buf, sizeof buf,
                 "range noise %.1f mm at %.1f m (%.1f mm + %.2f mm/m), angular step %.3f deg (%.1f mm at %.1f m): finest voxel %.1f cm, "
-                "kernel %.1f mm, pair sigma %.1f mm, RMSE limit %.1f mm, free-space tolerance %.0f mm + %.0f %%, merge voxel %.1f cm",
+                "kernel %.1f mm, pair sigma %.1f mm, RMSE limit %.1f mm, free-space tolerance %.0f mm + %.0f %%, merge voxel %.1f cm, "
+                "pose-graph floor %.3f deg / %.1f mm",
                 1e3 * sigma, d.typical_range_m, 1e3 * d.noise_at_zero_m, 1e3 * d.noise_per_m, rad_to_deg(d.angular_step_rad),
                 1e3 * spacing, d.typical_range_m, 100.0 * v, 1e3 * k, 1e3 * sigma_p, 1e3 * t.overlap.max_rmse_m,
-                1e3 * t.overlap.free_space_tolerance_m, 100.0 * t.overlap.free_space_tolerance_rel, 100.0 * t.merge_voxel_m);
+                1e3 * t.overlap.free_space_tolerance_m, 100.0 * t.overlap.free_space_tolerance_rel, 100.0 * t.merge_voxel_m,
+                t.graph.floor_rotation_deg, 1e3 * t.graph.floor_translation_m);
   t.summary = buf;
   return t;
 }

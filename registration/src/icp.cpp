@@ -113,9 +113,11 @@ LevelOutcome run_level(const ScanPyramid::Level& target, const ScanPyramid::Leve
   const std::vector<std::size_t> subset = strided_subset(source.tree.size(), level.max_source_points);
   // Where sparse or noisy data make correspondences flip between iterations the update never
   // vanishes but the pose stops going anywhere: settled when the last kSettle poses stay
-  // within settled_factor times the convergence thresholds of each other.
+  // within settled_factor times the convergence thresholds of the last one, and the updates
+  // went back and forth (their path three times the net move) rather than one way.
   constexpr int kSettle = 6;
   std::vector<Pose> recent;
+  std::vector<double> steps;
   for (int it = 0; it < level.max_iterations; ++it) {
     Accumulator acc = linearise(target, source, subset, T, level, config);
     out.last = acc;
@@ -139,13 +141,22 @@ LevelOutcome run_level(const ScanPyramid::Level& target, const ScanPyramid::Leve
       break;
     }
     recent.push_back(T);
-    if (recent.size() > kSettle) recent.erase(recent.begin());
+    steps.push_back(delta.tail<3>().norm());
+    if (recent.size() > kSettle) {
+      recent.erase(recent.begin());
+      steps.erase(steps.begin());
+    }
     if (recent.size() == kSettle && config.settled_factor > 0.0) {
+      // Oscillating, not creeping: the net move over the window small, and small against the
+      // path the updates took (a pose sliding along a corridor's axis is not settled).
       bool settled = true;
       for (const Pose& P : recent) {
         settled = settled && (P.translation() - T.translation()).norm() < config.settled_factor * config.converged_translation_m &&
                   Eigen::AngleAxisd(P.linear().transpose() * T.linear()).angle() < config.settled_factor * config.converged_rotation_rad;
       }
+      double path = 0.0;
+      for (std::size_t k = 1; k < steps.size(); ++k) path += steps[k];
+      settled = settled && (recent.front().translation() - T.translation()).norm() < 0.3 * path;
       if (settled) {
         out.converged = true;
         break;

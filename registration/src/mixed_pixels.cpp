@@ -108,15 +108,26 @@ MixedPixels find_mixed_pixels(const std::vector<Eigen::Vector3f>& points, const 
     }
   };
   // Inside a depth jump along one direction: between the neighbours on its two sides, which
-  // are a jump apart, off both by more than the noise, and not on the plane through them (a
+  // are a jump apart, off both by more than the noise, and not on a plane through them (a
   // surface at grazing incidence steps through its samples: along a scan line the inverse
-  // range of a plane, (n . u(theta)) / d, is a sinusoid in the angle, locally a line).
-  const auto inside_jump = [&](std::size_t i, std::int32_t a, std::int32_t b, double sigma) {
+  // range of a plane, (n . u(theta)) / d, is a sinusoid in the angle, locally a line). On a
+  // plane the point lies on the line of its two neighbours' inverse ranges, and so do the
+  // next samples out on both sides; a mixed pixel near the middle of a jump does not pass that.
+  const auto inside_jump = [&](std::size_t i, std::int32_t a, std::int32_t b, std::int32_t a2, std::int32_t b2, double sigma) {
     if (a < 0 || b < 0) return false;
     const double ra = range[static_cast<std::size_t>(a)], rb = range[static_cast<std::size_t>(b)], r = range[i];
     const double margin = config.continuity_sigmas * sigma * std::sqrt(2.0);
     if (!(std::abs(ra - rb) > config.min_jump_m && r > std::min(ra, rb) + margin && r < std::max(ra, rb) - margin)) return false;
-    return std::abs(r - 2.0 / (1.0 / ra + 1.0 / rb)) > config.continuity_sigmas * sigma * std::sqrt(1.5);
+    const double tol = config.continuity_sigmas * sigma * std::sqrt(1.5);
+    if (std::abs(r - 2.0 / (1.0 / ra + 1.0 / rb)) > tol) return true;
+    // Near the middle: on a plane only if the samples beyond continue the line too.
+    const double q = 1.0 / r, qa = 1.0 / ra, qb = 1.0 / rb;
+    const auto continues_line = [&](std::int32_t outer, double q_near) {
+      if (outer < 0) return true;
+      const double predicted = 2.0 * q_near - q;
+      return predicted > 0.0 && std::abs(range[static_cast<std::size_t>(outer)] - 1.0 / predicted) <= tol * std::sqrt(6.0);
+    };
+    return !(continues_line(a2, qa) && continues_line(b2, qb));
   };
   // One side supports a point when its nearer neighbour's range (a surface seen head on), or
   // the line of its two neighbours' inverse ranges extended (a plane at any incidence), predicts the point's
@@ -151,7 +162,7 @@ MixedPixels find_mixed_pixels(const std::vector<Eigen::Vector3f>& points, const 
       side(r, c, -1, 0, sd.l1, sd.l2);
       side(r, c, 1, 0, sd.r1, sd.r2);
       const double sigma = std::max(stats.range_noise_at(range[i]), 1e-4);
-      if (inside_jump(i, sd.b1, sd.a1, sigma) || inside_jump(i, sd.l1, sd.r1, sigma)) {
+      if (inside_jump(i, sd.b1, sd.a1, sd.b2, sd.a2, sigma) || inside_jump(i, sd.l1, sd.r1, sd.l2, sd.r2, sigma)) {
         inside[i] = 1;
         candidates.push_back(i);
       }

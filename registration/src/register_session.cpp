@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
+#include <thread>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -83,6 +85,7 @@ const char* search_name(Search s) {
 struct Work {
   bool usable = false;
   KeptScan kept;
+  std::vector<Eigen::Vector3f> mixed_level;  // until the range image is made
   ScanPyramid pyramid;
   RangeImage view;
   Pose T_prior = Pose::Identity();  // levelled frame, from the odometry
@@ -91,10 +94,26 @@ struct Work {
   Pose T_group = Pose::Identity();  // levelled frame in its group's frame
 };
 
+// Calls fn(k) for every station k on up to `threads` workers (0: all cores), taking the next
+// station as each finishes; stations are independent here (each writes only its own slots).
+template <class Fn>
+void for_each_station(std::size_t n, int threads, Fn&& fn) {
+  const std::size_t workers = std::min<std::size_t>(n, static_cast<std::size_t>(detail::resolve_threads(threads)));
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t k = next++; k < n; k = next++) fn(k);
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+}
+
 class Registrar {
  public:
   Registrar(const std::vector<StationInput>& stations, const RegistrationConfig& config) : in_(stations), config_(config) {
     work_.resize(stations.size());
+    statistics_.resize(stations.size());
     parent_.resize(stations.size());
     std::iota(parent_.begin(), parent_.end(), 0);
     out_.stations.resize(stations.size());
@@ -135,7 +154,6 @@ class Registrar {
     r.angular_step_deg = rad_to_deg(c.statistics.angular_step_rad);
     r.notes = c.notes;
     s.R_level_scan = c.R_level_scan;
-    statistics_.resize(work_.size());
     statistics_[k] = c.statistics;
     auto kept = voxel_downsample_weighted(c.cloud_level, nullptr, keep_voxel, work_[k].kept.counts, config_.threads);
     if (!kept) {
@@ -144,6 +162,7 @@ class Registrar {
     }
     work_[k].kept.cloud_level = std::move(kept).value();
     work_[k].kept.voxel_m = keep_voxel;
+    work_[k].mixed_level = std::move(c.mixed_level);
     work_[k].usable = true;
   }
 
@@ -168,7 +187,11 @@ class Registrar {
       return;
     }
     work_[k].pyramid = std::move(pyramid.value());
-    work_[k].view = make_range_image(work_[k].kept.cloud_level.points, overlap_.range_image_step_deg);
+    // What the scanner saw: its surfaces, and the mixed pixels in front of the far ones.
+    std::vector<Eigen::Vector3f> seen = work_[k].kept.cloud_level.points;
+    seen.insert(seen.end(), work_[k].mixed_level.begin(), work_[k].mixed_level.end());
+    work_[k].mixed_level = {};
+    work_[k].view = make_range_image(seen, overlap_.range_image_step_deg);
   }
 
   // Inliers an edge needs, from the scans' size: 1 % of a typical finest level, 150..500.
@@ -365,7 +388,7 @@ class Registrar {
       edges.push_back({accepted_[e].from, accepted_[e].to, accepted_[e].icp.T_target_source, accepted_[e].icp.information});
       used.push_back(e);
     }
-    auto graph = optimise_pose_graph(initial, edges, anchor_, config_.graph);
+    auto graph = optimise_pose_graph(initial, edges, anchor_, thresholds_.graph);
     if (!graph) return graph.error();
     out_.graph = std::move(graph.value());
     kept_edges_.clear();
@@ -605,7 +628,8 @@ class Registrar {
       // Pairs no ICP aligned carry a looser limit than an edge: a join refused here is a gross
       // contradiction (two rooms laid on each other), not the residue of a weak pair's noise.
       const double limit = config_.join_violation_factor * overlap_.max_free_space_violation;
-      if (ratio > limit) {
+      // A contradiction is a mass of points, not a few dozen (a sparse scan's grazing floor).
+      if (ratio > limit && std::max(ab_check.violations, ba_check.violations) >= 50) {
         conflict = format("joining puts stations %.0f and %.0f in each other's free space (%.1f %%, limit %.1f %%)", static_cast<double>(in_[a].index),
                           static_cast<double>(in_[b].index), 100.0 * ratio, 100.0 * limit);
         return false;
@@ -942,30 +966,37 @@ Result<SessionRegistration> register_stations(const std::vector<StationInput>& s
   const double keep_voxel = config.merge_voxel_m > 0.0 ? std::min(config.merge_voxel_m, 0.01) : 0.01;
   {
     ProgressReporter progress("reading 1/" + std::to_string(n), n, options);
-    for (std::size_t k = 0; k < n; ++k) {
-      progress.set_label("reading " + std::to_string(k + 1) + "/" + std::to_string(n));
+    // Scans are read and conditioned on several workers at once (each mostly one thread).
+    std::mutex progress_mutex;
+    std::size_t done = 0;
+    for_each_station(n, config.threads, [&](std::size_t k) {
       registrar.condition(k, load, keep_voxel);
+      std::lock_guard lock(progress_mutex);
+      progress.set_label("reading " + std::to_string(++done) + "/" + std::to_string(n));
+      progress.advance();
+    });
+    progress.finish();
+    for (std::size_t k = 0; k < n; ++k) {
       const StationResult& s = registrar.station(k);
       if (!s.reason.empty()) spdlog::warn("{}", s.reason);
       for (const auto& note : s.scan.notes) spdlog::warn("{}: {}", s.name, note);
-      progress.advance();
     }
-    progress.finish();
   }
   const auto t_conditioned = Clock::now();
   const SessionDataProfile data = summarise(registrar.statistics());
   DataThresholds thresholds;
   if (config.adapt_to_data && data.stations > 0) {
-    thresholds = derive_thresholds(data, config.icp, config.overlap);
+    thresholds = derive_thresholds(data, config.icp, config.overlap, config.graph);
   } else {
     thresholds.icp = config.icp;
     thresholds.overlap = config.overlap;
+    thresholds.graph = config.graph;
     thresholds.merge_voxel_m = 0.01;
     thresholds.summary = "fixed thresholds (adapt_to_data off or nothing measured)";
   }
   spdlog::info("registration: {}", thresholds.summary);
   registrar.set_thresholds(thresholds);
-  for (std::size_t k = 0; k < n; ++k) registrar.prepare(k);
+  for_each_station(n, config.threads, [&](std::size_t k) { registrar.prepare(k); });
   registrar.scale_min_inliers();
   registrar.check_priors();
   const auto t_prepared = Clock::now();
@@ -997,67 +1028,6 @@ Result<SessionRegistration> register_stations(const std::vector<StationInput>& s
   out.min_range_m = config.conditioning.min_range_m;
   out.seconds = seconds_since(t0);
   return out;
-}
-
-Result<PointCloud> merge_registered(const SessionRegistration& registration, const ScanLoader& load, double voxel_size,
-                                    const ProgressOptions& progress_options, int threads) {
-  if (!(voxel_size > 0.0)) voxel_size = registration.thresholds.merge_voxel_m > 0.0 ? registration.thresholds.merge_voxel_m : 0.01;
-  std::size_t total = 0, count = 0;
-  for (std::size_t k = 0; k < registration.stations.size(); ++k) {
-    if (!registration.stations[k].registered) continue;
-    ++count;
-    total += k < registration.kept.size() ? registration.kept[k].cloud_level.size() : registration.stations[k].points;
-  }
-  PointCloud world;
-  world.points.reserve(total);
-  world.intensity.reserve(total);
-  std::vector<std::uint32_t> weights;
-  weights.reserve(total);
-  ProgressOptions options = progress_options;
-  options.unit = "scans";
-  ProgressReporter progress("merging", count, options);
-  for (std::size_t k = 0; k < registration.stations.size(); ++k) {
-    const StationResult& s = registration.stations[k];
-    if (!s.registered) continue;
-    const bool kept = k < registration.kept.size() && !registration.kept[k].cloud_level.empty() &&
-                      registration.kept[k].voxel_m <= voxel_size + 1e-12;
-    PointCloud loaded;
-    const PointCloud* source = nullptr;
-    Pose T = s.T_world_scan;
-    if (kept) {
-      source = &registration.kept[k].cloud_level;
-      T = s.T_world_scan * rotation_pose(s.R_level_scan.transpose());  // the levelled frame
-    } else {
-      auto cloud = load(k);
-      if (!cloud) return std::move(cloud).error();
-      // As conditioning kept it: finite points beyond the minimum range.
-      const auto min_r2 = static_cast<float>(registration.min_range_m * registration.min_range_m);
-      const bool has_intensity = cloud->intensity.size() == cloud->size();
-      for (std::size_t i = 0; i < cloud->size(); ++i) {
-        const Eigen::Vector3f& p = cloud->points[i];
-        if (p.allFinite() && p.squaredNorm() >= min_r2) loaded.push_back(p, has_intensity ? cloud->intensity[i] : 0.0f);
-      }
-      source = &loaded;
-    }
-    const Eigen::Matrix3f R = T.linear().cast<float>();
-    const Eigen::Vector3f t = T.translation().cast<float>();
-    const bool has_intensity = source->intensity.size() == source->size();
-    const std::size_t at = world.points.size();
-    world.points.resize(at + source->size());
-    world.intensity.resize(at + source->size());
-    weights.resize(at + source->size(), 1);
-    detail::parallel_for(source->size(), threads, [&](std::size_t begin, std::size_t end, std::size_t) {
-      for (std::size_t i = begin; i < end; ++i) {
-        world.points[at + i] = R * source->points[i] + t;
-        world.intensity[at + i] = has_intensity ? source->intensity[i] : 0.0f;
-        if (kept) weights[at + i] = registration.kept[k].counts[i];
-      }
-    }, 65536);
-    progress.advance();
-  }
-  progress.finish();
-  std::vector<std::uint32_t> counts;
-  return voxel_downsample_weighted(world, &weights, voxel_size, counts, threads);
 }
 
 }  // namespace tlsbim::reg

@@ -148,7 +148,10 @@ Result<ConditionedScan> condition_scan(const PointCloud& cloud_scan, const std::
   for (std::size_t k = 0; k < finite.size(); ++k) {
     const Eigen::Vector3f& p = finite[k];
     if (static_cast<double>(p.squaredNorm()) < min_r2) continue;
-    if (!mixed.mixed.empty() && mixed.mixed[k] != 0) continue;
+    if (!mixed.mixed.empty() && mixed.mixed[k] != 0) {
+      out.mixed_level.push_back(p);
+      continue;
+    }
     usable.push_back(p, has_intensity ? cloud_scan.intensity[source[k]] : 0.0f);
   }
   finite = {};
@@ -215,6 +218,7 @@ Result<ConditionedScan> condition_scan(const PointCloud& cloud_scan, const std::
   }
   const Eigen::Matrix3f R = out.R_level_scan.cast<float>();
   for (auto& p : usable.points) p = R * p;
+  for (auto& p : out.mixed_level) p = R * p;
   out.cloud_level = std::move(usable);
   // The statistics hold in the levelled frame too (a rotation about the viewpoint).
   out.statistics = measured;

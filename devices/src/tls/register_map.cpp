@@ -1,5 +1,6 @@
 #include "tlsbim/devices/tls/register_map.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string_view>
 
@@ -149,6 +150,30 @@ TlsStatus decode_status(const StatusRegisters& r) {
   s.data_port = at(kDataPort);
   s.points_per_block = at(kPointsPerBlock);
   return s;
+}
+
+CompensatorRegisters encode_compensator(const TlsCompensator& c) {
+  CompensatorRegisters r{};
+  r[0] = static_cast<std::uint16_t>(c.state);
+  const auto micro = [](double rad) {
+    const double v = std::clamp(std::round(rad * 1e6), -2147483648.0, 2147483647.0);
+    return static_cast<std::uint32_t>(static_cast<std::int32_t>(v));
+  };
+  put_u32(std::span<std::uint16_t, 2>(&r[static_cast<std::size_t>(kInclinationX - kCompensator)], 2), micro(c.x_rad));
+  put_u32(std::span<std::uint16_t, 2>(&r[static_cast<std::size_t>(kInclinationY - kCompensator)], 2), micro(c.y_rad));
+  return r;
+}
+
+TlsCompensator decode_compensator(const CompensatorRegisters& r) {
+  TlsCompensator c;
+  c.state = r[0] == 1 ? CompensatorState::valid : (r[0] == 2 ? CompensatorState::out_of_range : CompensatorState::none);
+  const auto rad = [&](int address) {
+    const std::uint32_t raw = get_u32(std::span<const std::uint16_t, 2>(&r[static_cast<std::size_t>(address - kCompensator)], 2));
+    return static_cast<double>(static_cast<std::int32_t>(raw)) * 1e-6;
+  };
+  c.x_rad = rad(kInclinationX);
+  c.y_rad = rad(kInclinationY);
+  return c;
 }
 
 }  // namespace reg

@@ -137,6 +137,15 @@ class ModbusTlsUnit final : public TlsUnit {
     return reg::decode_status(r);
   }
 
+  Result<TlsCompensator> compensator() override {
+    reg::CompensatorRegisters r{};
+    if (auto st = call("reading compensator registers " + range(reg::kCompensator, reg::kCompensatorCount),
+                       [&](modbus_t* c) { return modbus_read_input_registers(c, reg::kCompensator, reg::kCompensatorCount, r.data()); });
+        !st)
+      return st.error();
+    return reg::decode_compensator(r);
+  }
+
   Result<TlsState> state() override {
     auto s = status();
     if (!s) return s.error();

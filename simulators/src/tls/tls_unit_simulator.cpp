@@ -18,7 +18,9 @@
 #include "tlsbim/devices/tls/register_map.hpp"
 #include "tlsbim/devices/tls/stream_codec.hpp"
 #include "tlsbim/devices/tls/tcp_socket.hpp"
+#include "tlsbim/common/random.hpp"
 #include "tlsbim/simulators/odometry.hpp"
+#include "tlsbim/simulators/simulated_session.hpp"
 #include "tlsbim/simulators/tls_simulator.hpp"
 
 namespace tlsbim::sim {
@@ -302,6 +304,15 @@ std::uint8_t TlsUnitSimulatorImpl::start_scan_locked() {
   const Eigen::Isometry3d T_world_scanner = world_.T_world_base() * T_base_scanner_true(model);
   const std::uint32_t generation = ++generation_;
   status_.scan_id = static_cast<std::uint16_t>(status_.scan_id == 0xFFFF ? 1 : status_.scan_id + 1);
+  // The compensator reads the head's tilt as the scan starts and holds it for the scan.
+  dev::tls::TlsCompensator compensator;
+  if (const auto reading = compensator_reading(model, T_world_scanner.linear(), derive_seed(config_.seed, 0xC0A1, status_.scan_id))) {
+    compensator = {dev::tls::CompensatorState::valid, reading->x_rad, reading->y_rad};
+  } else {
+    compensator.state = dev::tls::CompensatorState::out_of_range;
+  }
+  const auto reading_registers = reg::encode_compensator(compensator);
+  std::copy(reading_registers.begin(), reading_registers.end(), mapping_->tab_input_registers + reg::kCompensator);
   status_.state = TlsState::scanning;
   status_.progress_pct = 0.0;
   status_.error_code = TlsErrorCode::none;
@@ -359,7 +370,7 @@ void TlsUnitSimulatorImpl::run_scan(std::uint32_t generation, ScannerModel model
   }
   std::atomic<std::size_t> done{0};
   ScanOptions options;
-  options.seed = config_.seed;
+  options.seed = derive_seed(config_.seed, generation);  // every scan its own noise
   options.threads = config_.threads;
   options.on_rays_done = [&](std::size_t n) {
     const std::size_t so_far = done += n;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "tlsbim/common/error.hpp"
+#include "tlsbim/common/inclination.hpp"
 #include "tlsbim/common/pose.hpp"
 
 namespace tlsbim::acq {
@@ -36,6 +37,7 @@ struct JournalEntry {
   std::size_t count = 0;
   std::string detail;
   std::optional<Pose> T_world_base;  // drive_done
+  std::optional<Inclination> inclination;  // scan_done: the unit's compensator reading, when it has one
 };
 
 const char* step_name(Step step);

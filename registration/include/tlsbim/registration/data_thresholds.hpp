@@ -5,13 +5,17 @@
 //   noise of a voxel centroid sigma_c = sigma(r) / sqrt(n), of a matched pair sigma_p = sqrt(2) sigma_c;
 // and from those
 //   finest voxel v        = clamp(max(3 cm, 0.8 s, 3 sigma(r)), 3 cm, 12 cm) (normals need neighbours, noise needs averaging),
-//   finest kernel k       = max(4 mm, 2 sigma_p) (Geman-McClure scale; inliers |r| <= 3k),
+//   finest kernel k       = max(4 mm, sigma_p) (Geman-McClure scale; inliers |r| <= 3k: a scale at the pair's
+//                           noise keeps the returns a mixed pixel leaves behind an edge from pulling),
 //   finest correspondence = max(6 cm, 2 v, 3 k),
 //   convergence           = an update below max(1e-5 m, 0.005 sigma_p) (and that over 2 m in rotation),
 //   edge RMSE limit       = max(15 mm, 2.5 sigma_p),
 //   free-space tolerance  = max(10 cm, 4 sqrt(2) sigma(range)) + 2 % of the range,
 //   range-image cell      = max(0.5 deg, 2 steps),
-//   merged-cloud voxel    = clamp(sigma(r), 1 cm, 3 cm).
+//   normal neighbours     = clamp(8 + 4 log2(sigma_p / 1.15 mm), 8, 16),
+//   merged-cloud voxel    = clamp(sigma(r), 1 cm, 3 cm),
+//   pose-graph floor      = the default floor (0.007 deg, 0.2 mm, measured at sigma_p 1.15 mm) times
+//                           max(1, sigma_p / 1.15 mm), and the residual an edge may be dropped for likewise.
 // Default density and noise (0.2 deg, 2 mm) give back the levels the defaults hold.
 #pragma once
 
@@ -21,6 +25,7 @@
 #include "tlsbim/common/surface_statistics.hpp"
 #include "tlsbim/registration/icp.hpp"
 #include "tlsbim/registration/overlap_graph.hpp"
+#include "tlsbim/registration/pose_graph.hpp"
 
 namespace tlsbim::reg {
 
@@ -40,12 +45,14 @@ SessionDataProfile summarise(const std::vector<SurfaceStatistics>& per_station);
 struct DataThresholds {
   IcpConfig icp;              // levels, kernels, correspondence bounds, convergence
   OverlapConfig overlap;      // RMSE limit, free-space tolerances, range-image cell
+  PoseGraphConfig graph;      // the information floor and the drop thresholds
   double merge_voxel_m = 0.01;
   double pair_sigma_m = 0.0;  // sigma_p at the finest level
   std::string summary;        // one line for the log and poses.json
 };
 
 // `base` supplies everything the data does not decide (gates, overlaps, searches).
-DataThresholds derive_thresholds(const SessionDataProfile& data, const IcpConfig& base_icp, const OverlapConfig& base_overlap);
+DataThresholds derive_thresholds(const SessionDataProfile& data, const IcpConfig& base_icp, const OverlapConfig& base_overlap,
+                                 const PoseGraphConfig& base_graph = {});
 
 }  // namespace tlsbim::reg

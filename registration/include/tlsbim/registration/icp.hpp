@@ -35,14 +35,15 @@ struct IcpConfig {
       {0.30, 1.00, 0.15, 30, 4000},
       {0.12, 0.40, 0.05, 25, 8000},
       {0.05, 0.15, 0.02, 20, 15000},
-      {0.03, 0.06, 0.004, 40, 60000}};  // a kernel near the range noise: mixed pixels and clutter barely pull
+      {0.03, 0.06, 0.004, 100, 60000}};  // a kernel near the range noise: mixed pixels and clutter barely pull
   NormalConfig normals;
   double min_normal_cos = 0.5;                // matched normals within 60 deg (walls seen from both sides do not match)
   double converged_rotation_rad = 1e-5;       // an update below both thresholds ends a level
   double converged_translation_m = 1e-5;
-  // Or settled: the last six poses within this many times those thresholds of the last one
-  // (correspondences that flip on sparse or noisy data keep the update from vanishing).
-  double settled_factor = 20.0;
+  // Or settled: the last six poses within this many times those thresholds of the last one,
+  // the updates going back and forth (correspondences that flip on sparse or noisy data keep
+  // the update from vanishing; a slide along a corridor is not settled).
+  double settled_factor = 100.0;
   double yaw_search_deg = 0.0;                // > 0: coarse hypotheses of +-this about the target's z axis (180: a full turn)
   double yaw_search_step_deg = 5.0;
   // > 0: coarse hypotheses also shifted on a grid of this step over a disc of this radius in

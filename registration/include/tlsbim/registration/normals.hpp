@@ -11,7 +11,7 @@
 namespace tlsbim::reg {
 
 struct NormalConfig {
-  int neighbours = 12;           // k of the k-nearest neighbourhood
+  int neighbours = 8;            // k of the k-nearest neighbourhood
   float max_radius = 0.0f;       // neighbours farther than this are ignored (0 = no limit) ...
   // ... or than this many times the scan's point spacing at the point's range (its angular
   // step times its distance from the viewpoint), where that is larger: far surfaces of a

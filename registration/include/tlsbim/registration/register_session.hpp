@@ -91,7 +91,7 @@ struct RegistrationConfig {
   std::size_t max_loop_edges_per_station = 8;
   // Verification of a station that hangs on one edge: ICP restarted this far around the match.
   double uniqueness_offset_m = 0.4, uniqueness_yaw_deg = 8.0;
-  double uniqueness_score = 0.8;      // another solution with this share of the match's inliers makes it ambiguous
+  double uniqueness_score = 0.9;      // another solution with this share of the match's inliers makes it ambiguous
   double merge_voxel_m = 0.0;         // registered.pcd grid; 0 = from the data
   int threads = 0;                    // 0 = all cores
 };

@@ -40,6 +40,10 @@ const char* to_string(LevelSource source);
 
 struct ConditionedScan {
   PointCloud cloud_level;                              // the usable points, levelled: R_level_scan * p_scan
+  // The mixed pixels taken out, levelled: they are not surfaces, but the scanner saw nothing
+  // nearer along their rays, which is what its free space is made of (a return wrongly taken
+  // for a mixed pixel must not open a hole in it).
+  std::vector<Eigen::Vector3f> mixed_level;
   Eigen::Matrix3d R_level_scan = Eigen::Matrix3d::Identity();
   LevelSource level_source = LevelSource::none;
   double tilt_deg = 0.0;                               // the scan's measured tilt from level

@@ -29,7 +29,11 @@ inline constexpr int kScanId = 107;
 inline constexpr int kDataPort = 108;
 inline constexpr int kPointsPerBlock = 109;
 inline constexpr int kStatusCount = 10;      // registers 100..109
-inline constexpr int kInputRegisterCount = 110;
+inline constexpr int kCompensator = 110;     // CompensatorState
+inline constexpr int kInclinationX = 111;    // int32 two's complement, high word first, microradians (111, 112)
+inline constexpr int kInclinationY = 113;    // int32, microradians (113, 114)
+inline constexpr int kCompensatorCount = 5;  // registers 110..114
+inline constexpr int kInputRegisterCount = 115;
 
 // Holding registers (function 03 read, 06/16 write).
 inline constexpr int kHorizontalStep = 0;    // uint16, 0.001 deg
@@ -47,6 +51,7 @@ inline constexpr int kCoilCount = 2;
 using ProgramRegisters = std::array<std::uint16_t, kProgramCount>;
 using StatusRegisters = std::array<std::uint16_t, kStatusCount>;
 using IdentityRegisters = std::array<std::uint16_t, kIdentityCount>;
+using CompensatorRegisters = std::array<std::uint16_t, kCompensatorCount>;
 
 // Checks a program against the map's ranges (steps 0.001..65.535 deg, FOV within
 // [-90, 90] with min < max, range 0.01..655.35 m); invalid_argument names the field.
@@ -59,6 +64,10 @@ TlsIdentity decode_identity(const IdentityRegisters& registers);
 
 StatusRegisters encode_status(const TlsStatus& status);
 TlsStatus decode_status(const StatusRegisters& registers);
+
+// Angles round to whole microradians and clamp to the int32 range; an unknown state decodes as none.
+CompensatorRegisters encode_compensator(const TlsCompensator& compensator);
+TlsCompensator decode_compensator(const CompensatorRegisters& registers);
 
 // Two registers, high word first.
 void put_u32(std::span<std::uint16_t, 2> out, std::uint32_t value) noexcept;

@@ -40,6 +40,14 @@ struct TlsStatus {
   std::uint16_t points_per_block = 0;
 };
 
+// The dual-axis compensator's reading, taken when a scan starts and held until the next one:
+// the head's tilt about its own x and y axes (common/inclination.hpp's convention).
+enum class CompensatorState : std::uint16_t { none = 0, valid = 1, out_of_range = 2 };
+struct TlsCompensator {
+  CompensatorState state = CompensatorState::none;  // none: the unit has no compensator, or no scan yet
+  double x_rad = 0.0, y_rad = 0.0;                  // meaningful when valid
+};
+
 std::string_view state_name(TlsState state) noexcept;
 std::string_view error_code_name(TlsErrorCode code) noexcept;
 

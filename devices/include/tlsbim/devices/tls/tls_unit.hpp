@@ -40,6 +40,8 @@ class TlsUnit {
   virtual Status abort() = 0;
 
   virtual Result<TlsStatus> status() = 0;
+  // The compensator's reading of the current (last started) scan; state none without one.
+  virtual Result<TlsCompensator> compensator() = 0;
   virtual Result<TlsState> state() = 0;
   virtual Result<double> progress() = 0;  // percent
   // Polls until the unit leaves `scanning`; device_fault when it ends in `error`.
