@@ -12,5 +12,5 @@ tlsbim_library(processing
     src/topview_walls.cpp
     src/wall_fit.cpp
   DEPS tlsbim::common
-  PRIVATE_DEPS opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE_DEPS opencv_core opencv_imgproc)
 target_include_directories(tlsbim_processing SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -62,8 +62,9 @@ class TlsUnitTest : public ::testing::Test {
     unit_ = std::move(connected).value();
   }
 
-  // The same scan done directly with the ray caster at the robot's true pose.
-  PointCloud direct_scan() const {
+  // The same scan done directly with the ray caster at the robot's true pose, with the noise
+  // of the unit's scan `scan_id`.
+  PointCloud direct_scan(std::uint16_t scan_id) const {
     sim::ScannerModel model = scene_.scanner;
     model.horizontal_step_deg = kProgram.horizontal_step_deg;
     model.vertical_step_deg = kProgram.vertical_step_deg;
@@ -73,7 +74,7 @@ class TlsUnitTest : public ::testing::Test {
     auto simulator = sim::TlsSimulator::create(mesh_, model);
     EXPECT_TRUE(simulator.ok());
     sim::ScanOptions options;
-    options.seed = kSeed;
+    options.seed = sim::unit_scan_seed(kSeed, scan_id);
     return simulator.value()->scan(world_.T_world_base() * sim::T_base_scanner(model), options);
   }
 
@@ -173,7 +174,7 @@ TEST_F(TlsUnitTest, IdentifyProgramScanAndDownloadTheSameRayCastScan) {
 
   auto cloud = unit_->download(*scan_id);
   ASSERT_TRUE(cloud.ok()) << cloud.error().message;
-  const PointCloud expected = direct_scan();
+  const PointCloud expected = direct_scan(*scan_id);
   EXPECT_GT(expected.size(), 10000u);  // 180 x 76 rays, nearly all return in a closed box
   EXPECT_EQ(done->point_count, expected.size());
   EXPECT_EQ(done->block_count, (expected.size() + 255) / 256);
@@ -199,7 +200,7 @@ TEST_F(TlsUnitTest, CutDataStreamRightAfterStartResumesWithNoPointLostOrDuplicat
   auto cloud = unit_->download(id);  // right away: the stream waits for the scan
   ASSERT_TRUE(cloud.ok()) << cloud.error().message;
   EXPECT_EQ(unit_->stream_resumes(), 3);
-  expect_same_points(*cloud, direct_scan());
+  expect_same_points(*cloud, direct_scan(id));
 }
 
 // Reads one frame from a raw data connection; a data block's points are appended to `cloud`.
@@ -240,7 +241,7 @@ TEST_F(TlsUnitTest, FirstBlockArrivesWhileTheScanIsStillRunning) {
   ASSERT_TRUE(during.ok()) << during.error().message;
   EXPECT_EQ(during->state, TlsState::scanning);
   EXPECT_LT(during->progress_pct, 100.0);
-  const PointCloud expected = direct_scan();
+  const PointCloud expected = direct_scan(id);
   // However many rows the workers had finished when the hold began (scheduling decides), the
   // count is that of whole rows handed out, a prefix of the scan.
   EXPECT_GE(during->point_count, 256u);
@@ -298,7 +299,7 @@ TEST_F(TlsUnitTest, DownloadStartedRightAfterStartReceivesBlocksWhileScanning) {
   auto cloud = pending.get();
   ASSERT_TRUE(cloud.ok()) << cloud.error().message;
   EXPECT_EQ(unit_->stream_resumes(), 0);  // no frame waited for longer than stream_timeout
-  const PointCloud expected = direct_scan();
+  const PointCloud expected = direct_scan(id);
   expect_same_points(*cloud, expected);
 
   auto after = unit_->download(id);
@@ -327,7 +328,7 @@ TEST_F(TlsUnitTest, CutDataStreamWhileScanningResumesWithNoPointLostOrDuplicated
   auto cloud = pending.get();
   ASSERT_TRUE(cloud.ok()) << cloud.error().message;
   EXPECT_EQ(unit_->stream_resumes(), 3);
-  const PointCloud expected = direct_scan();
+  const PointCloud expected = direct_scan(id);
   expect_same_points(*cloud, expected);
 }
 
@@ -362,7 +363,7 @@ TEST_F(TlsUnitTest, AbortWhileStreamingEndsTheStreamWithARefusal) {
   const std::uint16_t next = scan();
   auto cloud = unit_->download(next);
   ASSERT_TRUE(cloud.ok()) << cloud.error().message;
-  expect_same_points(*cloud, direct_scan());
+  expect_same_points(*cloud, direct_scan(next));
 }
 
 TEST_F(TlsUnitTest, StopWhileAScanIsHeldAndStreamingIsPrompt) {
@@ -383,7 +384,7 @@ TEST_F(TlsUnitTest, StopWhileAScanIsHeldAndStreamingIsPrompt) {
     if (!h.ok()) break;
     ASSERT_EQ(h->flags, 0u);
   }
-  EXPECT_LT(received.size(), direct_scan().size());
+  EXPECT_LT(received.size(), direct_scan(id).size());
 }
 
 TEST_F(TlsUnitTest, ModbusExceptionsAreNamedErrors) {
@@ -439,7 +440,7 @@ TEST_F(TlsUnitTest, GarbageOnTheDataStreamIsAnErrorValue) {
   auto resumed = unit_->download(id);
   ASSERT_TRUE(resumed.ok()) << resumed.error().message;
   EXPECT_GT(unit_->stream_resumes(), 10);
-  const PointCloud expected = direct_scan();
+  const PointCloud expected = direct_scan(id);
   expect_same_points(*resumed, expected);
 
   // Garbage before any good block, every time: bounded retries, then an error value.

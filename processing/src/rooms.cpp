@@ -9,8 +9,6 @@
 // ceiling is closed over the gaps its spacing leaves (StructureScale::ceiling_gap_m) and the
 // wall tops, dilated over theirs (wall_top_gap_m), keep that closing from joining rooms.
 #include <opencv2/imgproc.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <cstdlib>
 
 #include <map>
 
@@ -61,22 +59,15 @@ std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid,
   cv::Mat closed;
   cv::bitwise_or(ceiling, wall_top, closed);
   cv::morphologyEx(closed, closed, cv::MORPH_CLOSE, disc(scale.ceiling_gap_m, grid.pixel));
+  // A sparse scan leaves holes in its ceiling wider than any closing bridges (far from the
+  // stations, at grazing incidence); enclosed by ceiling and wall tops, they are ceiling.
+  closed = fill_holes(closed);
   cv::Mat barrier;
   cv::dilate(wall_top, barrier, disc(scale.wall_top_gap_m, grid.pixel));
   cv::Mat allowed = closed.clone();
   allowed.setTo(0, barrier);
   cv::Mat labels;
   const int count = cv::connectedComponents(allowed, labels, 4, CV_32S);
-  if (std::getenv("TLSBIM_DUMP")) {
-    cv::Mat vis(grid.rows, grid.cols, CV_8UC3, cv::Scalar(0,0,0));
-    vis.setTo(cv::Scalar(80,80,80), closed);
-    vis.setTo(cv::Scalar(255,255,255), ceiling);
-    vis.setTo(cv::Scalar(0,0,120), barrier);
-    vis.setTo(cv::Scalar(0,0,255), wall_top);
-    for (const auto& st : stations) { int c=0,r=0; if (grid.to_pixel(st.x(), st.y(), c, r)) cv::circle(vis, cv::Point(c,r), 4, cv::Scalar(0,255,0), -1); }
-    cv::flip(vis, vis, 0);
-    cv::imwrite(std::getenv("TLSBIM_DUMP"), vis);
-  }
 
   std::map<int, std::vector<int>> stations_of_label;
   for (std::size_t s = 0; s < stations.size(); ++s) {

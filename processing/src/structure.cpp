@@ -60,8 +60,8 @@ StructureScale structure_scale(const PointCloud& cloud, const StructureConfig& c
   s.spacing_p90_m = m.spacing_p90_m;
   const double sparse = m.spacing_p90_m, sigma = m.noise_m;
   s.pixel_m = std::clamp(0.4 * sparse, config.pixel_size, 0.05);
-  s.ceiling_gap_m = std::clamp(1.5 * sparse, 0.04, 0.15);
-  s.wall_top_gap_m = std::clamp(sparse, 0.02, 0.10);
+  s.ceiling_gap_m = std::clamp(3.0 * sparse, 0.04, 0.25);
+  s.wall_top_gap_m = std::clamp(2.0 * sparse, 0.02, 0.15);
   s.wall_cell_m = std::clamp(std::max({0.05, 3.0 * sparse, 12.0 * sigma}), 0.05, 0.30);
   s.wall_cell_depth_m = std::max(0.03, 4.0 * sigma);
   s.wall_band_inside_m = std::max(config.wall_band_inside, 6.0 * sigma);
@@ -294,18 +294,65 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
     room.stations = work.region.stations;
     room.floor_plane = work.slabs.floor_plane;
     room.ceiling_plane = work.slabs.ceiling_plane;
-    const std::size_t n = work.candidates.size();
-    std::vector<Eigen::Vector4d> planes(n);
-    std::vector<WallFit> fits(n);
-    for (std::size_t k = 0; k < n; ++k) {
+    std::vector<WallFit> fits(work.candidates.size());
+    for (std::size_t k = 0; k < work.candidates.size(); ++k) {
       const WallCandidate& c = work.candidates[k];
       const double zf = z_on(work.slabs.floor_plane, c.point), zc = z_on(work.slabs.ceiling_plane, c.point);
       fits[k] = detail::fit_wall(cloud, bands[static_cast<std::size_t>(work.wall_index[k])], c, zf, zc, c.u1 - c.u0, config, scale,
                                  derive_seed(config.seed, r, k));
-      if (fits[k].ok) {
-        planes[k] = fits[k].plane;
-      } else {
-        planes[k] << c.inward.x(), c.inward.y(), 0.0, -c.inward.dot(c.point);
+    }
+    // A step the top view put between two parallel walls that no wall surface backs was the
+    // raster's raggedness: it goes, and so does the shorter of the two, the longer one's wall.
+    for (std::size_t k = 0; k < work.candidates.size() && work.candidates.size() > 3;) {
+      if (!work.candidates[k].step || fits[k].ok) {
+        ++k;
+        continue;
+      }
+      const std::size_t m = work.candidates.size();
+      const std::size_t before = (k + m - 1) % m, after = (k + 1) % m;
+      const double len_before = work.candidates[before].u1 - work.candidates[before].u0;
+      const double len_after = work.candidates[after].u1 - work.candidates[after].u0;
+      const std::size_t shorter = len_before < len_after ? before : after;
+      std::vector<std::size_t> gone = {k, shorter};
+      std::sort(gone.rbegin(), gone.rend());
+      for (std::size_t g : gone) {
+        work.candidates.erase(work.candidates.begin() + static_cast<std::ptrdiff_t>(g));
+        work.wall_index.erase(work.wall_index.begin() + static_cast<std::ptrdiff_t>(g));
+        fits.erase(fits.begin() + static_cast<std::ptrdiff_t>(g));
+      }
+      k = 0;
+    }
+    const auto plane_of = [&](std::size_t k) {
+      const WallCandidate& c = work.candidates[k];
+      Eigen::Vector4d plane;
+      if (fits[k].ok) plane = fits[k].plane;
+      else plane << c.inward.x(), c.inward.y(), 0.0, -c.inward.dot(c.point);
+      return plane;
+    };
+    // Consecutive lines whose planes came out as one (a spur of the top view whose band held
+    // the neighbour's wall): the shorter goes, so that every corner is a real intersection.
+    for (std::size_t k = 0; k < work.candidates.size() && work.candidates.size() > 3;) {
+      const std::size_t m = work.candidates.size(), next = (k + 1) % m;
+      const Eigen::Vector4d a = plane_of(k), b = plane_of(next);
+      const Eigen::Vector2d na = a.head<2>().normalized(), nb = b.head<2>().normalized();
+      const Eigen::Vector2d mid_b = work.candidates[next].point;
+      const double offset = std::abs(na.dot(mid_b) + a.w() / a.head<2>().norm());
+      if (na.dot(nb) > std::cos(5.0 * M_PI / 180.0) && offset < std::max(3.0 * grid.pixel, 4.0 * scale.noise_m)) {
+        const std::size_t gone = work.candidates[k].u1 - work.candidates[k].u0 < work.candidates[next].u1 - work.candidates[next].u0 ? k : next;
+        work.candidates.erase(work.candidates.begin() + static_cast<std::ptrdiff_t>(gone));
+        work.wall_index.erase(work.wall_index.begin() + static_cast<std::ptrdiff_t>(gone));
+        fits.erase(fits.begin() + static_cast<std::ptrdiff_t>(gone));
+        k = 0;
+        continue;
+      }
+      ++k;
+    }
+    const std::size_t n = work.candidates.size();
+    std::vector<Eigen::Vector4d> planes(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const WallCandidate& c = work.candidates[k];
+      planes[k] = plane_of(k);
+      if (!fits[k].ok) {
         model.notes.push_back(room.id + ": wall line " + std::to_string(k) + " (" + fmt("%.2f m", c.u1 - c.u0) +
                               ") has no fitted plane: " + fits[k].why + "; kept at its top-view position");
       }

@@ -63,6 +63,7 @@ struct WallCandidate {
   Eigen::Vector2d direction{1, 0};  // along the boundary, counter-clockwise
   Eigen::Vector2d inward{0, 1};     // into the room
   double u0 = 0.0, u1 = 0.0;        // extent of its boundary run along `direction` from `point`
+  bool step = false;                // put between two parallel walls a step apart (not a Hough run)
 };
 
 // Boundary of the region -> dilated boundary image -> Hough lines -> boundary runs per line.

@@ -178,16 +178,48 @@ std::vector<WallCandidate> hough_wall_candidates(const RoomRegion& region, const
   };
   std::vector<WallCandidate> walls;
   for (const Run& run : runs) walls.push_back(fit_run(run));
-  for (bool merged = true; merged && runs.size() > 3;) {
-    merged = false;
+  const auto merge_collinear = [&] {
+    for (bool merged = true; merged && runs.size() > 3;) {
+      merged = false;
+      for (std::size_t i = 0; i < runs.size(); ++i) {
+        const std::size_t j = (i + 1) % runs.size();
+        if (!collinear(i, j, walls)) continue;
+        runs[i].points.insert(runs[i].points.end(), runs[j].points.begin(), runs[j].points.end());
+        walls[i] = fit_run(runs[i]);
+        runs.erase(runs.begin() + static_cast<std::ptrdiff_t>(j));
+        walls.erase(walls.begin() + static_cast<std::ptrdiff_t>(j));
+        merged = true;
+        break;
+      }
+    }
+  };
+  merge_collinear();
+  // A run shorter than half the shortest wall is a spur of the raster (a T-junction of walls
+  // at ceiling height, a ragged corner of sparse data), not a wall: dropped, and its
+  // neighbours merged when they are one line; a real short wall between two parallel ones
+  // comes back as a step below.
+  bool dropped = false;
+  for (std::size_t i = 0; i < runs.size() && runs.size() > 3;) {
+    if (walls[i].u1 - walls[i].u0 < 0.5 * config.min_wall_length) {
+      runs.erase(runs.begin() + static_cast<std::ptrdiff_t>(i));
+      walls.erase(walls.begin() + static_cast<std::ptrdiff_t>(i));
+      dropped = true;
+    } else {
+      ++i;
+    }
+  }
+  if (dropped) merge_collinear();
+  // A short run (under the shortest wall) between two runs that are one line is where another
+  // wall meets that line (a T-junction at ceiling height): it goes, and the line is one wall.
+  for (bool removed = true; removed && runs.size() > 3;) {
+    removed = false;
     for (std::size_t i = 0; i < runs.size(); ++i) {
-      const std::size_t j = (i + 1) % runs.size();
-      if (!collinear(i, j, walls)) continue;
-      runs[i].points.insert(runs[i].points.end(), runs[j].points.begin(), runs[j].points.end());
-      walls[i] = fit_run(runs[i]);
-      runs.erase(runs.begin() + static_cast<std::ptrdiff_t>(j));
-      walls.erase(walls.begin() + static_cast<std::ptrdiff_t>(j));
-      merged = true;
+      const std::size_t before = (i + runs.size() - 1) % runs.size(), after = (i + 1) % runs.size();
+      if (walls[i].u1 - walls[i].u0 >= config.min_wall_length || !collinear(before, after, walls)) continue;
+      runs.erase(runs.begin() + static_cast<std::ptrdiff_t>(i));
+      walls.erase(walls.begin() + static_cast<std::ptrdiff_t>(i));
+      merge_collinear();
+      removed = true;
       break;
     }
   }
@@ -209,6 +241,22 @@ std::vector<WallCandidate> hough_wall_candidates(const RoomRegion& region, const
     }
   }
   for (auto& w : walls) w.inward = {-w.direction.y(), w.direction.x()};
+  // Two consecutive walls that run parallel less than a step apart are one wall the raster
+  // split (a bump where another wall meets it, a ragged stretch of sparse data): the shorter
+  // one goes, the longer one's line stands for both.
+  for (bool removed = true; removed && walls.size() > 3;) {
+    removed = false;
+    for (std::size_t i = 0; i < walls.size(); ++i) {
+      const std::size_t j = (i + 1) % walls.size();
+      const WallCandidate& a = walls[i];
+      const WallCandidate& b = walls[j];
+      if (a.direction.dot(b.direction) < std::cos(5.0 * M_PI / 180.0)) continue;
+      if (std::abs((b.point - a.point).dot(a.inward)) >= 3.0 * grid.pixel) continue;
+      walls.erase(walls.begin() + static_cast<std::ptrdiff_t>(a.u1 - a.u0 < b.u1 - b.u0 ? i : j));
+      removed = true;
+      break;
+    }
+  }
   // Two consecutive walls that run parallel, a step apart, meet through a wall too short for
   // the Hough lines (the side of a shallow pilaster or niche): it is put in between, across
   // the step, where one run ends and the next begins.
@@ -228,6 +276,7 @@ std::vector<WallCandidate> hough_wall_candidates(const RoomRegion& region, const
     across.u0 = -0.5 * std::abs(step);
     across.u1 = 0.5 * std::abs(step);
     across.inward = {-across.direction.y(), across.direction.x()};
+    across.step = true;
     spdlog::debug("top view: a {:.2f} m step between two parallel walls at ({:.2f}, {:.2f}): a short wall across it", std::abs(step),
                   across.point.x(), across.point.y());
     stepped.push_back(across);

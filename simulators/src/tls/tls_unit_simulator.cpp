@@ -80,7 +80,7 @@ class TlsUnitSimulatorImpl final : public TlsUnitSimulator {
   bool handle_modbus(modbus_t* ctx, const std::uint8_t* query, int length);
   std::uint8_t start_scan_locked();
   void abort_locked();
-  void run_scan(std::uint32_t generation, ScannerModel model, Eigen::Isometry3d T_world_scanner);
+  void run_scan(std::uint32_t generation, ScannerModel model, Eigen::Isometry3d T_world_scanner, std::uint64_t seed);
   void serve_data(TcpSocket socket);
   void stream_blocks(const TcpSocket& socket, std::uint32_t first_block, std::uint32_t generation, int cut_after,
                      int garbage_after);
@@ -324,7 +324,8 @@ std::uint8_t TlsUnitSimulatorImpl::start_scan_locked() {
   aborted_ = false;
   publish_locked();
   changed_.notify_all();
-  spawn([this, generation, model, T_world_scanner] { run_scan(generation, model, T_world_scanner); });
+  const std::uint64_t seed = unit_scan_seed(config_.seed, status_.scan_id);
+  spawn([this, generation, model, T_world_scanner, seed] { run_scan(generation, model, T_world_scanner, seed); });
   return 0;
 }
 
@@ -344,7 +345,8 @@ void TlsUnitSimulatorImpl::abort_locked() {
 
 // ---------------------------------------------------------------------------- scanning
 
-void TlsUnitSimulatorImpl::run_scan(std::uint32_t generation, ScannerModel model, Eigen::Isometry3d T_world_scanner) {
+void TlsUnitSimulatorImpl::run_scan(std::uint32_t generation, ScannerModel model, Eigen::Isometry3d T_world_scanner,
+                                    std::uint64_t seed) {
   auto created = TlsSimulator::create(mesh_, model);
   if (!created) {
     std::lock_guard lock(mutex_);
@@ -370,7 +372,7 @@ void TlsUnitSimulatorImpl::run_scan(std::uint32_t generation, ScannerModel model
   }
   std::atomic<std::size_t> done{0};
   ScanOptions options;
-  options.seed = derive_seed(config_.seed, generation);  // every scan its own noise
+  options.seed = seed;
   options.threads = config_.threads;
   options.on_rays_done = [&](std::size_t n) {
     const std::size_t so_far = done += n;
@@ -522,6 +524,8 @@ void TlsUnitSimulatorImpl::stream_blocks(const TcpSocket& socket, std::uint32_t 
 }
 
 }  // namespace
+
+std::uint64_t unit_scan_seed(std::uint64_t seed, std::uint16_t scan_id) { return derive_seed(seed, scan_id); }
 
 Result<std::unique_ptr<TlsUnitSimulator>> TlsUnitSimulator::start(const TriangleMesh& mesh_world, const WorldState& world,
                                                                  const TlsUnitSimulatorConfig& config) {

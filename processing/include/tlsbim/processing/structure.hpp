@@ -24,8 +24,9 @@ double din18202_tolerance(FlatnessClass c, double measuring_distance);
 // What the cloud measures about itself (surface_statistics.hpp) and the sizes the structure
 // stage derives from it, when StructureConfig::adapt_to_data; the fixed values otherwise.
 //   top-view pixel     = clamp(0.4 s90, 2 cm, 5 cm)            (s90: the sparse end of the point spacing)
-//   ceiling gaps       = clamp(1.5 s90, 4 cm, 15 cm)            closed between scan lines
-//   wall-top barrier   = clamp(s90, 2 cm, 10 cm)                bridges gaps along a wall's top
+//   ceiling gaps       = clamp(3 s90, 4 cm, 25 cm)              closed between scan lines (s90 is the sparse end
+//                                                               of what patches measure; far surfaces are sparser)
+//   wall-top barrier   = clamp(2 s90, 2 cm, 15 cm)              bridges gaps along a wall's top
 //   wall cells         = clamp(max(5 cm, 3 s90, 12 sigma), 5 cm, 30 cm), depth max(3 cm, 4 sigma)
 //                        (a cell is flat when lambda_min < 0.1 lambda_mid: its side must exceed ~11 sigma)
 //   wall bands         = max(12 cm, 6 sigma) in front, max(5 cm, 4 sigma) behind

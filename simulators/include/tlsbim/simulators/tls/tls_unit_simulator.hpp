@@ -38,12 +38,16 @@ struct TlsUnitSimulatorConfig {
   std::uint16_t modbus_port = 0;  // 0: a free port, see modbus_port()
   std::uint16_t data_port = 0;    // 0: a free port, see data_port()
   ScannerModel scanner;           // noise, height, mixed pixels; the program overrides steps, FOV, range
-  std::uint64_t seed = 1;         // ScanOptions::seed of every scan
+  std::uint64_t seed = 1;         // scan n's noise: ScanOptions::seed = unit_scan_seed(seed, n)
   int threads = 0;                // ray-casting threads, 0 = hardware concurrency
   std::uint16_t points_per_block = 4096;
   dev::tls::TlsIdentity identity{"tlsbim", "SimTLS-360", "SIM-0001", 1, 2, 0, 1};
   TlsFaults faults;
 };
+
+// Every scan its own noise, as a real head's: scan id n (1, 2, ... as start_scan numbers them)
+// is cast with ScanOptions::seed = unit_scan_seed(config seed, n).
+std::uint64_t unit_scan_seed(std::uint64_t seed, std::uint16_t scan_id);
 
 class TlsUnitSimulator {
  public:
