@@ -82,7 +82,7 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   auto stations = read_stations(dir / "poses.json");
   if (!stations) return std::move(stations).error();
   proc::StructureConfig config;
-  (void)global;
+  config.threads = global.threads;
   auto model = proc::extract_structure(cloud.value(), stations.value(), config);
   if (!model) return Error{model.error().code, (dir / "registered.pcd").string() + ": " + model.error().message};
   if (Status s = proc::write_model_json(dir / "model.json", *model); !s) return s.error();
@@ -113,7 +113,9 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
         if (Status s = eval::update_metrics(metrics, scene->name, block, value); !s) return s.error();
       }
       if (Status s = eval::record_stage_time(metrics, "structure", summary.seconds); !s) return s.error();
-      auto maps = eval::write_error_maps(dir / "error_maps", *model, cloud.value());
+      eval::ErrorMapOptions map_options;
+      map_options.threads = global.threads;
+      auto maps = eval::write_error_maps(dir / "error_maps", *model, cloud.value(), map_options);
       if (!maps) return std::move(maps).error();
       summary.evaluated = true;
       summary.gt_walls = m.walls.gt;

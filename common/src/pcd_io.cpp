@@ -9,6 +9,7 @@
 #include <pcl/point_types.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <fstream>
 #include <map>
@@ -40,9 +41,15 @@ Status fsync_and_rename(const std::filesystem::path& tmp, const std::filesystem:
   return {};
 }
 
+struct PcdHeader {
+  std::map<std::string, std::vector<std::string>> keys;
+  std::size_t header_bytes = 0;  // where the data begins
+  std::size_t points = 0;
+};
+
 // PCL's reader trusts the header and can crash on a malformed one, so the header is checked
 // here first: every key present, field lists of one length, and enough data for binary files.
-Status check_pcd_header(const std::filesystem::path& path) {
+Result<PcdHeader> check_pcd_header(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return make_error(Errc::not_found, path.string() + ": cannot open");
   std::map<std::string, std::vector<std::string>> header;
@@ -93,7 +100,43 @@ Status check_pcd_header(const std::filesystem::path& path) {
                                                std::to_string(header_bytes + points * record) + ")");
     }
   }
-  return {};
+  return PcdHeader{std::move(header), header_bytes, points};
+}
+
+// The layout write_pcd gives a cloud without normals: binary x y z intensity, four floats each.
+bool is_binary_xyzi(const PcdHeader& h) {
+  const auto is = [&](const char* key, std::vector<std::string> want) {
+    const auto it = h.keys.find(key);
+    return it != h.keys.end() && it->second == want;
+  };
+  const bool counts_one = h.keys.count("COUNT") == 0 || is("COUNT", {"1", "1", "1", "1"});
+  return is("FIELDS", {"x", "y", "z", "intensity"}) && is("SIZE", {"4", "4", "4", "4"}) && is("TYPE", {"F", "F", "F", "F"}) &&
+         counts_one && is("DATA", {"binary"});
+}
+
+// Reads that layout straight into the cloud's arrays: PCL's generic path (a blob, then a
+// typed cloud, then ours) holds three copies of a storey's 30 M points and takes several
+// seconds more.
+Result<PointCloud> read_binary_xyzi(const std::filesystem::path& path, const PcdHeader& h) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return make_error(Errc::not_found, path.string() + ": cannot open");
+  in.seekg(static_cast<std::streamoff>(h.header_bytes));
+  PointCloud cloud;
+  cloud.points.resize(h.points);
+  cloud.intensity.resize(h.points);
+  constexpr std::size_t kChunk = 1 << 16;
+  std::vector<std::array<float, 4>> records(kChunk);
+  for (std::size_t done = 0; done < h.points;) {
+    const std::size_t n = std::min(kChunk, h.points - done);
+    in.read(reinterpret_cast<char*>(records.data()), static_cast<std::streamsize>(n * sizeof(records[0])));
+    if (!in) return make_error(Errc::parse_error, path.string() + ": PCD data ends early at point " + std::to_string(done));
+    for (std::size_t i = 0; i < n; ++i) {
+      cloud.points[done + i] = Eigen::Vector3f(records[i][0], records[i][1], records[i][2]);
+      cloud.intensity[done + i] = records[i][3];
+    }
+    done += n;
+  }
+  return cloud;
 }
 
 }  // namespace
@@ -117,7 +160,9 @@ Status write_pcd(const std::filesystem::path& path, const PointCloud& cloud) {
 
 Result<PointCloud> read_pcd(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) return make_error(Errc::not_found, path.string() + ": no such file");
-  if (Status header = check_pcd_header(path); !header) return header.error();
+  auto header = check_pcd_header(path);
+  if (!header) return std::move(header).error();
+  if (is_binary_xyzi(*header)) return read_binary_xyzi(path, *header);
   pcl::PCLPointCloud2 blob;
   pcl::PCDReader reader;
   if (reader.read(path.string(), blob) != 0) return make_error(Errc::parse_error, path.string() + ": not a readable PCD file");

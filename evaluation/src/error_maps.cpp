@@ -7,16 +7,19 @@
 #include <cmath>
 
 #include "tlsbim/common/file_io.hpp"
+#include "tlsbim/common/parallel.hpp"
 
 namespace tlsbim::eval {
 
 Result<std::size_t> write_error_maps(const std::filesystem::path& dir, const proc::BuildingModel& model,
                                      const PointCloud& cloud_world, const ErrorMapOptions& options) {
   if (Status s = ensure_directory(dir); !s) return s.error();
-  std::size_t written = 0;
-  for (const auto& w : model.walls) {
+  // Every wall's image at once (each reads the whole cloud), written one by one after.
+  std::vector<cv::Mat> images(model.walls.size());
+  parallel_for_each_index(model.walls.size(), options.threads, [&](std::size_t wi) {
+    const proc::Wall& w = model.walls[wi];
     const auto room = std::find_if(model.rooms.begin(), model.rooms.end(), [&](const proc::Room& r) { return r.id == w.room; });
-    if (room == model.rooms.end()) continue;
+    if (room == model.rooms.end()) return;
     const Eigen::Vector3d n = w.plane.head<3>();
     const Eigen::Vector2d dir2 = (w.end - w.start).normalized();
     const double height = w.height;
@@ -56,7 +59,13 @@ Result<std::size_t> write_error_maps(const std::filesystem::path& dir, const pro
     cv::Mat colour;
     cv::applyColorMap(gray, colour, cv::COLORMAP_JET);
     colour.setTo(cv::Scalar(255, 255, 255), empty);
-    std::string name = w.id;
+    images[wi] = colour;
+  });
+  std::size_t written = 0;
+  for (std::size_t wi = 0; wi < model.walls.size(); ++wi) {
+    if (images[wi].empty()) continue;
+    const cv::Mat& colour = images[wi];
+    std::string name = model.walls[wi].id;
     std::replace(name.begin(), name.end(), '/', '_');
     if (!cv::imwrite((dir / (name + ".png")).string(), colour)) {
       return make_error(Errc::io_error, (dir / (name + ".png")).string() + ": cannot write the error map");

@@ -13,6 +13,7 @@
 #include "columns.hpp"
 #include "structure_internal.hpp"
 #include "tlsbim/common/log.hpp"
+#include "tlsbim/common/parallel.hpp"
 #include "tlsbim/common/random.hpp"
 #include "tlsbim/common/surface_statistics.hpp"
 #include "tlsbim/processing/brep.hpp"
@@ -210,13 +211,16 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
       const std::size_t stride = std::max<std::size_t>(1, counts[ri] / 2'000'000);
       if (seen[ri]++ % stride == 0) subsets[ri].push_back(i);
     }
+    std::vector<Result<Slabs>> found(rooms.size(), Result<Slabs>(make_error(Errc::invalid_data, "not searched")));
+    parallel_for_each_index(rooms.size(), config.threads, [&](std::size_t r) {
+      found[r] = detail::find_slabs(cloud, subsets[r], global->epsilon, &*global, {}, 0.0, scale.noise_m);
+    });
     for (std::size_t r = 0; r < rooms.size(); ++r) {
-      auto slabs = detail::find_slabs(cloud, subsets[r], global->epsilon, &*global, {}, 0.0, scale.noise_m);
-      if (slabs) {
-        rooms[r].slabs = slabs.value();
+      if (found[r]) {
+        rooms[r].slabs = found[r].value();
       } else {
         rooms[r].slabs = *global;
-        model.notes.push_back("room-" + std::to_string(r + 1) + ": " + slabs.error().message + "; using the storey's floor and ceiling");
+        model.notes.push_back("room-" + std::to_string(r + 1) + ": " + found[r].error().message + "; using the storey's floor and ceiling");
       }
     }
   }
@@ -286,7 +290,21 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
     if (below_ceiling > 0.05 && below_ceiling < 0.35) rooms[static_cast<std::size_t>(room)].slice.push_back(i);
   }
 
-  // 6. Walls: fit, order, corners, extents.
+  // 6. Walls: fit (every wall of every room at once, on the threads given), order, corners, extents.
+  std::vector<std::vector<WallFit>> room_fits(rooms.size());
+  std::vector<std::pair<std::size_t, std::size_t>> wall_jobs;
+  for (std::size_t r = 0; r < rooms.size(); ++r) {
+    room_fits[r].resize(rooms[r].candidates.size());
+    for (std::size_t k = 0; k < rooms[r].candidates.size(); ++k) wall_jobs.emplace_back(r, k);
+  }
+  parallel_for_each_index(wall_jobs.size(), config.threads, [&](std::size_t j) {
+    const auto [r, k] = wall_jobs[j];
+    const RoomWork& work = rooms[r];
+    const WallCandidate& c = work.candidates[k];
+    const double zf = z_on(work.slabs.floor_plane, c.point), zc = z_on(work.slabs.ceiling_plane, c.point);
+    room_fits[r][k] = detail::fit_wall(cloud, bands[static_cast<std::size_t>(work.wall_index[k])], c, zf, zc, c.u1 - c.u0, config,
+                                       scale, derive_seed(config.seed, r, k));
+  });
   for (std::size_t r = 0; r < rooms.size(); ++r) {
     RoomWork& work = rooms[r];
     Room room;
@@ -294,13 +312,7 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
     room.stations = work.region.stations;
     room.floor_plane = work.slabs.floor_plane;
     room.ceiling_plane = work.slabs.ceiling_plane;
-    std::vector<WallFit> fits(work.candidates.size());
-    for (std::size_t k = 0; k < work.candidates.size(); ++k) {
-      const WallCandidate& c = work.candidates[k];
-      const double zf = z_on(work.slabs.floor_plane, c.point), zc = z_on(work.slabs.ceiling_plane, c.point);
-      fits[k] = detail::fit_wall(cloud, bands[static_cast<std::size_t>(work.wall_index[k])], c, zf, zc, c.u1 - c.u0, config, scale,
-                                 derive_seed(config.seed, r, k));
-    }
+    std::vector<WallFit> fits = std::move(room_fits[r]);
     // A step the top view put between two parallel walls that no wall surface backs was the
     // raster's raggedness: it goes, and so does the shorter of the two, the longer one's wall.
     for (std::size_t k = 0; k < work.candidates.size() && work.candidates.size() > 3;) {

@@ -14,6 +14,7 @@ struct ErrorMapOptions {
   double pixel = 0.01;   // m
   double range = 0.02;   // m: colours run from -range (blue) to +range (red)
   double reach = 0.05;   // points farther from the plane are left out
+  int threads = 0;       // walls mapped at once; 0 = all cores
 };
 
 // Writes DIR/<room>_w<i>.png for every wall, plus DIR/legend.txt. Returns the files written.
