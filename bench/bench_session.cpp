@@ -248,6 +248,12 @@ int main(int argc, char** argv) {
                                            truth[static_cast<std::size_t>(registration->anchor)]);
   const eval::StructureMetrics m = eval::evaluate_structure(proc::transformed(*model, X), *scene);
   for (const auto& n : model->notes) std::printf("  note: %s\n", n.c_str());
+  if (verbose) {
+    for (const auto& r : m.per_wall) {
+      std::printf("  wall %-18s %-16s delta %.3f cm  alpha %.4f deg  d_h %.3f cm  d_w %.3f cm\n", r.gt.c_str(), r.model.c_str(), r.delta_cm,
+                  r.alpha_deg, r.dh_cm, r.dw_cm);
+    }
+  }
   std::printf("structure: walls %zu/%zu matched, %zu missed, %zu false; rooms %zu/%zu; columns %zu/%zu; delta %.3f cm, alpha %.4f deg, "
               "d_h %.3f cm, d_w %.3f cm; %.2f s; register + model %.1f s, peak %ld MB\n",
               m.walls.matched, m.walls.gt, m.walls.missed, m.walls.false_positive, m.rooms.matched, m.rooms.gt, m.columns.matched, m.columns.gt,

@@ -54,6 +54,10 @@ tlsbim_test(test_registration
   SOURCES test_registration.cpp test_registration_accuracy.cpp test_scan_conditioning.cpp
   DEPS tlsbim::registration tlsbim::evaluation tlsbim::simulators tlsbim::common)
 add_dependencies(test_registration tlsbim)
+# Issue 10: noisy, sparse and dense data, trap scenes, seeds; register, merge and model.
+tlsbim_test(test_robustness
+  SOURCES test_robustness.cpp
+  DEPS tlsbim::registration tlsbim::processing tlsbim::evaluation tlsbim::simulators tlsbim::common)
 
 # The scanning session through the devices: tlsbim scan against in-process simulators.
 tlsbim_test(test_acquisition

@@ -292,14 +292,25 @@ TEST(RegistrationWideSearch, AFarOffPriorIsFoundWithinTheOdometryModelOnly) {
     EXPECT_LT(rotation_error_deg(s.T_world_scan, T_true[k]), 0.02) << s.name;
     EXPECT_LT(translation_error_mm(s.T_world_scan, T_true[k]), 1.0) << s.name;
   }
-  // With the default model the two sides of the leg stay apart: stations 2-4 form a group
-  // (the larger one, which becomes the world), 0 and 1 another, each reported.
+  // With the default model (1 deg/m) the wide search from station 1 is too narrow to cross
+  // the leg, so stations 2-4 start a group of their own. The groups may still be joined
+  // through another pair that overlaps (here 4-1, where the guess from the two groups' frames
+  // is wrong by the same leg but the room is seen whole); every station is then right, or
+  // reported with the reason, never placed wrong.
   auto refused = reg::register_stations(stations, load, reg::RegistrationConfig{});
   ASSERT_TRUE(refused.ok()) << refused.error().message;
-  EXPECT_NE(refused->stations[1].registered, refused->stations[2].registered);
-  const reg::StationResult& apart = refused->stations[refused->stations[1].registered ? 2 : 1];
-  EXPECT_NE(apart.reason.find("no verified link to the anchor's group"), std::string::npos) << apart.reason;
-  EXPECT_FALSE(refused->notes.empty());
+  bool crossed_by_the_chain = false;
+  for (const auto& e : refused->edges) crossed_by_the_chain = crossed_by_the_chain || ((e.edge.from == 1 && e.edge.to == 2) && e.edge.method != "loop");
+  EXPECT_FALSE(crossed_by_the_chain) << "the default model's wide search reached across a 50 deg, 1.2 m leg";
+  for (std::size_t k = 0; k < stations.size(); ++k) {
+    const reg::StationResult& s = refused->stations[k];
+    if (s.registered) {
+      EXPECT_LT(rotation_error_deg(s.T_world_scan, T_true[k]), 0.02) << s.name;
+      EXPECT_LT(translation_error_mm(s.T_world_scan, T_true[k]), 1.0) << s.name;
+    } else {
+      EXPECT_NE(s.reason.find("no verified link to the anchor's group"), std::string::npos) << s.reason;
+    }
+  }
 }
 
 TEST(RegisterStations, LoaderErrorsBecomeReasons) {

@@ -153,5 +153,20 @@ TEST(TlsRegisterMap, IdentityAndStatusRegisters) {
   EXPECT_DOUBLE_EQ(sb.progress_pct, 12.34);
 }
 
+TEST(TlsRegisterMap, CompensatorRegisters) {
+  // 1 deg = 17453 urad = 0x0000442D; -0.001 rad = -1000 urad = 0xFFFFFC18 (two's complement, high word first).
+  const TlsCompensator c{CompensatorState::valid, 0.0174533, -0.001};
+  const reg::CompensatorRegisters r = reg::encode_compensator(c);
+  const reg::CompensatorRegisters expected = {1, 0x0000, 0x442D, 0xFFFF, 0xFC18};
+  EXPECT_EQ(r, expected);
+  const TlsCompensator back = reg::decode_compensator(r);
+  EXPECT_EQ(back.state, CompensatorState::valid);
+  EXPECT_DOUBLE_EQ(back.x_rad, 17453e-6);
+  EXPECT_DOUBLE_EQ(back.y_rad, -1000e-6);
+  EXPECT_EQ(reg::decode_compensator({2, 0, 0, 0, 0}).state, CompensatorState::out_of_range);
+  EXPECT_EQ(reg::decode_compensator({0, 0, 0, 0, 0}).state, CompensatorState::none);
+  EXPECT_EQ(reg::kCompensator + reg::kCompensatorCount, reg::kInputRegisterCount);
+}
+
 }  // namespace
 }  // namespace tlsbim::dev::tls

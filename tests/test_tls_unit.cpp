@@ -10,6 +10,7 @@
 #include <future>
 #include <thread>
 
+#include "tlsbim/common/inclination.hpp"
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/devices/device_error.hpp"
 #include "tlsbim/devices/tls/register_map.hpp"
@@ -484,6 +485,40 @@ TEST_F(TlsUnitTest, AbortEndsTheScan) {
   const std::uint16_t next = scan();
   EXPECT_EQ(next, id + 1);
   EXPECT_TRUE(unit_->wait_until_scanned(20s).ok());
+}
+
+// The dual-axis compensator (input registers 110-114): nothing before the first scan; then the
+// head's tilt as the scan started, read by the driver; out of range beyond its 5 deg.
+TEST_F(TlsUnitTest, CompensatorReadsTheHeadsTiltOfEachScan) {
+  auto before = unit_->compensator();
+  ASSERT_TRUE(before.ok()) << before.error().message;
+  EXPECT_EQ(before->state, CompensatorState::none);
+  for (const double tilt_deg : {2.0, 7.0}) {
+    sim::TlsUnitSimulatorConfig config;
+    config.scanner = scene_.scanner;
+    config.scanner.tilt_deg = tilt_deg;
+    config.scanner.tilt_azimuth_deg = 30.0;
+    config.seed = kSeed;
+    auto tilted = sim::TlsUnitSimulator::start(mesh_, world_, config);
+    ASSERT_TRUE(tilted.ok()) << tilted.error().message;
+    auto unit = TlsUnit::connect("127.0.0.1", (*tilted)->modbus_port());
+    ASSERT_TRUE(unit.ok()) << unit.error().message;
+    ASSERT_TRUE((*unit)->set_program(kProgram).ok());
+    ASSERT_TRUE((*unit)->start_scan().ok());
+    auto reading = (*unit)->compensator();
+    ASSERT_TRUE(reading.ok()) << reading.error().message;
+    if (tilt_deg > config.scanner.inclinometer_range_deg) {
+      EXPECT_EQ(reading->state, CompensatorState::out_of_range) << tilt_deg;
+      continue;
+    }
+    ASSERT_EQ(reading->state, CompensatorState::valid);
+    const Eigen::Matrix3d R_world_scanner = (world_.T_world_base() * sim::T_base_scanner_true(config.scanner)).linear();
+    const Inclination truth = inclination_of(R_world_scanner);
+    // The compensator's sigma is 0.003 deg; 1 urad is the register's resolution.
+    EXPECT_NEAR(rad_to_deg(reading->x_rad), rad_to_deg(truth.x_rad), 0.015);
+    EXPECT_NEAR(rad_to_deg(reading->y_rad), rad_to_deg(truth.y_rad), 0.015);
+    EXPECT_NEAR(rad_to_deg(tilt_angle({reading->x_rad, reading->y_rad})), tilt_deg, 0.02);
+  }
 }
 
 }  // namespace

@@ -139,6 +139,29 @@ Result<PointCloud> read_binary_xyzi(const std::filesystem::path& path, const Pcd
   return cloud;
 }
 
+// The header PCL writes for binary x y z intensity, then the records: one pass, no copy
+// of the cloud (PCL's writer builds a typed cloud first, then maps the file).
+bool write_binary_xyzi(const std::filesystem::path& path, const PointCloud& cloud) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) return false;
+  const std::size_t n = cloud.size();
+  out << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n"
+      << "WIDTH " << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA binary\n";
+  constexpr std::size_t kChunk = 1 << 16;
+  std::vector<std::array<float, 4>> records(std::min(kChunk, n));
+  for (std::size_t done = 0; done < n;) {
+    const std::size_t m = std::min(kChunk, n - done);
+    for (std::size_t i = 0; i < m; ++i) {
+      const Eigen::Vector3f& p = cloud.points[done + i];
+      records[i] = {p.x(), p.y(), p.z(), cloud.intensity[done + i]};
+    }
+    out.write(reinterpret_cast<const char*>(records.data()), static_cast<std::streamsize>(m * sizeof(records[0])));
+    done += m;
+  }
+  out.flush();
+  return static_cast<bool>(out);
+}
+
 }  // namespace
 
 Status write_pcd(const std::filesystem::path& path, const PointCloud& cloud) {
@@ -149,7 +172,7 @@ Status write_pcd(const std::filesystem::path& path, const PointCloud& cloud) {
   if (cloud.has_normals()) {
     rc = pcl::io::savePCDFileBinary(tmp.string(), *to_pcl_xyzi_normal(cloud));
   } else {
-    rc = pcl::io::savePCDFileBinary(tmp.string(), *to_pcl_xyzi(cloud));
+    rc = write_binary_xyzi(tmp, cloud) ? 0 : -1;
   }
   if (rc != 0) {
     std::filesystem::remove(tmp);

@@ -33,76 +33,88 @@ SurfaceStatistics measure_surfaces(const std::vector<Eigen::Vector3f>& points, c
   out.points = finite;
   if (finite == 0) return out;
   const std::size_t stride = std::max<std::size_t>(1, (finite + config.max_points - 1) / std::max<std::size_t>(config.max_points, 1));
-  std::vector<KeyIndex> items;
-  items.reserve(finite / stride + 1);
-  constexpr std::int64_t kOffset = std::int64_t{1} << 20;
-  std::size_t seen = 0;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const Eigen::Vector3f& p = points[i];
-    if (!p.allFinite() || (seen++ % stride) != 0) continue;
-    std::uint64_t key = 0;
-    bool inside = true;
-    for (int a = 0; a < 3; ++a) {
-      const std::int64_t c = static_cast<std::int64_t>(std::floor(static_cast<double>(p[a]) / h)) + kOffset;
-      if (c < 0 || c >= 2 * kOffset) inside = false;
-      key = (key << 21) | static_cast<std::uint64_t>(c & ((std::int64_t{1} << 21) - 1));
-    }
-    if (inside) items.push_back({key, static_cast<std::uint32_t>(i)});
-  }
-  std::sort(items.begin(), items.end());
-
   std::vector<double> sigmas, spacings, ranges, angles;
   std::vector<std::pair<double, double>> range_sigma;
   const double stride_correction = std::sqrt(static_cast<double>(stride));
-  for (std::size_t b = 0; b < items.size();) {
-    std::size_t e = b;
-    while (e < items.size() && items[e].key == items[b].key) ++e;
-    const std::size_t n = e - b;
-    if (n >= config.min_points) {
-      const Eigen::Vector3d origin = points[items[b].index].cast<double>();
-      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-      Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
-      for (std::size_t k = b; k < e; ++k) {
-        const Eigen::Vector3d q = points[items[k].index].cast<double>() - origin;
-        sum += q;
-        outer += q * q.transpose();
+  constexpr std::int64_t kOffset = std::int64_t{1} << 20;
+  std::vector<KeyIndex> items;
+  items.reserve(finite / stride + 1);
+  // Two grids of cubes, the second shifted by half a cube. A plane lying in a cube face of
+  // one grid (a wall at x = 0, a floor at a round height) is split there, each half keeping
+  // one side of its noise: sigma reads sqrt(1 - 2/pi) = 0.60 of the truth and the spacing
+  // sqrt(2) too wide. Such a cut patch (normal along an axis, centroid within 3 of its sigmas
+  // of that axis' face) is left out; the other grid holds the plane whole mid-cube.
+  for (const double shift : {0.0, 0.5 * h}) {
+    items.clear();
+    std::size_t seen = 0;
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector3f& p = points[i];
+      if (!p.allFinite() || (seen++ % stride) != 0) continue;
+      std::uint64_t key = 0;
+      bool inside = true;
+      for (int a = 0; a < 3; ++a) {
+        const std::int64_t c = static_cast<std::int64_t>(std::floor((static_cast<double>(p[a]) + shift) / h)) + kOffset;
+        if (c < 0 || c >= 2 * kOffset) inside = false;
+        key = (key << 21) | static_cast<std::uint64_t>(c & ((std::int64_t{1} << 21) - 1));
       }
-      const Eigen::Vector3d mean = sum / static_cast<double>(n);
-      const Eigen::Matrix3d cov = outer / static_cast<double>(n) - mean * mean.transpose();
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-      eig.computeDirect(cov);
-      const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);  // ascending
-      if (l(2) > 0.0 && l(0) <= config.max_flatness * l(1) && l(1) >= config.min_spread * l(2)) {
-        SurfacePatch patch;
+      if (inside) items.push_back({key, static_cast<std::uint32_t>(i)});
+    }
+    std::sort(items.begin(), items.end());
+    for (std::size_t b = 0; b < items.size();) {
+      std::size_t e = b;
+      while (e < items.size() && items[e].key == items[b].key) ++e;
+      const std::size_t n = e - b;
+      if (n >= config.min_points) {
+        const Eigen::Vector3d origin = points[items[b].index].cast<double>();
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+        for (std::size_t k = b; k < e; ++k) {
+          const Eigen::Vector3d q = points[items[k].index].cast<double>() - origin;
+          sum += q;
+          outer += q * q.transpose();
+        }
+        const Eigen::Vector3d mean = sum / static_cast<double>(n);
+        const Eigen::Matrix3d cov = outer / static_cast<double>(n) - mean * mean.transpose();
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+        eig.computeDirect(cov);
+        const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);  // ascending
         const Eigen::Vector3d centroid = origin + mean;
         Eigen::Vector3d normal = eig.eigenvectors().col(0);
-        double cos_incidence = 1.0;
-        if (viewpoint) {
-          const Eigen::Vector3d to_view = viewpoint->cast<double>() - centroid;
-          const double range = to_view.norm();
-          if (normal.dot(to_view) < 0.0) normal = -normal;
-          cos_incidence = range > 1e-6 ? std::clamp(normal.dot(to_view) / range, 0.0, 1.0) : 1.0;
-        }
         // The fitted plane takes 3 of the n degrees of freedom.
         const double sigma = std::sqrt(l(0) * static_cast<double>(n) / static_cast<double>(std::max<std::size_t>(n - 3, 1)));
-        const double spacing = std::sqrt(12.0 * std::sqrt(l(1) * l(2)) / static_cast<double>(n)) / stride_correction;
-        patch.centroid = centroid.cast<float>();
-        patch.normal = normal.cast<float>();
-        patch.sigma = static_cast<float>(sigma);
-        patch.spacing = static_cast<float>(spacing);
-        patch.points = static_cast<std::uint32_t>(n * stride);
-        sigmas.push_back(sigma);
-        spacings.push_back(spacing);
-        if (viewpoint && cos_incidence > 0.3) {
-          const double range = (centroid - viewpoint->cast<double>()).norm();
-          ranges.push_back(range);
-          range_sigma.emplace_back(range, sigma / cos_incidence);
-          if (range > 1e-3) angles.push_back(spacing * std::sqrt(cos_incidence) / range);
+        int axis = 0;
+        normal.cwiseAbs().maxCoeff(&axis);
+        const double along = (centroid(axis) + shift) / h;
+        const double to_face = h * std::abs(along - std::round(along));
+        const bool cut = std::abs(normal(axis)) > 0.9 && to_face < 3.0 * sigma;
+        if (!cut && l(2) > 0.0 && l(0) <= config.max_flatness * l(1) && l(1) >= config.min_spread * l(2)) {
+          SurfacePatch patch;
+          double cos_incidence = 1.0;
+          if (viewpoint) {
+            const Eigen::Vector3d to_view = viewpoint->cast<double>() - centroid;
+            const double range = to_view.norm();
+            if (normal.dot(to_view) < 0.0) normal = -normal;
+            cos_incidence = range > 1e-6 ? std::clamp(normal.dot(to_view) / range, 0.0, 1.0) : 1.0;
+          }
+          const double spacing = std::sqrt(12.0 * std::sqrt(l(1) * l(2)) / static_cast<double>(n)) / stride_correction;
+          patch.centroid = centroid.cast<float>();
+          patch.normal = normal.cast<float>();
+          patch.sigma = static_cast<float>(sigma);
+          patch.spacing = static_cast<float>(spacing);
+          patch.points = static_cast<std::uint32_t>(n * stride);
+          sigmas.push_back(sigma);
+          spacings.push_back(spacing);
+          if (viewpoint && cos_incidence > 0.3) {
+            const double range = (centroid - viewpoint->cast<double>()).norm();
+            ranges.push_back(range);
+            range_sigma.emplace_back(range, sigma / cos_incidence);
+            if (range > 1e-3) angles.push_back(spacing * std::sqrt(cos_incidence) / range);
+          }
+          if (patches_out != nullptr) patches_out->push_back(patch);
         }
-        if (patches_out != nullptr) patches_out->push_back(patch);
       }
+      b = e;
     }
-    b = e;
   }
   out.planar_patches = sigmas.size();
   out.noise_m = median(sigmas);

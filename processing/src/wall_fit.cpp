@@ -36,6 +36,28 @@ std::uint64_t cell_key(double u, double z, double w, double cell, double depth) 
 // Unoriented normals a and b are within the angle whose cosine is `cos_max`.
 bool within(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double cos_max) { return std::abs(a.dot(b)) >= cos_max; }
 
+// The vertical plane through `points` (least squares in the floor plan: the smallest
+// principal direction of their x, y): walls stand on a level floor (levelled scans, slabs
+// within 0.1 rad), and a free tilt on a short or sparse wall only adds the noise's error.
+PlaneFit fit_vertical_plane(const std::vector<Eigen::Vector3d>& points) {
+  PlaneFit out;
+  if (points.size() < 3) return out;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : points) mean += p.head<2>();
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& p : points) cov += (p.head<2>() - mean) * (p.head<2>() - mean).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  if (!(eig.eigenvalues()(1) > 0.0)) return out;
+  const Eigen::Vector2d n = eig.eigenvectors().col(0);
+  out.plane << n.x(), n.y(), 0.0, -n.dot(mean);
+  double sum2 = 0.0;
+  for (const auto& p : points) sum2 += std::pow(n.dot(p.head<2>() - mean), 2);
+  out.rms = std::sqrt(sum2 / static_cast<double>(points.size()));
+  out.ok = true;
+  return out;
+}
+
 }  // namespace
 
 WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, const WallCandidate& candidate,
@@ -138,16 +160,22 @@ WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, 
 
   Eigen::Vector4d plane = best;
   std::vector<Eigen::Vector3d> inliers;
+  // Near its two ends a wall meets the next one: the neighbour's points within the inlier
+  // band of this plane lie on one side of it and turn a short wall (0.55 m at 10 mm noise:
+  // 1.6 deg). The fit leaves out the ends, as far as the noise blurs a corner.
+  const double end_margin = std::min(std::max(0.05, 3.0 * scale.noise_m), 0.25 * (candidate.u1 - candidate.u0));
   for (int iteration = 0; iteration < 3; ++iteration) {
     inliers.clear();
     for (std::size_t k = 0; k < band.size(); ++k) {
       const int ci = cell_of_point[k];
       if (ci < 0) continue;
+      const double u = (cloud.points[band[k]].cast<double>() - origin).dot(u_axis);
+      if (u < candidate.u0 + end_margin || u > candidate.u1 - end_margin) continue;
       const Cell& cell = cells[static_cast<std::size_t>(ci)];
       if (!cell.planar || !within(cell.normal, plane.head<3>(), cos_max)) continue;
       if (std::abs(distance(k, plane)) < fit.threshold) inliers.push_back(cloud.points[band[k]].cast<double>() - origin);
     }
-    const PlaneFit ls = fit_plane(inliers);
+    const PlaneFit ls = config.vertical_walls ? fit_vertical_plane(inliers) : fit_plane(inliers);
     spdlog::debug("wall fit: iteration {} threshold {:.4f} sigma {:.4f} inliers {} plane ({:.4f} {:.4f} {:.5f} {:.4f}) rms {:.4f}", iteration,
                   fit.threshold, fit.sigma, inliers.size(), plane.x(), plane.y(), plane.z(), plane.w(), ls.rms);
     if (!ls.ok) break;
@@ -161,7 +189,7 @@ WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, 
     sum2 += e * e;
   }
   fit.inliers = inliers.size();
-  if (fit.inliers < 50) {
+  if (fit.inliers < 30) {  // a vertical plane has two degrees of freedom: 30 points pin it
     fit.why = "only " + std::to_string(fit.inliers) + " points on the wall plane";
     return fit;
   }

@@ -260,12 +260,18 @@ class Registrar {
       std::sort(list.begin(), list.end(), [](const auto& a, const auto& b) { return a.size() != b.size() ? a.size() > b.size() : a[0] < b[0]; });
       for (std::size_t ga = 0; ga < list.size() && !progressed; ++ga) {
         for (std::size_t gb = ga + 1; gb < list.size() && !progressed; ++gb) {
+          // Each pair's guess two ways: its own two priors (the odometry of the legs between
+          // them), and the two groups' consensus frames (stations whose priors went astray do
+          // not mislead it); pairs near by either, closest in driving order first.
+          const Pose W_a = consensus_frame(find(list[ga][0])), W_b = consensus_frame(find(list[gb][0]));
           std::vector<std::tuple<std::size_t, double, std::size_t, std::size_t>> pairs;  // legs, distance, a, b
           for (std::size_t a : list[ga]) {
             for (std::size_t b : list[gb]) {
-              const double d = (work_[a].T_prior.translation() - work_[b].T_prior.translation()).norm();
+              const double d_priors = (work_[a].T_prior.translation() - work_[b].T_prior.translation()).norm();
+              const double d_groups = (W_a * work_[a].T_group.translation() - W_b * work_[b].T_group.translation()).norm();
+              const double d = std::min(d_priors, d_groups);
               if (informative_priors_ && d > overlap_.max_pair_distance_m) continue;
-              pairs.emplace_back(a < b ? b - a : a - b, d, std::min(a, b), std::max(a, b));
+              pairs.emplace_back(a < b ? b - a : a - b, d, a, b);
             }
           }
           std::sort(pairs.begin(), pairs.end());
@@ -274,9 +280,16 @@ class Registrar {
             const auto [legs, d, a, b] = pairs[p];
             std::vector<Search> searches;
             if (informative_priors_) searches = {Search::standard, Search::wide};
+            const Pose T_guess = work_[a].T_prior.inverse() * work_[b].T_prior;
+            const Pose T_guess_groups = orthonormalised(work_[a].T_group.inverse() * W_a.inverse() * W_b * work_[b].T_group);
+            if (informative_priors_ && differ(T_guess, T_guess_groups) && link(a, b, T_guess_groups, searches)) {
+              spdlog::debug("registration: groups of {} and {} joined through {}-{} (consensus frames)", in_[list[ga][0]].name,
+                            in_[list[gb][0]].name, in_[a].index, in_[b].index);
+              progressed = true;
+              break;
+            }
             // A feature match only for the two pairs the odometry links best: it is the costly search.
             if (config_.global_search && p < 2) searches.push_back(Search::global);
-            const Pose T_guess = work_[a].T_prior.inverse() * work_[b].T_prior;
             if (link(a, b, T_guess, searches)) {
               spdlog::debug("registration: groups of {} and {} joined through {}-{}", in_[list[ga][0]].name, in_[list[gb][0]].name,
                             in_[a].index, in_[b].index);
@@ -428,8 +441,16 @@ class Registrar {
     if (anchor_ < 0) return;
     const std::size_t n = work_.size();
     std::vector<std::vector<std::pair<std::size_t, std::size_t>>> adjacent(n);  // (neighbour, kept edge)
+    // Doubtful edges (too much of one scan in the other's free space to be sure) verify
+    // nothing: a station they alone tie to the anchor is reported, with the worst of them.
+    std::vector<double> doubtful_worst(n, 0.0);
     for (std::size_t e = 0; e < kept_edges_.size(); ++e) {
       const auto a = static_cast<std::size_t>(kept_edges_[e].from), b = static_cast<std::size_t>(kept_edges_[e].to);
+      if (kept_edges_[e].free_space_violation > overlap_.doubtful_free_space_violation) {
+        doubtful_worst[a] = std::max(doubtful_worst[a], kept_edges_[e].free_space_violation);
+        doubtful_worst[b] = std::max(doubtful_worst[b], kept_edges_[e].free_space_violation);
+        continue;
+      }
       adjacent[a].push_back({b, e});
       adjacent[b].push_back({a, e});
     }
@@ -501,7 +522,19 @@ class Registrar {
         s.reason.clear();
       } else {
         s.registered = false;
-        s.reason = why[k].empty() ? "unverified: not reached from the anchor through kept edges" : why[k];
+        if (!why[k].empty()) {
+          s.reason = why[k];
+        } else {
+          // The component's worst doubtful edge names why it is not tied in.
+          double worst = doubtful_worst[k];
+          for (std::size_t m = 0; m < n; ++m) {
+            if (status[m] == status[k] && status[k] < 0) worst = std::max(worst, doubtful_worst[m]);
+          }
+          s.reason = worst > 0.0 ? format("unverified: tied to the anchor's stations only by doubtful pairs (up to %.1f %% of one scan in the "
+                                          "other's free space; %.0f %% verifies nothing)",
+                                          100.0 * worst, 100.0 * overlap_.doubtful_free_space_violation)
+                                 : "unverified: not reached from the anchor through kept edges";
+        }
       }
     }
     out_.anchor = in_[root].index;
@@ -556,14 +589,61 @@ class Registrar {
       for (std::size_t c = 1; c < candidates.size(); ++c) attempts.emplace_back(candidates[c].second, Search::standard);
       for (std::size_t c = 1; c < std::min<std::size_t>(candidates.size(), 2); ++c) attempts.emplace_back(candidates[c].second, Search::wide);
     }
-    if (config_.global_search) {
-      for (std::size_t c = 0; c < std::min<std::size_t>(candidates.size(), 2); ++c) attempts.emplace_back(candidates[c].second, Search::global);
-    }
     for (const auto& [i, search] : attempts) {
       // The guess in i's frame, the odometry carried over the legs from k.
       if (link(i, j, work_[i].T_group.inverse() * T_pred, {search}, k)) return true;
     }
+    // Where k's own prior went astray (a localisation that failed there), the group's
+    // consensus frame predicts j better than the legs from k: its nearest station, standard then wide.
+    const Pose T_pred_group = orthonormalised(consensus_frame(root).inverse() * work_[j].T_prior);
+    if (informative_priors_ && differ(T_pred, T_pred_group)) {
+      std::size_t nearest = SIZE_MAX;
+      double nearest_d = overlap_.max_pair_distance_m;
+      for (std::size_t i = 0; i < work_.size(); ++i) {
+        if (!work_[i].usable || i == j || find(i) != root) continue;
+        const double d = (work_[i].T_group.translation() - T_pred_group.translation()).norm();
+        if (d <= nearest_d) {
+          nearest_d = d;
+          nearest = i;
+        }
+      }
+      if (nearest != SIZE_MAX && link(nearest, j, work_[nearest].T_group.inverse() * T_pred_group, {Search::standard, Search::wide}, k)) {
+        return true;
+      }
+    }
+    if (config_.global_search) {
+      for (std::size_t c = 0; c < std::min<std::size_t>(candidates.size(), 2); ++c) {
+        if (link(candidates[c].second, j, work_[candidates[c].second].T_group.inverse() * T_pred, {Search::global}, k)) return true;
+      }
+    }
     return false;
+  }
+
+  // The map from group `root`'s frame into the priors' world that most of its stations agree
+  // on (each member's T_prior T_group^-1, voted for by the members it puts within 0.3 m and
+  // 3 deg of their own priors): stations whose priors went astray do not place the group.
+  Pose consensus_frame(std::size_t root) const {
+    std::vector<std::size_t> members;
+    for (std::size_t k = 0; k < work_.size(); ++k) {
+      if (work_[k].usable && find(k) == root) members.push_back(k);
+    }
+    Pose best = Pose::Identity();
+    std::size_t best_votes = 0;
+    for (std::size_t a : members) {
+      const Pose W = orthonormalised(work_[a].T_prior * work_[a].T_group.inverse());
+      std::size_t votes = 0;
+      for (std::size_t b : members) votes += differ(W * work_[b].T_group, work_[b].T_prior) ? 0u : 1u;
+      if (votes > best_votes) {
+        best_votes = votes;
+        best = W;
+      }
+    }
+    return best;
+  }
+
+  // Two predictions of one pose farther apart than an ICP from either would bridge.
+  static bool differ(const Pose& a, const Pose& b) {
+    return (a.translation() - b.translation()).norm() > 0.3 || rotation_angle_between(a, b) > deg_to_rad(3.0);
   }
 
   // Tries i-j from T_guess with the given searches in turn; on success (and when the join is

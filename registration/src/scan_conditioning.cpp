@@ -52,22 +52,35 @@ const char* to_string(LevelSource source) {
 }
 
 std::optional<Eigen::Vector3d> up_from_horizontal_surfaces(const std::vector<SurfacePatch>& patches, double max_tilt_deg) {
-  // Patches whose normal is near the scan's z axis, oriented up; their weighted mean normal,
-  // then again over those within 2 deg of it (a stair or a ramp does not pull).
-  const double cos_wide = std::cos(deg_to_rad(max_tilt_deg + 3.0));
+  // Patches whose normal is within a wide cone of the scan's z axis, oriented up: wide, so a
+  // head tilted beyond max_tilt_deg is measured (and refused with its angle) rather than left
+  // unlevelled. The start is the normal with the most points within 2 deg of it (the floor
+  // and ceiling, not a ramp or a sloped ceiling beside them); then the weighted mean of those
+  // within 2 deg of the estimate, twice.
+  const double cos_wide = std::cos(deg_to_rad(std::max(max_tilt_deg + 3.0, 30.0)));
+  const double cos_near = std::cos(deg_to_rad(2.0));
   std::vector<const SurfacePatch*> horizontal;
   for (const auto& p : patches) {
     if (std::abs(p.normal.z()) >= cos_wide) horizontal.push_back(&p);
   }
   if (horizontal.size() < 6) return std::nullopt;
-  Eigen::Vector3d up = Eigen::Vector3d::Zero();
-  for (const auto* p : horizontal) up += p->points * (p->normal.z() < 0 ? -p->normal : p->normal).cast<double>();
-  up.normalize();
+  const auto up_normal = [](const SurfacePatch* p) { return (p->normal.z() < 0 ? -p->normal : p->normal).cast<double>().eval(); };
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  double best_support = -1.0;
+  const std::size_t stride = std::max<std::size_t>(1, horizontal.size() / 400);
+  for (std::size_t i = 0; i < horizontal.size(); i += stride) {
+    const Eigen::Vector3d candidate = up_normal(horizontal[i]);
+    double support = 0.0;
+    for (const auto* q : horizontal) support += up_normal(q).dot(candidate) >= cos_near ? q->points : 0.0;
+    if (support > best_support) {
+      best_support = support;
+      up = candidate;
+    }
+  }
   for (int pass = 0; pass < 2; ++pass) {
     Eigen::Vector3d next = Eigen::Vector3d::Zero();
-    const double cos_near = std::cos(deg_to_rad(2.0));
     for (const auto* p : horizontal) {
-      const Eigen::Vector3d n = (p->normal.z() < 0 ? -p->normal : p->normal).cast<double>();
+      const Eigen::Vector3d n = up_normal(p);
       if (n.dot(up) >= cos_near) next += p->points * n;
     }
     if (next.norm() <= 0.0) break;

@@ -1,5 +1,7 @@
 // What a cloud measures about itself: the noise across its surfaces and the spacing of its
-// points, from planar patches (cubes of patch_size whose points' covariance is flat). Every
+// points, from planar patches (cubes of patch_size whose points' covariance is flat, on two
+// grids half a cube apart, so that a plane lying in one grid's cube face is measured whole
+// in the other's). Every
 // data-dependent threshold downstream (ICP kernels, voxel sizes, RANSAC tolerances, cell
 // supports) is derived from these numbers instead of from the simulator's defaults.
 //
@@ -36,7 +38,7 @@ struct SurfaceStatisticsConfig {
 
 struct SurfaceStatistics {
   std::size_t points = 0;          // finite points measured (before the subset)
-  std::size_t planar_patches = 0;
+  std::size_t planar_patches = 0;  // of both grids (most surfaces are counted twice)
   double noise_m = 0.0;            // median sigma across the planar patches (0 when none)
   double spacing_m = 0.0;          // median spacing on them
   double spacing_p90_m = 0.0;      // the sparse end: 90 % of the patches are denser

@@ -66,6 +66,7 @@ struct StructureConfig {
   // platform's own returns, never a floor or a ceiling.
   double self_return_radius_m = 1.2;
   bool adapt_to_data = true;          // StructureScale from the cloud; false: the fixed values above
+  bool vertical_walls = true;         // wall planes fitted vertical (the top view's lines); false: free 3D planes
   int threads = 0;                    // 0 = all cores
   std::uint64_t seed = 1;             // RANSAC sampling
 };

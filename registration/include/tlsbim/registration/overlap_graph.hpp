@@ -65,6 +65,9 @@ struct OverlapConfig {
   std::size_t min_inliers = 500;             // ... and inliers: a long corridor pair overlaps little but well
   double max_rmse_m = 0.015;                 // point-to-plane RMSE an edge may have
   double max_free_space_violation = 0.10;    // FreeSpaceCheck::ratio() either way
+  // An accepted pair above this share is doubtful: kept in the pose graph, but it verifies no
+  // station (right pairs measure <= 1 %; a pair slid along a corridor from a wrong pose 6-9 %).
+  double doubtful_free_space_violation = 0.03;
   double free_space_tolerance_m = 0.10;      // plus tolerance_rel x range (+ the noise's growth per metre)
   double free_space_tolerance_rel = 0.02;
   double free_space_noise_per_m = 0.0;

@@ -58,7 +58,8 @@ Result<ConditionedScan> condition_scan(const PointCloud& cloud_scan, const std::
                                        const ConditioningConfig& config, const std::string& name);
 
 // The up direction of a scan from its horizontal planar patches (floor, ceiling, table tops),
-// in the scan's frame; nullopt when none is within max_tilt_deg (+ a margin) of its z axis.
+// in the scan's frame; nullopt when none is within max(max_tilt_deg + 3, 30) deg of its z axis
+// (wide, so that a tilt beyond max_tilt_deg is measured and refused, not left unlevelled).
 // Floor and ceiling are refitted as planes through their patches' centroids.
 std::optional<Eigen::Vector3d> up_from_horizontal_surfaces(const std::vector<SurfacePatch>& patches, double max_tilt_deg);
 
