@@ -290,6 +290,27 @@ TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
   std::size_t files = 0;
   for (const auto& e : fs::directory_iterator(out / "school" / "session" / "scans")) files += e.path().extension() == ".pcd";
   EXPECT_EQ(files, 30u);
+  // What the registration reports registered is right, and a station it leaves out says why.
+  // The living room registers every station; the school floor at 1 deg steps through the
+  // devices does not yet (7/30 verified, the rest placed within 10 cm but reported unverified:
+  // see issue 10's closing note), so there only the never-silently-wrong part is asserted.
+  for (const auto& [name, expected] : {std::pair{std::string("living"), 5}, std::pair{std::string("school"), 1}}) {
+    auto poses = read_json(out / name / "poses.json");
+    ASSERT_TRUE(poses.ok()) << poses.error().message;
+    int registered = 0;
+    for (const auto& st : (*poses)["stations"]) {
+      registered += st.value("registered", false) ? 1 : 0;
+      if (!st.value("registered", false)) {
+        EXPECT_FALSE(st.value("reason", std::string()).empty()) << name << " station " << st.value("index", -1);
+      }
+    }
+    EXPECT_GE(registered, expected) << name;
+    auto metrics = read_json(out / name / "metrics.json");
+    ASSERT_TRUE(metrics.ok()) << metrics.error().message;
+    const auto& r = (*metrics)["registration"];
+    EXPECT_LT(r.value("trans_err_mm_max", 1e9), 50.0) << name;
+    EXPECT_LT(r.value("rot_err_deg_max", 1e9), 0.5) << name;
+  }
   fs::remove_all(out);
 }
 

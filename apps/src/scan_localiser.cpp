@@ -4,6 +4,8 @@
 #include <vector>
 
 #include "tlsbim/common/log.hpp"
+#include "tlsbim/common/surface_statistics.hpp"
+#include "tlsbim/registration/data_thresholds.hpp"
 #include "tlsbim/registration/icp.hpp"
 
 namespace tlsbim::app {
@@ -11,6 +13,7 @@ namespace tlsbim::app {
 struct ScanLocaliser::Impl {
   ScanLocaliserConfig config;
   reg::IcpConfig icp;
+  bool sized = false;  // levels, kernels and convergence from the first scan's noise and spacing
   struct Placed {
     int station;
     Pose T_world_scan;
@@ -19,21 +22,42 @@ struct ScanLocaliser::Impl {
   std::vector<Placed> placed;
 };
 
+namespace {
+
+// Navigation needs centimetres, not the registration's millimetres: all levels but the finest.
+reg::IcpConfig navigation_icp(reg::IcpConfig icp, int threads) {
+  if (icp.levels.size() > 1) icp.levels.pop_back();
+  icp.yaw_search_deg = 20.0;  // about 3 sigma of the heading drift over a 6 m leg
+  icp.yaw_search_step_deg = 5.0;
+  icp.gate_m = 1.0;
+  icp.gate_rel = 0.1;
+  icp.threads = threads;
+  icp.normals.threads = threads;
+  return icp;
+}
+
+}  // namespace
+
 ScanLocaliser::ScanLocaliser(ScanLocaliserConfig config) : impl_(std::make_unique<Impl>()) {
   impl_->config = config;
-  // Navigation needs centimetres, not the registration's millimetres: stop at the 5 cm level.
-  impl_->icp.levels.pop_back();
-  impl_->icp.yaw_search_deg = 20.0;  // about 3 sigma of the heading drift over a 6 m leg
-  impl_->icp.yaw_search_step_deg = 5.0;
-  impl_->icp.gate_m = 1.0;
-  impl_->icp.gate_rel = 0.1;
-  impl_->icp.threads = config.threads;
-  impl_->icp.normals.threads = config.threads;
+  impl_->icp = navigation_icp(reg::IcpConfig{}, config.threads);
 }
 
 ScanLocaliser::~ScanLocaliser() = default;
 
 std::optional<Pose> ScanLocaliser::place(int station, const PointCloud& cloud_scanner, const Pose& T_world_scan_prior) {
+  if (!impl_->sized) {
+    // A scan at 1 deg steps has 5 cm between points at 3 m: the default levels (made for
+    // 0.2 deg) find too few neighbours for normals and never settle. Size them as the
+    // registration does, from what the first scan measures.
+    const SurfaceStatistics stats = measure_surfaces(cloud_scanner.points, Eigen::Vector3f::Zero());
+    if (stats.measured()) {
+      const reg::DataThresholds t = reg::derive_thresholds(reg::summarise({stats}), reg::IcpConfig{}, reg::OverlapConfig{});
+      impl_->icp = navigation_icp(t.icp, impl_->config.threads);
+      impl_->sized = true;
+      spdlog::debug("localisation: {}", t.summary);
+    }
+  }
   auto pyramid = reg::build_pyramid(cloud_scanner, impl_->icp);
   if (!pyramid) {
     spdlog::warn("station {}: cannot localise from its scan: {}", station, pyramid.error().message);
