@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "registration_sim.hpp"
+#include "tlsbim/common/pose.hpp"
 #include "tlsbim/evaluation/registration_metrics.hpp"
 #include "tlsbim/evaluation/structure_metrics.hpp"
 #include "tlsbim/processing/brep.hpp"
@@ -281,6 +282,48 @@ TEST(BadInput, PriorsAllIdentityAreSaidAndNothingIsPlacedOnAGuess) {
       EXPECT_FALSE(st.reason.empty()) << st.name;
     }
   }
+}
+
+// The structure stage on a cloud nobody conditioned (another tool's registration, say): the
+// noisy profile's raw scans at their true poses, the platform's self-return ring at every
+// station included, and a dark floor that returned one point in 10 (as on the real scans of
+// issue 10, where the ring outweighed the floor). The ring is a horizontal layer 0.55 m below
+// the head, never the floor; without the guard (self_return_radius_m = 0) it is taken for it.
+TEST(SelfReturns, TheRingAtTheScannersFootIsNeverTheFloor) {
+  auto s = session_of("living-room", "noisy");
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  ASSERT_TRUE(s->scene.scanner.self_returns.has_value());
+  PointCloud cloud_world;
+  std::vector<Eigen::Vector3d> stations;
+  std::size_t ring = 0;
+  for (std::size_t k = 0; k < s->T_world_scan_true.size(); ++k) {
+    const PointCloud scan = s->scan(k);
+    for (const auto& p : scan.points) ring += p.norm() < 1.0f ? 1u : 0u;
+    const PointCloud world = transformed(scan, s->T_world_scan_true[k]);
+    for (std::size_t i = 0; i < world.size(); ++i) {
+      if (world.points[i].z() < 0.1f && i % 10 != 0) continue;  // the dark floor
+      cloud_world.push_back(world.points[i], world.intensity[i]);
+    }
+    stations.push_back(s->T_world_scan_true[k].translation());
+  }
+  ASSERT_GT(ring, 1000u) << "the scans hold no self-returns to test against";
+  proc::StructureConfig unguarded;
+  unguarded.self_return_radius_m = 0.0;
+  auto probe = proc::extract_structure(cloud_world, stations, unguarded);
+  ASSERT_TRUE(probe.ok()) << probe.error().message;
+  ASSERT_FALSE(probe->rooms.empty());
+  std::printf("without the guard the floor is found at z = %.4f m\n", probe->rooms[0].floor_z);
+  EXPECT_GT(std::abs(probe->rooms[0].floor_z - s->scene.rooms[0].floor), 0.3) << "the test's cloud does not tempt the structure stage";
+  auto model = proc::extract_structure(cloud_world, stations, proc::StructureConfig{});
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  ASSERT_EQ(model->rooms.size(), 1u);
+  const double truth_floor = s->scene.rooms[0].floor;
+  std::printf("self-returns: %zu ring points; floor found at z = %.4f m (truth %.2f m)\n", ring, model->rooms[0].floor_z, truth_floor);
+  for (const auto& n : model->notes) std::printf("  note: %s\n", n.c_str());
+  EXPECT_NEAR(model->rooms[0].floor_z, truth_floor, 0.01);
+  const eval::StructureMetrics m = eval::evaluate_structure(*model, s->scene);
+  EXPECT_EQ(m.walls.matched, m.walls.gt);
+  EXPECT_EQ(m.walls.false_positive, 0u);
 }
 
 }  // namespace

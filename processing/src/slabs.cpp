@@ -114,29 +114,35 @@ Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>
     }
   }
   std::sort(peaks.begin(), peaks.end(), [](const Peak& a, const Peak& b) { return a.mass > b.mass; });
-  // The platform's own returns form a dense horizontal ring around each station: a layer
-  // whose points all (97 %) lie within self_return_radius of a station is no floor or ceiling.
+  // The platform's own returns form a dense horizontal ring around each station. A layer is
+  // that ring when what it holds beyond its neighbourhood (the walls crossing it fill the
+  // slices above and below alike) lies within self_return_radius of a station: 90 % of the
+  // excess there, where a floor's or ceiling's reaches across the room.
   if (!stations.empty() && self_return_radius > 0.0) {
     const double r2 = self_return_radius * self_return_radius;
     std::vector<Peak> kept;
     for (const Peak& peak : peaks) {
-      std::size_t in_layer = 0, near = 0;
+      double in_layer = 0, near_in_layer = 0, around = 0, near_around = 0;
       const std::size_t stride = std::max<std::size_t>(1, n / 400000);
       std::size_t seen = 0;
       for_each_index(cloud, subset, [&](std::size_t i) {
         if (seen++ % stride != 0) return;
         const Eigen::Vector3f& p = cloud.points[i];
-        if (std::abs(p.z() - peak.z) > 0.01) return;
-        ++in_layer;
+        const double dz = std::abs(static_cast<double>(p.z()) - peak.z);
+        const bool layer = dz <= 0.01, beside = dz > 0.02 && dz <= 0.06;  // 2 cm, and 8 cm around it
+        if (!layer && !beside) return;
+        bool near = false;
         for (const auto& st : stations) {
           if ((p.head<2>().cast<double>() - st.head<2>()).squaredNorm() < r2) {
-            ++near;
+            near = true;
             break;
           }
         }
+        (layer ? in_layer : around) += 1.0;
+        (layer ? near_in_layer : near_around) += near ? 1.0 : 0.0;
       });
-      // A floor or ceiling reaches beyond the stations' feet; the platform's ring does not.
-      if (in_layer > 0 && static_cast<double>(near) > 0.97 * static_cast<double>(in_layer)) {
+      const double excess = in_layer - around / 4.0, near_excess = near_in_layer - near_around / 4.0;
+      if (excess > 0.0 && near_excess > 0.9 * excess) {
         if (notes != nullptr) {
           char buf[200];
           std::snprintf(buf, sizeof buf, "a horizontal layer at z = %.2f m lies around the stations (the platform's own returns); not a floor or ceiling", peak.z);
