@@ -123,6 +123,7 @@ Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>
     std::vector<Peak> kept;
     for (const Peak& peak : peaks) {
       double in_layer = 0, near_in_layer = 0, around = 0, near_around = 0;
+      std::vector<double> per_station(stations.size(), 0.0);  // the layer's excess near each station
       const std::size_t stride = std::max<std::size_t>(1, n / 400000);
       std::size_t seen = 0;
       for_each_index(cloud, subset, [&](std::size_t i) {
@@ -132,9 +133,10 @@ Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>
         const bool layer = dz <= 0.01, beside = dz > 0.02 && dz <= 0.06;  // 2 cm, and 8 cm around it
         if (!layer && !beside) return;
         bool near = false;
-        for (const auto& st : stations) {
-          if ((p.head<2>().cast<double>() - st.head<2>()).squaredNorm() < r2) {
+        for (std::size_t k = 0; k < stations.size(); ++k) {
+          if ((p.head<2>().cast<double>() - stations[k].head<2>()).squaredNorm() < r2) {
             near = true;
+            per_station[k] += layer ? 1.0 : -0.25;
             break;
           }
         }
@@ -142,7 +144,12 @@ Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>
         (layer ? near_in_layer : near_around) += near ? 1.0 : 0.0;
       });
       const double excess = in_layer - around / 4.0, near_excess = near_in_layer - near_around / 4.0;
-      if (excess > 0.0 && near_excess > 0.9 * excess) {
+      // The ring is the platform's own: at every station, about as dense at each (the head
+      // stands at one height on its floor); chair seats or a table beside some stations are not.
+      std::size_t ringed = 0;
+      const double fair_share = near_excess / static_cast<double>(stations.size());
+      for (const double e : per_station) ringed += near_excess > 0.0 && e > 0.25 * fair_share ? 1u : 0u;
+      if (excess > 0.0 && near_excess > 0.9 * excess && ringed == stations.size()) {
         if (notes != nullptr) {
           char buf[200];
           std::snprintf(buf, sizeof buf, "a horizontal layer at z = %.2f m lies around the stations (the platform's own returns); not a floor or ceiling", peak.z);
