@@ -94,21 +94,6 @@ struct Work {
   Pose T_group = Pose::Identity();  // levelled frame in its group's frame
 };
 
-// Calls fn(k) for every station k on up to `threads` workers (0: all cores), taking the next
-// station as each finishes; stations are independent here (each writes only its own slots).
-template <class Fn>
-void for_each_station(std::size_t n, int threads, Fn&& fn) {
-  const std::size_t workers = std::min<std::size_t>(n, static_cast<std::size_t>(detail::resolve_threads(threads)));
-  std::atomic<std::size_t> next{0};
-  const auto work = [&] {
-    for (std::size_t k = next++; k < n; k = next++) fn(k);
-  };
-  std::vector<std::thread> pool;
-  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-}
-
 class Registrar {
  public:
   Registrar(const std::vector<StationInput>& stations, const RegistrationConfig& config) : in_(stations), config_(config) {
@@ -1049,7 +1034,7 @@ Result<SessionRegistration> register_stations(const std::vector<StationInput>& s
     // Scans are read and conditioned on several workers at once (each mostly one thread).
     std::mutex progress_mutex;
     std::size_t done = 0;
-    for_each_station(n, config.threads, [&](std::size_t k) {
+    parallel_for_each_index(n, config.threads, [&](std::size_t k) {
       registrar.condition(k, load, keep_voxel);
       std::lock_guard lock(progress_mutex);
       progress.set_label("reading " + std::to_string(++done) + "/" + std::to_string(n));
@@ -1076,7 +1061,7 @@ Result<SessionRegistration> register_stations(const std::vector<StationInput>& s
   }
   spdlog::info("registration: {}", thresholds.summary);
   registrar.set_thresholds(thresholds);
-  for_each_station(n, config.threads, [&](std::size_t k) { registrar.prepare(k); });
+  parallel_for_each_index(n, config.threads, [&](std::size_t k) { registrar.prepare(k); });
   registrar.scale_min_inliers();
   registrar.check_priors();
   const auto t_prepared = Clock::now();
