@@ -820,6 +820,7 @@ class Registrar {
     const FreeSpaceCheck a = check_free_space(work_[i].view, Lj.tree.points(), &Lj.normals, edge.icp.T_target_source, tol);
     const FreeSpaceCheck b = check_free_space(work_[j].view, Li.tree.points(), &Li.normals, edge.icp.T_target_source.inverse(), tol);
     edge.free_space_violation = std::max(a.ratio(), b.ratio());
+    edge.free_space_violations = a.violations + b.violations;
     judge_edge(edge, overlap_);
     spdlog::debug("registration: pair {}-{} ({}): {} after {} iterations, overlap {:.3f}, rmse {:.2f} mm, inliers {}, free-space {:.3f} "
                   "({}/{} and {}/{}), condition {:.2e}{}{}",
@@ -914,7 +915,11 @@ class Registrar {
   }
 
   // Whether the match of a bridge edge is the only one around: ICP restarted at offsets
-  // along both horizontal axes and in yaw either comes back to it or fits clearly worse.
+  // along both horizontal axes and in yaw either comes back to it or fits clearly worse:
+  // fewer inliers, or clearly more points in the other scan's free space. Inliers alone do
+  // not decide: sliding along a corridor trades the points near one end for those near the
+  // other, and only what the slide moves into seen-empty space (a cabinet, a pilaster) tells
+  // the two apart.
   bool unique_match(const OverlapEdge& edge, std::string& reason) {
     const auto i = static_cast<std::size_t>(edge.from), j = static_cast<std::size_t>(edge.to);
     const double d = config_.uniqueness_offset_m, yaw = deg_to_rad(config_.uniqueness_yaw_deg);
@@ -937,9 +942,16 @@ class Registrar {
       if (!other.accepted) continue;
       const double dt = (other.icp.T_target_source.translation() - T.translation()).norm();
       const double dr = rad_to_deg(rotation_angle_between(other.icp.T_target_source, T));
-      if ((dt > same_m || dr > 0.5) && static_cast<double>(other.icp.inliers) >= config_.uniqueness_score * static_cast<double>(edge.icp.inliers)) {
+      // A count of violations is Poisson-like: more than 3 sigma above the match's own, and at
+      // least a handful, refutes the other placement.
+      const double own = static_cast<double>(edge.free_space_violations);
+      const bool refuted = static_cast<double>(other.free_space_violations) > own + 3.0 * std::sqrt(own + 1.0) + 5.0;
+      if ((dt > same_m || dr > 0.5) && !refuted &&
+          static_cast<double>(other.icp.inliers) >= config_.uniqueness_score * static_cast<double>(edge.icp.inliers)) {
         reason = format("its match is ambiguous: ICP restarted nearby settles %.2f m and %.2f deg away with %.0f%% of the inliers", dt, dr,
-                        100.0 * static_cast<double>(other.icp.inliers) / std::max<double>(1.0, static_cast<double>(edge.icp.inliers)));
+                        100.0 * static_cast<double>(other.icp.inliers) / std::max<double>(1.0, static_cast<double>(edge.icp.inliers))) +
+                 " and " + std::to_string(other.free_space_violations) + " points in free space (the match: " +
+                 std::to_string(edge.free_space_violations) + ")";
         return false;
       }
     }

@@ -82,6 +82,7 @@ struct OverlapEdge {
   int from = 0, to = 0;
   IcpResult icp;                    // T_target_source = T_from_to
   double free_space_violation = 0.0;
+  std::size_t free_space_violations = 0;  // points both ways that lie in the other scan's free space
   std::string method = "icp";       // how the guess was found: icp (prior), wide (odometry search), global (features)
   bool accepted = false;
   std::string reason;               // why it was rejected; empty when accepted
