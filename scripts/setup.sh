@@ -13,10 +13,13 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libpcl-dev libembree-dev libopencv-dev libceres-dev
   libmodbus-dev libusb-1.0-0-dev libsqlite3-dev libtbb-dev libnanoflann-dev
-  libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
+  libxml2-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   umockdev libumockdev-dev
 )
+# node runs the independent readers of the tests (web-e57 from the npm registry); a node
+# already on the machine is used as it is.
+command -v node > /dev/null || packages+=(nodejs npm)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -33,6 +36,17 @@ if ((${#missing[@]})); then
   apt-get install -y -q --no-install-recommends "${packages[@]}"
 else
   echo "setup.sh: all ${#packages[@]} packages present"
+fi
+
+# Independent readers for the tests, from the npm registry, pinned: web-e57 (E57).
+web_e57_version=1.2.0
+if [[ ! -f "$build_dir/npm/node_modules/web-e57/package.json" ]] ||
+   ! grep -q "\"version\": \"$web_e57_version\"" "$build_dir/npm/node_modules/web-e57/package.json"; then
+  mkdir -p "$build_dir/npm"
+  echo "setup.sh: installing web-e57@$web_e57_version into $build_dir/npm"
+  if ! npm install --prefix "$build_dir/npm" --no-audit --no-fund --no-save "web-e57@$web_e57_version" > "$build_dir/npm/install.log" 2>&1; then
+    echo "setup.sh: npm could not install web-e57 (see $build_dir/npm/install.log); the E57 tests will fail until it is installed" >&2
+  fi
 fi
 
 cmake -S "$root" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE="$build_type" -DBUILD_TESTING=ON -DTLSBIM_BUILD_BENCH=ON

@@ -1,4 +1,9 @@
 include(GoogleTest)
+# node runs the independent web-e57 reader in the tests (scripts/setup.sh installs both).
+find_program(TLSBIM_NODE_EXECUTABLE node)
+if(NOT TLSBIM_NODE_EXECUTABLE)
+  set(TLSBIM_NODE_EXECUTABLE node)
+endif()
 
 # tlsbim_test(<name> SOURCES ... DEPS ...): one GoogleTest binary, its tests discovered by ctest.
 function(tlsbim_test name)
@@ -32,6 +37,10 @@ tlsbim_test(test_cli
   SOURCES test_cli.cpp
   DEPS tlsbim::acquisition tlsbim::common tlsbim::devices)
 add_dependencies(test_cli tlsbim)
+target_compile_definitions(test_cli PRIVATE
+  TLSBIM_NODE="${TLSBIM_NODE_EXECUTABLE}"
+  TLSBIM_WEB_E57="${CMAKE_BINARY_DIR}/npm/node_modules/web-e57"
+  TLSBIM_TEST_TOOLS="${CMAKE_CURRENT_SOURCE_DIR}/tools")
 
 # Device drivers and simulators keep their test targets in their own files.
 foreach(part devices_can devices_robot devices_rfid devices_tls)
@@ -67,3 +76,15 @@ tlsbim_test(test_scan_session
   SOURCES test_scan_session.cpp
   DEPS tlsbim::acquisition tlsbim::simulators tlsbim::devices tlsbim::common)
 add_dependencies(test_scan_session tlsbim)
+
+# Issue 11: scan files in (PCD, PLY, PTX, XYZ, E57) and E57 out; PCL writes the files of
+# "another writer", web-e57 (npm, under node; scripts/setup.sh installs it into
+# build/npm) reads ours. The E57 tests fail, not skip, when node or web-e57 is missing.
+tlsbim_test(test_point_files
+  SOURCES test_e57.cpp test_point_formats.cpp test_import.cpp
+  DEPS tlsbim::acquisition tlsbim::common ${PCL_LIBRARIES})
+target_include_directories(test_point_files SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(test_point_files PRIVATE ${PCL_DEFINITIONS}
+  TLSBIM_NODE="${TLSBIM_NODE_EXECUTABLE}"
+  TLSBIM_WEB_E57="${CMAKE_BINARY_DIR}/npm/node_modules/web-e57"
+  TLSBIM_TEST_TOOLS="${CMAKE_CURRENT_SOURCE_DIR}/tools")

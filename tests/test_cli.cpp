@@ -5,7 +5,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -43,7 +45,7 @@ const std::string kBoxRoom = std::string(TLSBIM_TEST_DATA) + "/box-room.yaml";
 TEST(Cli, HelpOnEveryCommand) {
   const CliRun top = run("--help");
   EXPECT_EQ(top.exit_code, 0);
-  for (const char* cmd : {"scenes", "check-scene", "simulate-scan", "demo", "register", "model", "sim", "scan"}) {
+  for (const char* cmd : {"scenes", "check-scene", "simulate-scan", "demo", "register", "model", "sim", "scan", "import", "export"}) {
     EXPECT_NE(top.output.find(cmd), std::string::npos) << cmd;
     const CliRun sub = run(std::string(cmd) + " --help");
     EXPECT_EQ(sub.exit_code, 0) << cmd << ": " << sub.output;
@@ -196,6 +198,81 @@ TEST(Cli, DemoWritesTheSessionLayout) {
   const CliRun overwrite = run("--quiet demo --scene " + kBoxRoom + " --out " + out.string() + " --overwrite");
   EXPECT_EQ(overwrite.exit_code, 0) << overwrite.output;
   fs::remove_all(out);
+}
+
+// Issue 11's round trip: a demo session out as E57, back in through tlsbim import, registered
+// and modelled again, gives the same metrics; web-e57 reads the export with every point.
+TEST(Cli, ExportedE57ImportsBackToTheSameModel) {
+  const fs::path dir = fresh_dir("e57-round-trip");
+  const CliRun demo = run("--quiet demo --scene living-room --out " + (dir / "demo").string());
+  ASSERT_EQ(demo.exit_code, 0) << demo.output;
+  const CliRun exported = run("--quiet export " + (dir / "demo").string() + " --e57 " + (dir / "export").string() + " --ply " + (dir / "export").string());
+  ASSERT_EQ(exported.exit_code, 0) << exported.output;
+  EXPECT_TRUE(fs::is_regular_file(dir / "export" / "station_004.ply"));
+  EXPECT_TRUE(fs::is_regular_file(dir / "export" / "registered.ply"));
+  auto manifest = acq::read_session(dir / "demo" / "session");
+  ASSERT_TRUE(manifest.ok());
+  std::size_t points = 0;
+  for (const auto& st : manifest->stations) points += st.points;
+
+  const fs::path e57 = dir / "export" / "registered.e57";
+  const std::string xyz = (dir / "web.xyz").string();
+  const std::string web = std::string(TLSBIM_NODE) + " --no-warnings --experimental-wasm-modules " + TLSBIM_TEST_TOOLS + "/web_e57_xyz.mjs " +
+                          TLSBIM_WEB_E57 + " " + e57.string() + " | wc -l > " + xyz;
+  ASSERT_EQ(std::system(web.c_str()), 0);
+  std::size_t web_points = 0;
+  std::ifstream(xyz) >> web_points;
+  EXPECT_EQ(web_points, points);
+
+  const CliRun imported = run("--quiet import " + e57.string() + " --out " + (dir / "again" / "session").string());
+  ASSERT_EQ(imported.exit_code, 0) << imported.output;
+  EXPECT_NE(imported.output.find("5 stations"), std::string::npos) << imported.output;
+  const CliRun registered = run("--quiet register " + (dir / "again" / "session").string() + " --truth " + (dir / "demo" / "ground_truth" / "poses.json").string());
+  ASSERT_EQ(registered.exit_code, 0) << registered.output;
+  fs::copy(dir / "demo" / "ground_truth", dir / "again" / "ground_truth", fs::copy_options::recursive);
+  const CliRun modelled = run("--quiet model " + (dir / "again").string() + " --scene living-room");
+  ASSERT_EQ(modelled.exit_code, 0) << modelled.output;
+
+  auto before = read_json(dir / "demo" / "metrics.json");
+  auto after = read_json(dir / "again" / "metrics.json");
+  ASSERT_TRUE(before.ok() && after.ok());
+  const auto& b = before.value();
+  const auto& a = after.value();
+  EXPECT_EQ(a["registration"]["registered"], b["registration"]["registered"]);
+  EXPECT_NEAR(a["registration"]["rot_err_deg_max"].get<double>(), b["registration"]["rot_err_deg_max"].get<double>(), 0.01);
+  EXPECT_NEAR(a["registration"]["trans_err_mm_max"].get<double>(), b["registration"]["trans_err_mm_max"].get<double>(), 0.5);
+  EXPECT_EQ(a["walls"]["matched"], b["walls"]["matched"]);
+  EXPECT_EQ(a["walls"]["false"], b["walls"]["false"]);
+  EXPECT_EQ(a["columns"]["matched"], b["columns"]["matched"]);
+  for (const char* m : {"alpha_deg_mean", "delta_cm_mean", "dw_cm_mean", "dh_cm_mean"}) {
+    EXPECT_NEAR(a["walls"][m].get<double>(), b["walls"][m].get<double>(), 0.05) << m;
+  }
+  std::printf("round trip: registration %.4f / %.4f deg, %.3f / %.3f mm; walls %d / %d, alpha %.4f / %.4f deg, d_w %.4f / %.4f cm\n",
+              b["registration"]["rot_err_deg_max"].get<double>(), a["registration"]["rot_err_deg_max"].get<double>(),
+              b["registration"]["trans_err_mm_max"].get<double>(), a["registration"]["trans_err_mm_max"].get<double>(), b["walls"]["matched"].get<int>(),
+              a["walls"]["matched"].get<int>(), b["walls"]["alpha_deg_mean"].get<double>(), a["walls"]["alpha_deg_mean"].get<double>(),
+              b["walls"]["dw_cm_mean"].get<double>(), a["walls"]["dw_cm_mean"].get<double>());
+  fs::remove_all(dir);
+}
+
+// Bad scan files on the command line: one printable line naming the file, exit status 1,
+// no session left; an unknown command is named.
+TEST(Cli, ImportErrorsAreOneLineAndLeaveNothing) {
+  const fs::path dir = fresh_dir("import-errors");
+  std::ofstream(dir / "bad.e57", std::ios::binary) << std::string("ASTM-E57\x01\x00\x00\x00\xff\xfe garbage", 22) << std::string(2000, '\x07');
+  const CliRun bad = run("import " + (dir / "bad.e57").string() + " --out " + (dir / "s").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("bad.e57"), std::string::npos) << bad.output;
+  EXPECT_EQ(std::count(bad.output.begin(), bad.output.end(), '\n'), 1) << bad.output;
+  for (char c : bad.output) EXPECT_TRUE(c == '\n' || std::isprint(static_cast<unsigned char>(c))) << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "s"));
+  const CliRun units = run("import " + (dir / "bad.e57").string() + " --out " + (dir / "s").string() + " --units yards");
+  EXPECT_EQ(units.exit_code, 1);
+  EXPECT_NE(units.output.find("--units 'yards'"), std::string::npos) << units.output;
+  const CliRun unknown = run("frobnicate");
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_NE(unknown.output.find("unknown command 'frobnicate'"), std::string::npos) << unknown.output;
+  fs::remove_all(dir);
 }
 
 TEST(Cli, ModelNamesWhatIsMissing) {

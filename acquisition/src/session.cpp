@@ -37,28 +37,31 @@ json to_json(const SessionManifest& m) {
                         {"tag_reads", reads}});
     if (!s.failure.empty()) stations.back()["failure"] = s.failure;
     if (s.attempts != 1) stations.back()["attempts"] = s.attempts;
+    if (!s.source.empty()) stations.back()["source"] = s.source;
     if (s.inclination) {
       stations.back()["inclination"] = {{"x_deg", rad_to_deg(s.inclination->x_rad)}, {"y_deg", rad_to_deg(s.inclination->y_rad)}};
     }
   }
   json devices = json::object();
   for (const auto& [name, what] : m.devices) devices[name] = what;
-  return {{"format", m.format},
+  json doc = {{"format", m.format},
           {"scene", m.scene},
           {"scene_file", m.scene_file},
           {"seed", m.seed},
           {"created_utc", m.created_utc},
           {"acquisition", m.acquisition},
-          {"scanner",
-           {{"horizontal_step_deg", m.scanner.horizontal_step_deg},
-            {"vertical_step_deg", m.scanner.vertical_step_deg},
-            {"vertical_fov_deg", {m.scanner.vertical_fov_min_deg, m.scanner.vertical_fov_max_deg}},
-            {"max_range", m.scanner.max_range},
-            {"frame", "scanner: origin at the optical centre, x at horizontal angle 0, z up"}}},
           {"T_base_scanner", pose_to_json(m.T_base_scanner)},
           {"plan", plan},
           {"devices", devices},
           {"stations", stations}};
+  if (m.scanner) {
+    doc["scanner"] = {{"horizontal_step_deg", m.scanner->horizontal_step_deg},
+                      {"vertical_step_deg", m.scanner->vertical_step_deg},
+                      {"vertical_fov_deg", {m.scanner->vertical_fov_min_deg, m.scanner->vertical_fov_max_deg}},
+                      {"max_range", m.scanner->max_range},
+                      {"frame", "scanner: origin at the optical centre, x at horizontal angle 0, z up"}};
+  }
+  return doc;
 }
 
 // Reads a typed value, naming file and key when it is missing or of the wrong type.
@@ -182,13 +185,14 @@ Result<SessionManifest> read_session(const std::filesystem::path& dir) {
     auto v = get<double>(s, "vertical_step_deg", ws);
     if (!h) return std::move(h).error();
     if (!v) return std::move(v).error();
-    m.scanner.horizontal_step_deg = h.value();
-    m.scanner.vertical_step_deg = v.value();
+    m.scanner = ScannerProgram{};
+    m.scanner->horizontal_step_deg = h.value();
+    m.scanner->vertical_step_deg = v.value();
     if (auto fov = get<std::vector<double>>(s, "vertical_fov_deg", ws); fov && fov->size() == 2) {
-      m.scanner.vertical_fov_min_deg = (*fov)[0];
-      m.scanner.vertical_fov_max_deg = (*fov)[1];
+      m.scanner->vertical_fov_min_deg = (*fov)[0];
+      m.scanner->vertical_fov_max_deg = (*fov)[1];
     }
-    if (auto r = get<double>(s, "max_range", ws)) m.scanner.max_range = r.value();
+    if (auto r = get<double>(s, "max_range", ws)) m.scanner->max_range = r.value();
   }
   if (j.contains("T_base_scanner")) {
     auto T = pose_from_json(j, "T_base_scanner", where);
@@ -228,8 +232,22 @@ Result<SessionManifest> read_session(const std::filesystem::path& dir) {
       }
       r.inclination = Inclination{deg_to_rad(x.value()), deg_to_rad(y.value())};
     }
-    if (r.status == "done" && !std::filesystem::is_regular_file(dir / r.scan_file)) {
-      return make_error(Errc::not_found, ws + ": scan file " + (dir / r.scan_file).string() + " is missing");
+    r.source = s.value("source", "");
+    if (std::any_of(m.stations.begin(), m.stations.end(), [&](const StationRecord& o) { return o.index == r.index; })) {
+      return make_error(Errc::invalid_data, ws + ": station index " + std::to_string(r.index) + " appears twice");
+    }
+    if (r.status != "done" && r.status != "failed") return make_error(Errc::invalid_data, ws + ".status: '" + r.status + "' is neither done nor failed");
+    if (r.status == "done") {
+      if (r.scan_file.empty()) return make_error(Errc::invalid_data, ws + ".scan: empty for a finished station");
+      if (!std::filesystem::is_regular_file(dir / r.scan_file)) {
+        return make_error(Errc::not_found, ws + ": scan file " + (dir / r.scan_file).string() + " is missing");
+      }
+      auto count = pcd_point_count(dir / r.scan_file);
+      if (!count) return make_error(Errc::invalid_data, ws + ": " + count.error().message);
+      if (*count != r.points) {
+        return make_error(Errc::invalid_data, ws + ".points: the manifest says " + std::to_string(r.points) + ", " + (dir / r.scan_file).string() +
+                                                  " holds " + std::to_string(*count));
+      }
     }
     if (s.contains("tag_reads") && s["tag_reads"].is_array()) {
       for (const auto& t : s["tag_reads"]) {

@@ -118,6 +118,23 @@ int run_model(const GlobalOptions& global, const ModelOptions& options);
 // (sim::apply_scanner_profile), then --step overrides its angular steps.
 Status apply_scanner_options(sim::Scene& scene, const std::string& profile, std::optional<double> step_deg);
 
+struct ImportOptions {
+  std::vector<std::string> scans;  // scan files
+  std::string out;                 // the new session directory
+  std::string units = "m";         // m, mm, cm, ft, in
+  std::string prior = "file";      // file or identity
+};
+
+struct ExportOptions {
+  std::string dir;      // holds poses.json (tlsbim register's output)
+  std::string session;  // default: DIR/session
+  std::string e57;      // directory for registered.e57
+  std::string ply;      // directory for station_NNN.ply (world frame) and registered.ply
+};
+
+int run_import(const GlobalOptions& global, const ImportOptions& options);
+int run_export(const GlobalOptions& global, const ExportOptions& options);
+
 // Prints "tlsbim: error: <message>" and returns exit code 1.
 int fail(const Error& error);
 int fail(const std::string& message);

@@ -1,5 +1,6 @@
 // tlsbim: the station's command-line program. Exceptions stop here.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 
@@ -62,6 +63,20 @@ int main(int argc, char** argv) {
   model_cmd->add_option("dir", model.dir, "Directory holding registered.pcd and poses.json")->required()->check(CLI::ExistingDirectory);
   model_cmd->add_option("--scene", model.scene, "Scene for the ground truth (default: the one named in DIR/session/session.json)");
 
+  ImportOptions import_options;
+  auto* import_cmd = app.add_subcommand("import", "Scan files (PCD, PLY, PTX, XYZ, E57) into a session that register and model take");
+  import_cmd->add_option("scans", import_options.scans, "Scan files; one station per scan (an E57 or PTX file may hold several)")->required();
+  import_cmd->add_option("--out", import_options.out, "The new session directory")->required();
+  import_cmd->add_option("--units", import_options.units, "The files' length unit: m, mm, cm, ft, in")->capture_default_str();
+  import_cmd->add_option("--prior", import_options.prior, "Station priors: file (the file's pose where it has one) or identity")->capture_default_str();
+
+  ExportOptions export_options;
+  auto* export_cmd = app.add_subcommand("export", "The registered scans as E57 (pose per scan) and PLY (world frame)");
+  export_cmd->add_option("dir", export_options.dir, "Directory holding poses.json (tlsbim register's output)")->required()->check(CLI::ExistingDirectory);
+  export_cmd->add_option("--session", export_options.session, "Session directory (default: DIR/session)");
+  export_cmd->add_option("--e57", export_options.e57, "Write DIR/registered.e57 here");
+  export_cmd->add_option("--ply", export_options.ply, "Write station_NNN.ply and registered.ply here");
+
   SimOptions sim_options;
   auto* sim_cmd = app.add_subcommand("sim", "Run the scene's device simulators on real endpoints and print them as YAML");
   sim_cmd->add_option("--scene", sim_options.scene, "Scene name or .yaml path")->capture_default_str();
@@ -74,6 +89,23 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    // An unknown command is named as such, not reported as a missing one.
+    for (int i = 1; i < argc; ++i) {
+      const std::string word = argv[i];
+      if (word.empty() || word[0] == '-') {
+        if (word == "-j" || word == "--threads") ++i;
+        continue;
+      }
+      const auto subcommands = app.get_subcommands([](const CLI::App*) { return true; });
+      const bool known_word = std::any_of(subcommands.begin(), subcommands.end(), [&](const CLI::App* sub) { return sub->get_name() == word; });
+      if (!known_word) {
+        std::string known;
+        for (const auto* sub : subcommands) known += (known.empty() ? "" : ", ") + sub->get_name();
+        std::fprintf(stderr, "tlsbim: error: unknown command '%s' (commands: %s)\n", word.c_str(), known.c_str());
+        return 1;
+      }
+      break;
+    }
     return app.exit(e);
   }
 
@@ -87,6 +119,8 @@ int main(int argc, char** argv) {
     if (*register_cmd) return run_register(global, reg);
     if (*model_cmd) return run_model(global, model);
     if (*sim_cmd) return run_sim(global, sim_options);
+    if (*import_cmd) return run_import(global, import_options);
+    if (*export_cmd) return run_export(global, export_options);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tlsbim: error: %s\n", e.what());
     return 2;

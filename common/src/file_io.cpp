@@ -27,7 +27,7 @@ void fsync_directory(const std::filesystem::path& dir) {
 }  // namespace
 
 Status write_file_atomically(const std::filesystem::path& path, std::string_view bytes) {
-  const std::filesystem::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
+  const std::filesystem::path tmp = temporary_name(path);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) return os_error(tmp, "cannot create");
   std::size_t written = 0;
@@ -44,6 +44,31 @@ Status write_file_atomically(const std::filesystem::path& path, std::string_view
   }
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     Error e = os_error(tmp, "fsync/close failed");
+    ::unlink(tmp.c_str());
+    return e;
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    Error e = os_error(path, "rename failed");
+    ::unlink(tmp.c_str());
+    return e;
+  }
+  fsync_directory(path.parent_path());
+  return {};
+}
+
+std::filesystem::path temporary_name(const std::filesystem::path& path) { return path.string() + ".tmp." + std::to_string(::getpid()); }
+
+Status commit_file(const std::filesystem::path& tmp, const std::filesystem::path& path) {
+  const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    Error e = os_error(tmp, "cannot reopen for fsync");
+    ::unlink(tmp.c_str());
+    return e;
+  }
+  const bool synced = ::fsync(fd) == 0;
+  ::close(fd);
+  if (!synced) {
+    Error e = os_error(tmp, "fsync failed");
     ::unlink(tmp.c_str());
     return e;
   }

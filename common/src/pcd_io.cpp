@@ -1,212 +1,455 @@
 #include "tlsbim/common/pcd_io.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <pcl/PCLPointCloud2.h>
-#include <pcl/conversions.h>
-#include <pcl/io/pcd_io.h>
-#include <pcl/point_types.h>
-
 #include <algorithm>
 #include <array>
-#include <cctype>
+#include <cmath>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
 
-#include "tlsbim/common/pcl_conversion.hpp"
+#include "tlsbim/common/file_io.hpp"
 
 namespace tlsbim {
 namespace {
 
-bool has_field(const pcl::PCLPointCloud2& cloud, const char* name) {
-  return std::any_of(cloud.fields.begin(), cloud.fields.end(), [&](const auto& f) { return f.name == name; });
-}
+constexpr std::size_t kMaxHeaderBytes = 65536;
+constexpr std::uint64_t kMaxPoints = std::uint64_t{1} << 36;
+constexpr std::size_t kMaxRecordBytes = 1 << 20;
 
-Status fsync_and_rename(const std::filesystem::path& tmp, const std::filesystem::path& path) {
-  const int fd = ::open(tmp.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return make_error(Errc::io_error, tmp.string() + ": cannot reopen for fsync");
-  const bool synced = ::fsync(fd) == 0;
-  ::close(fd);
-  if (!synced) return make_error(Errc::io_error, tmp.string() + ": fsync failed");
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return make_error(Errc::io_error, path.string() + ": rename failed: " + ec.message());
-  const int dir = ::open(path.parent_path().empty() ? "." : path.parent_path().c_str(), O_RDONLY | O_DIRECTORY);
-  if (dir >= 0) {
-    ::fsync(dir);
-    ::close(dir);
-  }
-  return {};
-}
-
-struct PcdHeader {
-  std::map<std::string, std::vector<std::string>> keys;
-  std::size_t header_bytes = 0;  // where the data begins
-  std::size_t points = 0;
+struct PcdField {
+  std::string name;
+  std::size_t size = 4;  // bytes per value
+  char type = 'F';       // I, U or F
+  std::size_t count = 1;
+  std::size_t offset = 0;  // within a record (binary) or per-point stride within its block (compressed)
 };
 
-// PCL's reader trusts the header and can crash on a malformed one, so the header is checked
-// here first: every key present, field lists of one length, and enough data for binary files.
-Result<PcdHeader> check_pcd_header(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return make_error(Errc::not_found, path.string() + ": cannot open");
-  std::map<std::string, std::vector<std::string>> header;
+struct PcdHeader {
+  std::vector<PcdField> fields;
+  std::uint64_t width = 0, height = 1, points = 0;
+  std::array<double, 7> viewpoint = {0, 0, 0, 1, 0, 0, 0};
+  std::string data;
+  std::size_t record = 0;        // bytes per point
+  std::size_t header_bytes = 0;  // where the data begins
+};
+
+// A decimal number without sign, or an error naming the key.
+Result<std::uint64_t> parse_count(const std::string& s, const std::string& where, std::uint64_t max) {
+  if (s.empty() || s.size() > 15 || !std::all_of(s.begin(), s.end(), [](unsigned char c) { return c >= '0' && c <= '9'; })) {
+    return make_error(Errc::parse_error, where + ": '" + s.substr(0, 20) + "' is not a count");
+  }
+  const std::uint64_t v = std::stoull(s);
+  if (v > max) return make_error(Errc::parse_error, where + ": " + s + " exceeds " + std::to_string(max));
+  return v;
+}
+
+Result<PcdHeader> parse_header(const std::filesystem::path& path, std::istream& in, std::uint64_t file_size) {
+  const std::string name = path.string();
+  std::map<std::string, std::vector<std::string>> keys;
   std::string line;
-  std::size_t header_bytes = 0;
-  while (header.count("DATA") == 0 && std::getline(in, line)) {
-    header_bytes += line.size() + 1;
-    if (header_bytes > 65536) break;
+  std::size_t bytes = 0, number = 0;
+  static const char* known[] = {"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+  while (keys.count("DATA") == 0) {
+    if (!std::getline(in, line)) {
+      if (number == 0) return make_error(Errc::parse_error, name + ": empty file, not a PCD file");
+      return make_error(Errc::parse_error, name + ": the PCD header ends without a DATA line");
+    }
+    ++number;
+    bytes += line.size() + 1;
+    if (bytes > kMaxHeaderBytes) return make_error(Errc::parse_error, name + ": no complete PCD header in the first 64 KiB");
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
     std::istringstream words(line);
     std::string key, value;
     words >> key;
-    if (key.empty() || !std::all_of(key.begin(), key.end(), [](unsigned char c) { return std::isupper(c) || c == '_'; })) {
-      return make_error(Errc::parse_error, path.string() + ": not a PCD file (bad header line '" + line.substr(0, 40) + "')");
+    const bool is_known = std::any_of(std::begin(known), std::end(known), [&](const char* k) { return key == k; });
+    if (!is_known) {
+      std::string shown;
+      for (char c : key.substr(0, 24)) shown += std::isprint(static_cast<unsigned char>(c)) ? c : '?';
+      return make_error(Errc::parse_error, name + ": not a PCD file (line " + std::to_string(number) + " starts with '" + shown + "', not a PCD header key)");
     }
-    auto& values = header[key];
+    if (keys.count(key) != 0) return make_error(Errc::parse_error, name + ": PCD header key " + key + " appears twice");
+    auto& values = keys[key];
     while (words >> value) values.push_back(value);
   }
-  for (const char* key : {"FIELDS", "SIZE", "TYPE", "WIDTH", "HEIGHT", "POINTS", "DATA"}) {
-    if (header.count(key) == 0) return make_error(Errc::parse_error, path.string() + ": not a PCD file (no " + key + " in the header)");
+  for (const char* key : {"FIELDS", "SIZE", "TYPE", "WIDTH", "DATA"}) {
+    if (keys.count(key) == 0) return make_error(Errc::parse_error, name + ": PCD header has no " + key);
   }
-  const std::size_t fields = header["FIELDS"].size();
-  if (fields == 0 || header["SIZE"].size() != fields || header["TYPE"].size() != fields ||
-      (header.count("COUNT") && header["COUNT"].size() != fields)) {
-    return make_error(Errc::parse_error, path.string() + ": PCD header FIELDS/SIZE/TYPE/COUNT lengths disagree");
+  PcdHeader h;
+  h.header_bytes = bytes;
+  const auto& names = keys["FIELDS"];
+  const auto& sizes = keys["SIZE"];
+  const auto& types = keys["TYPE"];
+  const std::vector<std::string> counts = keys.count("COUNT") ? keys["COUNT"] : std::vector<std::string>(names.size(), "1");
+  if (names.empty() || sizes.size() != names.size() || types.size() != names.size() || counts.size() != names.size()) {
+    return make_error(Errc::parse_error, name + ": PCD header FIELDS (" + std::to_string(names.size()) + "), SIZE (" + std::to_string(sizes.size()) +
+                                             "), TYPE (" + std::to_string(types.size()) + ") and COUNT (" + std::to_string(counts.size()) +
+                                             ") must list one value per field");
   }
-  std::size_t record = 0, width = 0, height = 0, points = 0;
-  try {
-    for (std::size_t i = 0; i < fields; ++i) {
-      const std::size_t count = header.count("COUNT") ? std::stoul(header["COUNT"][i]) : 1;
-      record += std::stoul(header["SIZE"][i]) * count;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    PcdField f;
+    f.name = names[i];
+    const std::string where = name + ": PCD field " + f.name;
+    auto size = parse_count(sizes[i], where + " SIZE", 8);
+    if (!size) return std::move(size).error();
+    f.size = static_cast<std::size_t>(*size);
+    if (f.size != 1 && f.size != 2 && f.size != 4 && f.size != 8) return make_error(Errc::parse_error, where + ": SIZE " + sizes[i] + " is not 1, 2, 4 or 8");
+    if (types[i].size() != 1 || std::string("IUF").find(types[i][0]) == std::string::npos) {
+      return make_error(Errc::parse_error, where + ": TYPE '" + types[i].substr(0, 8) + "' is not I, U or F");
     }
-    width = std::stoul(header["WIDTH"].at(0));
-    height = std::stoul(header["HEIGHT"].at(0));
-    points = std::stoul(header["POINTS"].at(0));
-  } catch (const std::exception&) {
-    return make_error(Errc::parse_error, path.string() + ": PCD header has a non-numeric SIZE, COUNT, WIDTH, HEIGHT or POINTS");
+    f.type = types[i][0];
+    if (f.type == 'F' && f.size != 4 && f.size != 8) return make_error(Errc::parse_error, where + ": a float of " + sizes[i] + " bytes");
+    auto count = parse_count(counts[i], where + " COUNT", 1 << 16);
+    if (!count) return std::move(count).error();
+    if (*count == 0) return make_error(Errc::parse_error, where + ": COUNT 0");
+    f.count = static_cast<std::size_t>(*count);
+    f.offset = h.record;
+    h.record += f.size * f.count;
+    if (h.record > kMaxRecordBytes) return make_error(Errc::parse_error, name + ": PCD records of more than 1 MiB");
+    h.fields.push_back(f);
   }
-  if (points != width * height) return make_error(Errc::parse_error, path.string() + ": PCD header POINTS is not WIDTH x HEIGHT");
-  const std::string data = header["DATA"].empty() ? "" : header["DATA"][0];
-  if (data != "ascii" && data != "binary" && data != "binary_compressed") {
-    return make_error(Errc::parse_error, path.string() + ": PCD DATA must be ascii, binary or binary_compressed");
-  }
-  if (data == "binary") {
-    const auto size = std::filesystem::file_size(path);
-    if (size < header_bytes + points * record) {
-      return make_error(Errc::parse_error, path.string() + ": PCD file is truncated (" + std::to_string(size) + " bytes, header promises " +
-                                               std::to_string(header_bytes + points * record) + ")");
-    }
-  }
-  return PcdHeader{std::move(header), header_bytes, points};
-}
-
-// The layout write_pcd gives a cloud without normals: binary x y z intensity, four floats each.
-bool is_binary_xyzi(const PcdHeader& h) {
-  const auto is = [&](const char* key, std::vector<std::string> want) {
-    const auto it = h.keys.find(key);
-    return it != h.keys.end() && it->second == want;
+  auto single = [&](const char* key) -> Result<std::string> {
+    if (keys[key].size() != 1) return make_error(Errc::parse_error, name + ": PCD header " + key + " needs one value");
+    return keys[key][0];
   };
-  const bool counts_one = h.keys.count("COUNT") == 0 || is("COUNT", {"1", "1", "1", "1"});
-  return is("FIELDS", {"x", "y", "z", "intensity"}) && is("SIZE", {"4", "4", "4", "4"}) && is("TYPE", {"F", "F", "F", "F"}) &&
-         counts_one && is("DATA", {"binary"});
+  auto width = single("WIDTH");
+  if (!width) return std::move(width).error();
+  auto w = parse_count(*width, name + ": PCD WIDTH", kMaxPoints);
+  if (!w) return std::move(w).error();
+  h.width = *w;
+  if (keys.count("HEIGHT")) {
+    auto height = single("HEIGHT");
+    if (!height) return std::move(height).error();
+    auto v = parse_count(*height, name + ": PCD HEIGHT", kMaxPoints);
+    if (!v) return std::move(v).error();
+    h.height = *v;
+  }
+  if (h.height != 0 && h.width > kMaxPoints / h.height) return make_error(Errc::parse_error, name + ": PCD WIDTH x HEIGHT is implausibly large");
+  h.points = h.width * h.height;
+  if (keys.count("POINTS")) {
+    auto points = single("POINTS");
+    if (!points) return std::move(points).error();
+    auto v = parse_count(*points, name + ": PCD POINTS", kMaxPoints);
+    if (!v) return std::move(v).error();
+    if (*v != h.points) {
+      return make_error(Errc::parse_error, name + ": PCD POINTS " + *points + " is not WIDTH x HEIGHT (" + std::to_string(h.points) + ")");
+    }
+  }
+  if (h.points == 0) return make_error(Errc::invalid_data, name + ": the PCD file holds no points (POINTS 0)");
+  if (keys.count("VIEWPOINT")) {
+    const auto& v = keys["VIEWPOINT"];
+    if (v.size() != 7) return make_error(Errc::parse_error, name + ": PCD VIEWPOINT needs 7 numbers (tx ty tz qw qx qy qz)");
+    for (std::size_t i = 0; i < 7; ++i) {
+      char* end = nullptr;
+      h.viewpoint[i] = std::strtod(v[i].c_str(), &end);
+      if (end == v[i].c_str() || *end != '\0' || !std::isfinite(h.viewpoint[i])) {
+        return make_error(Errc::parse_error, name + ": PCD VIEWPOINT value '" + v[i].substr(0, 20) + "' is not a finite number");
+      }
+    }
+    const double qn = std::sqrt(h.viewpoint[3] * h.viewpoint[3] + h.viewpoint[4] * h.viewpoint[4] + h.viewpoint[5] * h.viewpoint[5] +
+                                h.viewpoint[6] * h.viewpoint[6]);
+    if (std::abs(qn - 1.0) > 1e-3) return make_error(Errc::invalid_data, name + ": PCD VIEWPOINT's quaternion has norm " + std::to_string(qn) + ", not 1: not a rigid pose");
+  }
+  auto data = single("DATA");
+  if (!data) return std::move(data).error();
+  h.data = *data;
+  if (h.data != "ascii" && h.data != "binary" && h.data != "binary_compressed") {
+    return make_error(Errc::parse_error, name + ": PCD DATA '" + h.data.substr(0, 20) + "' is not ascii, binary or binary_compressed");
+  }
+  if (h.data == "binary" && (file_size < h.header_bytes || (file_size - h.header_bytes) / h.record < h.points)) {
+    return make_error(Errc::invalid_data, name + ": the PCD header promises " + std::to_string(h.points) + " points (" +
+                                              std::to_string(h.points * h.record) + " bytes), the file holds " +
+                                              std::to_string(file_size > h.header_bytes ? file_size - h.header_bytes : 0) + ": truncated");
+  }
+  return h;
 }
 
-// Reads that layout straight into the cloud's arrays: PCL's generic path (a blob, then a
-// typed cloud, then ours) holds three copies of a storey's 30 M points and takes several
-// seconds more.
-Result<PointCloud> read_binary_xyzi(const std::filesystem::path& path, const PcdHeader& h) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return make_error(Errc::not_found, path.string() + ": cannot open");
-  in.seekg(static_cast<std::streamoff>(h.header_bytes));
-  PointCloud cloud;
-  cloud.points.resize(h.points);
-  cloud.intensity.resize(h.points);
-  constexpr std::size_t kChunk = 1 << 16;
-  std::vector<std::array<float, 4>> records(kChunk);
-  for (std::size_t done = 0; done < h.points;) {
-    const std::size_t n = std::min(kChunk, h.points - done);
-    in.read(reinterpret_cast<char*>(records.data()), static_cast<std::streamsize>(n * sizeof(records[0])));
-    if (!in) return make_error(Errc::parse_error, path.string() + ": PCD data ends early at point " + std::to_string(done));
-    for (std::size_t i = 0; i < n; ++i) {
-      cloud.points[done + i] = Eigen::Vector3f(records[i][0], records[i][1], records[i][2]);
-      cloud.intensity[done + i] = records[i][3];
+// LZF (liblzf's format, as PCL writes it): decompresses exactly `out.size()` bytes.
+bool lzf_decompress(const std::uint8_t* in, std::size_t in_size, std::vector<std::uint8_t>& out) {
+  std::size_t ip = 0, op = 0;
+  while (ip < in_size) {
+    const std::size_t ctrl = in[ip++];
+    if (ctrl < 32) {
+      const std::size_t run = ctrl + 1;
+      if (ip + run > in_size || op + run > out.size()) return false;
+      std::memcpy(out.data() + op, in + ip, run);
+      ip += run;
+      op += run;
+    } else {
+      std::size_t length = ctrl >> 5;
+      if (length == 7) {
+        if (ip >= in_size) return false;
+        length += in[ip++];
+      }
+      if (ip >= in_size) return false;
+      const std::size_t back = ((ctrl & 0x1f) << 8) + in[ip++] + 1;
+      length += 2;
+      if (back > op || op + length > out.size()) return false;
+      for (std::size_t k = 0; k < length; ++k, ++op) out[op] = out[op - back];  // may overlap
     }
-    done += n;
   }
-  return cloud;
+  return op == out.size();
 }
 
-// The header PCL writes for binary x y z intensity, then the records: one pass, no copy
-// of the cloud (PCL's writer builds a typed cloud first, then maps the file).
-bool write_binary_xyzi(const std::filesystem::path& path, const PointCloud& cloud) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) return false;
-  const std::size_t n = cloud.size();
-  out << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n"
-      << "WIDTH " << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA binary\n";
-  constexpr std::size_t kChunk = 1 << 16;
-  std::vector<std::array<float, 4>> records(std::min(kChunk, n));
-  for (std::size_t done = 0; done < n;) {
-    const std::size_t m = std::min(kChunk, n - done);
-    for (std::size_t i = 0; i < m; ++i) {
-      const Eigen::Vector3f& p = cloud.points[done + i];
-      records[i] = {p.x(), p.y(), p.z(), cloud.intensity[done + i]};
+double value_at(const std::uint8_t* p, const PcdField& f) {
+  switch (f.type) {
+    case 'F':
+      if (f.size == 4) {
+        float v;
+        std::memcpy(&v, p, 4);
+        return static_cast<double>(v);
+      } else {
+        double v;
+        std::memcpy(&v, p, 8);
+        return v;
+      }
+    case 'U': {
+      std::uint64_t v = 0;
+      std::memcpy(&v, p, f.size);
+      return static_cast<double>(v);
     }
-    out.write(reinterpret_cast<const char*>(records.data()), static_cast<std::streamsize>(m * sizeof(records[0])));
-    done += m;
+    default: {
+      std::uint64_t v = 0;
+      std::memcpy(&v, p, f.size);
+      const int shift = static_cast<int>(64 - 8 * f.size);
+      return static_cast<double>(static_cast<std::int64_t>(v << shift) >> shift);
+    }
   }
-  out.flush();
-  return static_cast<bool>(out);
+}
+
+int find(const PcdHeader& h, const char* name) {
+  for (std::size_t i = 0; i < h.fields.size(); ++i) {
+    if (h.fields[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+// The largest value of an integer type, for scaling intensity to [0, 1].
+double type_max(const PcdField& f) {
+  if (f.type == 'F') return 0.0;
+  const int bits = static_cast<int>(8 * f.size) - (f.type == 'I' ? 1 : 0);
+  return std::ldexp(1.0, bits) - 1.0;
 }
 
 }  // namespace
 
-Status write_pcd(const std::filesystem::path& path, const PointCloud& cloud) {
-  if (!is_consistent(cloud)) return make_error(Errc::invalid_argument, path.string() + ": point cloud arrays have inconsistent lengths");
-  if (cloud.empty()) return make_error(Errc::invalid_argument, path.string() + ": refusing to write an empty point cloud");
-  const std::filesystem::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
-  int rc = 0;
-  if (cloud.has_normals()) {
-    rc = pcl::io::savePCDFileBinary(tmp.string(), *to_pcl_xyzi_normal(cloud));
+Result<PcdScan> read_pcd_scan(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  std::error_code ec;
+  const auto file_size = std::filesystem::file_size(path, ec);
+  if (ec) return make_error(Errc::not_found, name + ": cannot open (" + ec.message() + ")");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return make_error(Errc::io_error, name + ": cannot open for reading");
+  auto header = parse_header(path, in, static_cast<std::uint64_t>(file_size));
+  if (!header) return std::move(header).error();
+  const PcdHeader& h = *header;
+  const int ix = find(h, "x"), iy = find(h, "y"), iz = find(h, "z");
+  if (ix < 0 || iy < 0 || iz < 0) return make_error(Errc::invalid_data, name + ": the PCD file has no x, y and z fields");
+  for (int i : {ix, iy, iz}) {
+    const PcdField& f = h.fields[static_cast<std::size_t>(i)];
+    if (f.type != 'F' || f.count != 1) return make_error(Errc::invalid_data, name + ": PCD field " + f.name + " must be one float (TYPE F, COUNT 1)");
+  }
+  int ii = find(h, "intensity");
+  const int irgb = find(h, "rgb") >= 0 ? find(h, "rgb") : find(h, "rgba");
+  const int inx = find(h, "normal_x"), iny = find(h, "normal_y"), inz = find(h, "normal_z");
+  if (irgb >= 0 && h.fields[static_cast<std::size_t>(irgb)].size != 4) return make_error(Errc::invalid_data, name + ": PCD field rgb must have 4 bytes");
+  const bool normals = inx >= 0 && iny >= 0 && inz >= 0;
+  const std::size_t n = static_cast<std::size_t>(h.points);
+
+  // The data as rows of values: binary records are read as they are, compressed data is
+  // decompressed and its per-field blocks read by stride, ascii lines parsed.
+  std::vector<std::uint8_t> bytes;
+  std::vector<double> ascii;  // n x (sum of counts)
+  std::size_t ascii_stride = 0;
+  std::vector<std::size_t> ascii_column(h.fields.size());
+  // Binary records are read in chunks (no second copy of a storey's points).
+  constexpr std::size_t kChunk = 1 << 16;
+  std::size_t chunk_start = 0;
+  if (h.data == "binary") {
+    in.seekg(static_cast<std::streamoff>(h.header_bytes));
+  } else if (h.data == "binary_compressed") {
+    std::uint8_t sizes[8];
+    in.read(reinterpret_cast<char*>(sizes), 8);
+    if (!in) return make_error(Errc::invalid_data, name + ": binary_compressed PCD data ends before its sizes: truncated");
+    std::uint32_t compressed, uncompressed;
+    std::memcpy(&compressed, sizes, 4);
+    std::memcpy(&uncompressed, sizes + 4, 4);
+    if (static_cast<std::uint64_t>(uncompressed) != h.points * h.record) {
+      return make_error(Errc::invalid_data, name + ": binary_compressed PCD data uncompresses to " + std::to_string(uncompressed) +
+                                                " bytes, the header's points need " + std::to_string(h.points * h.record));
+    }
+    if (h.header_bytes + 8 + compressed > file_size) {
+      return make_error(Errc::invalid_data, name + ": binary_compressed PCD data promises " + std::to_string(compressed) + " compressed bytes, the file holds " +
+                                                std::to_string(file_size - h.header_bytes - 8) + ": truncated");
+    }
+    std::vector<std::uint8_t> packed(compressed);
+    in.read(reinterpret_cast<char*>(packed.data()), static_cast<std::streamsize>(packed.size()));
+    if (!in) return make_error(Errc::io_error, name + ": the PCD data cannot be read");
+    bytes.resize(uncompressed);
+    if (!lzf_decompress(packed.data(), packed.size(), bytes)) {
+      return make_error(Errc::invalid_data, name + ": binary_compressed PCD data is corrupt (LZF stream does not decode to its size)");
+    }
   } else {
-    rc = write_binary_xyzi(tmp, cloud) ? 0 : -1;
+    for (std::size_t i = 0; i < h.fields.size(); ++i) {
+      ascii_column[i] = ascii_stride;
+      ascii_stride += h.fields[i].count;
+    }
+    if (n > file_size / (2 * ascii_stride)) {
+      return make_error(Errc::invalid_data, name + ": the PCD header promises " + std::to_string(n) + " points, more than a file of " +
+                                                std::to_string(file_size) + " bytes can hold: truncated");
+    }
+    ascii.resize(n * ascii_stride);
+    std::string line;
+    std::size_t row = 0;
+    while (row < n && std::getline(in, line)) {
+      if (line.empty() || line == "\r") continue;
+      const char* p = line.c_str();
+      for (std::size_t c = 0; c < ascii_stride; ++c) {
+        char* end = nullptr;
+        const double v = std::strtod(p, &end);
+        if (end == p) {
+          return make_error(Errc::parse_error, name + ": PCD point " + std::to_string(row) + " has " + std::to_string(c) + " values, the header " +
+                                                   std::to_string(ascii_stride));
+        }
+        ascii[row * ascii_stride + c] = v;
+        p = end;
+      }
+      ++row;
+    }
+    if (row < n) return make_error(Errc::invalid_data, name + ": the PCD file holds " + std::to_string(row) + " of the " + std::to_string(n) + " points its header promises: truncated");
   }
-  if (rc != 0) {
-    std::filesystem::remove(tmp);
-    return make_error(Errc::io_error, path.string() + ": PCL could not write the PCD file");
+  const bool compressed = h.data == "binary_compressed";
+  auto get = [&](int field, std::size_t point) -> double {
+    const PcdField& f = h.fields[static_cast<std::size_t>(field)];
+    if (h.data == "ascii") return ascii[point * ascii_stride + ascii_column[static_cast<std::size_t>(field)]];
+    // Compressed data holds each field's values for all points as one block.
+    const std::size_t at = compressed ? n * f.offset + point * f.size * f.count : (point - chunk_start) * h.record + f.offset;
+    return value_at(bytes.data() + at, f);
+  };
+  auto get_bits = [&](int field, std::size_t point) -> std::uint32_t {
+    const PcdField& f = h.fields[static_cast<std::size_t>(field)];
+    if (h.data == "ascii") {
+      const double v = ascii[point * ascii_stride + ascii_column[static_cast<std::size_t>(field)]];
+      if (f.type == 'F') {
+        const float fv = static_cast<float>(v);
+        std::uint32_t u;
+        std::memcpy(&u, &fv, 4);
+        return u;
+      }
+      return static_cast<std::uint32_t>(v);
+    }
+    const std::size_t at = compressed ? n * f.offset + point * 4 : (point - chunk_start) * h.record + f.offset;
+    std::uint32_t u;
+    std::memcpy(&u, bytes.data() + at, 4);
+    return u;
+  };
+
+  PcdScan out;
+  out.cloud.points.resize(n);
+  out.cloud.intensity.resize(n);
+  if (normals) out.cloud.normals.resize(n);
+  double intensity_max = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (h.data == "binary" && k == chunk_start + (k == 0 ? 0 : kChunk)) {
+      chunk_start = k;
+      bytes.resize(std::min(kChunk, n - k) * h.record);
+      in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+      if (!in) return make_error(Errc::io_error, name + ": the PCD data cannot be read at point " + std::to_string(k));
+    }
+    const Eigen::Vector3f p(static_cast<float>(get(ix, k)), static_cast<float>(get(iy, k)), static_cast<float>(get(iz, k)));
+    out.cloud.points[k] = p;
+    if (!p.allFinite()) ++out.non_finite;
+    float value = 0.5f;
+    if (ii >= 0) {
+      const double v = get(ii, k);
+      value = static_cast<float>(v);
+      if (std::isfinite(v)) intensity_max = std::max(intensity_max, v);
+    } else if (irgb >= 0) {
+      const std::uint32_t c = get_bits(irgb, k);
+      value = static_cast<float>(((c >> 16) & 0xFFu) + ((c >> 8) & 0xFFu) + (c & 0xFFu)) / (3.0f * 255.0f);
+    }
+    out.cloud.intensity[k] = value;
+    if (normals) out.cloud.normals[k] = Eigen::Vector3f(static_cast<float>(get(inx, k)), static_cast<float>(get(iny, k)), static_cast<float>(get(inz, k)));
   }
-  return fsync_and_rename(tmp, path);
+  if (ii >= 0) {
+    // Intensity to [0, 1]: integers by their type's range, floats beyond 1 by their maximum.
+    out.intensity = true;
+    const PcdField& f = h.fields[static_cast<std::size_t>(ii)];
+    const double scale = f.type != 'F' ? type_max(f) : intensity_max > 1.0 ? intensity_max : 1.0;
+    for (float& v : out.cloud.intensity) v = std::isfinite(v) ? static_cast<float>(std::clamp(static_cast<double>(v) / scale, 0.0, 1.0)) : 0.5f;
+  }
+  const auto& vp = h.viewpoint;
+  if (vp != std::array<double, 7>{0, 0, 0, 1, 0, 0, 0}) {
+    Pose T = Pose::Identity();
+    T.linear() = Eigen::Quaterniond(vp[3], vp[4], vp[5], vp[6]).normalized().toRotationMatrix();
+    T.translation() = Eigen::Vector3d(vp[0], vp[1], vp[2]);
+    out.T_viewpoint = T;
+  }
+  return out;
+}
+
+Result<std::uint64_t> pcd_point_count(const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto file_size = std::filesystem::file_size(path, ec);
+  if (ec) return make_error(Errc::not_found, path.string() + ": cannot open (" + ec.message() + ")");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return make_error(Errc::io_error, path.string() + ": cannot open for reading");
+  auto header = parse_header(path, in, static_cast<std::uint64_t>(file_size));
+  if (!header) return std::move(header).error();
+  return header->points;
 }
 
 Result<PointCloud> read_pcd(const std::filesystem::path& path) {
-  if (!std::filesystem::exists(path)) return make_error(Errc::not_found, path.string() + ": no such file");
-  auto header = check_pcd_header(path);
-  if (!header) return std::move(header).error();
-  if (is_binary_xyzi(*header)) return read_binary_xyzi(path, *header);
-  pcl::PCLPointCloud2 blob;
-  pcl::PCDReader reader;
-  if (reader.read(path.string(), blob) != 0) return make_error(Errc::parse_error, path.string() + ": not a readable PCD file");
-  if (!has_field(blob, "x") || !has_field(blob, "y") || !has_field(blob, "z")) {
-    return make_error(Errc::invalid_data, path.string() + ": PCD has no x, y, z fields");
+  auto scan = read_pcd_scan(path);
+  if (!scan) return std::move(scan).error();
+  return std::move(scan->cloud);
+}
+
+Status write_pcd(const std::filesystem::path& path, const PointCloud& cloud) {
+  if (!is_consistent(cloud)) return make_error(Errc::invalid_argument, path.string() + ": point cloud arrays have inconsistent lengths");
+  if (cloud.empty()) return make_error(Errc::invalid_argument, path.string() + ": refusing to write an empty point cloud");
+  const std::filesystem::path tmp = temporary_name(path);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) return make_error(Errc::io_error, path.string() + ": cannot create " + tmp.string());
+    const std::size_t n = cloud.size();
+    const bool normals = cloud.has_normals();
+    out << "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\n"
+        << (normals ? "FIELDS x y z intensity normal_x normal_y normal_z\nSIZE 4 4 4 4 4 4 4\nTYPE F F F F F F F\nCOUNT 1 1 1 1 1 1 1\n"
+                    : "FIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n")
+        << "WIDTH " << n << "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << n << "\nDATA binary\n";
+    // One pass in chunks, no copy of the cloud.
+    constexpr std::size_t kChunk = 1 << 16;
+    const std::size_t floats = normals ? 7 : 4;
+    std::vector<float> records(std::min(kChunk, n) * floats);
+    for (std::size_t done = 0; done < n;) {
+      const std::size_t m = std::min(kChunk, n - done);
+      for (std::size_t i = 0; i < m; ++i) {
+        float* r = records.data() + i * floats;
+        const Eigen::Vector3f& p = cloud.points[done + i];
+        r[0] = p.x();
+        r[1] = p.y();
+        r[2] = p.z();
+        r[3] = cloud.intensity[done + i];
+        if (normals) {
+          const Eigen::Vector3f& q = cloud.normals[done + i];
+          r[4] = q.x();
+          r[5] = q.y();
+          r[6] = q.z();
+        }
+      }
+      out.write(reinterpret_cast<const char*>(records.data()), static_cast<std::streamsize>(m * floats * sizeof(float)));
+      done += m;
+    }
+    out.flush();
+    if (!out) {
+      out.close();
+      std::filesystem::remove(tmp);
+      return make_error(Errc::io_error, path.string() + ": write failed (disk full?)");
+    }
   }
-  const bool with_intensity = has_field(blob, "intensity");
-  const bool with_normals = has_field(blob, "normal_x") && has_field(blob, "normal_y") && has_field(blob, "normal_z");
-  if (with_normals) {
-    pcl::PointCloud<pcl::PointXYZINormal> cloud;
-    pcl::fromPCLPointCloud2(blob, cloud);
-    return from_pcl(cloud);
-  }
-  if (with_intensity) {
-    pcl::PointCloud<pcl::PointXYZI> cloud;
-    pcl::fromPCLPointCloud2(blob, cloud);
-    return from_pcl(cloud);
-  }
-  pcl::PointCloud<pcl::PointXYZ> cloud;
-  pcl::fromPCLPointCloud2(blob, cloud);
-  return from_pcl(cloud);
+  return commit_file(tmp, path);
 }
 
 }  // namespace tlsbim

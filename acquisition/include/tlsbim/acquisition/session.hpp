@@ -43,6 +43,7 @@ struct StationRecord {
   int attempts = 1;             // tries of its steps, retries included
   // The TLS unit's dual-axis compensator during the scan (common/inclination.hpp), when it has one.
   std::optional<Inclination> inclination;
+  std::string source;  // imported sessions: the file (and the scan within it) this station came from
 };
 
 struct SessionManifest {
@@ -51,8 +52,8 @@ struct SessionManifest {
   std::string scene_file;  // the scene's file, when simulated (for evaluation against its truth)
   std::uint64_t seed = 0;
   std::string created_utc;
-  std::string acquisition = "direct-simulation";  // or "devices"
-  ScannerProgram scanner;
+  std::string acquisition = "direct-simulation";  // or "devices", or "import" (tlsbim import)
+  std::optional<ScannerProgram> scanner;         // the scan program, when the station set it
   Pose T_base_scanner = Pose::Identity();
   std::vector<Eigen::Vector3d> plan;  // x, y, yaw_deg (NaN yaw = heading of arrival)
   std::vector<std::pair<std::string, std::string>> devices;  // name, identity and endpoint
@@ -93,7 +94,9 @@ class SessionWriter {
   SessionManifest manifest_;
 };
 
-// Reads and checks DIR/session.json (every scan it lists must exist).
+// Reads and checks DIR/session.json: the required keys (format, scene, stations[] with
+// index, scan, points, T_world_scan_odometry), unique station indices, every scan it lists
+// present and holding the number of points the manifest says.
 Result<SessionManifest> read_session(const std::filesystem::path& dir);
 
 // Current UTC time as ISO 8601, e.g. "2026-12-12T07:30:00Z".

@@ -13,6 +13,13 @@ namespace tlsbim {
 // Writes `bytes` to `path` so that `path` is either absent/old or complete, never partial.
 Status write_file_atomically(const std::filesystem::path& path, std::string_view bytes);
 
+// Completes an atomic write made under a temporary name: fsync `tmp`, rename it to `path`,
+// fsync the directory. On failure `tmp` is removed.
+Status commit_file(const std::filesystem::path& tmp, const std::filesystem::path& path);
+
+// The temporary name such writes use: `path` + ".tmp." + the process id.
+std::filesystem::path temporary_name(const std::filesystem::path& path);
+
 Status write_json(const std::filesystem::path& path, const nlohmann::json& doc);
 Result<nlohmann::json> read_json(const std::filesystem::path& path);
 
