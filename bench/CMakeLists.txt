@@ -30,3 +30,8 @@ endforeach()
 add_executable(bench_session bench_session.cpp)
 target_link_libraries(bench_session PRIVATE tlsbim::registration tlsbim::processing tlsbim::evaluation tlsbim::simulators)
 tlsbim_target_defaults(bench_session)
+
+# Scan files (issue 11): E57 write and read >= 10 M points/s on 2 cores; PCD beside it.
+add_executable(bench_point_files bench_e57.cpp)
+target_link_libraries(bench_point_files PRIVATE tlsbim::common benchmark::benchmark)
+tlsbim_target_defaults(bench_point_files)

@@ -1,5 +1,9 @@
 #include "e57_format.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstring>
 
 #include "tlsbim/common/e57_io.hpp"
@@ -68,42 +72,53 @@ Result<PagedReader> PagedReader::open(const std::filesystem::path& path) {
   std::error_code ec;
   const auto size = std::filesystem::file_size(path, ec);
   if (ec) return make_error(Errc::not_found, path.string() + ": cannot open (" + ec.message() + ")");
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) return make_error(Errc::io_error, path.string() + ": cannot open for reading");
-  return PagedReader(path, f, static_cast<std::uint64_t>(size));
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return make_error(Errc::io_error, path.string() + ": cannot open for reading");
+  return PagedReader(path, fd, static_cast<std::uint64_t>(size));
 }
 
 PagedReader::PagedReader(PagedReader&& o) noexcept
-    : path_(std::move(o.path_)), file_(o.file_), physical_length_(o.physical_length_), page_(o.page_), page_index_(o.page_index_) {
-  o.file_ = nullptr;
+    : path_(std::move(o.path_)), fd_(o.fd_), physical_length_(o.physical_length_), block_(std::move(o.block_)), block_first_(o.block_first_),
+      block_pages_(o.block_pages_) {
+  o.fd_ = -1;
 }
 
 PagedReader::~PagedReader() {
-  if (file_ != nullptr) std::fclose(file_);
+  if (fd_ >= 0) ::close(fd_);
 }
 
-Status PagedReader::load_page(std::uint64_t page) {
-  if (page == page_index_) return {};
+Result<const std::uint8_t*> PagedReader::page_data(std::uint64_t page) {
+  if (page >= block_first_ && page < block_first_ + block_pages_) return block_.data() + (page - block_first_) * kPageSize;
   const std::uint64_t at = page * kPageSize;
   if (at + kPageSize > physical_length_) {
     return make_error(Errc::invalid_data, path_.string() + ": page " + std::to_string(page) + " lies beyond the end of the file (" +
                                               std::to_string(physical_length_) + " bytes): truncated");
   }
-  if (::fseeko(file_, static_cast<off_t>(at), SEEK_SET) != 0 || std::fread(page_.data(), 1, kPageSize, file_) != kPageSize) {
-    page_index_ = UINT64_MAX;
-    return make_error(Errc::io_error, path_.string() + ": cannot read page " + std::to_string(page));
+  const std::uint64_t pages = std::min(kBlockPages, (physical_length_ - at) / kPageSize);
+  block_.resize(static_cast<std::size_t>(pages * kPageSize));
+  block_first_ = UINT64_MAX;
+  std::size_t got = 0;
+  while (got < block_.size()) {
+    const ssize_t n = ::pread(fd_, block_.data() + got, block_.size() - got, static_cast<off_t>(at + got));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return make_error(Errc::io_error, path_.string() + ": cannot read page " + std::to_string(page + got / kPageSize));
+    got += static_cast<std::size_t>(n);
   }
-  const std::uint32_t stored = static_cast<std::uint32_t>(page_[kPageData]) << 24 | static_cast<std::uint32_t>(page_[kPageData + 1]) << 16 |
-                               static_cast<std::uint32_t>(page_[kPageData + 2]) << 8 | page_[kPageData + 3];
-  const std::uint32_t computed = crc32c(page_.data(), kPageData);
-  if (stored != computed) {
-    page_index_ = UINT64_MAX;
-    return make_error(Errc::invalid_data, path_.string() + ": page " + std::to_string(page) + " (bytes " + std::to_string(at) + "-" +
-                                              std::to_string(at + kPageSize - 1) + ") fails its CRC-32C check (stored " + hex32(stored) +
-                                              ", computed " + hex32(computed) + "): the file is damaged");
+  for (std::uint64_t k = 0; k < pages; ++k) {
+    const std::uint8_t* p = block_.data() + k * kPageSize;
+    const std::uint32_t stored = static_cast<std::uint32_t>(p[kPageData]) << 24 | static_cast<std::uint32_t>(p[kPageData + 1]) << 16 |
+                                 static_cast<std::uint32_t>(p[kPageData + 2]) << 8 | p[kPageData + 3];
+    const std::uint32_t computed = crc32c(p, kPageData);
+    if (stored != computed) {
+      const std::uint64_t bad = page + k, from = bad * kPageSize;
+      return make_error(Errc::invalid_data, path_.string() + ": page " + std::to_string(bad) + " (bytes " + std::to_string(from) + "-" +
+                                                std::to_string(from + kPageSize - 1) + ") fails its CRC-32C check (stored " + hex32(stored) +
+                                                ", computed " + hex32(computed) + "): the file is damaged");
+    }
   }
-  page_index_ = page;
-  return {};
+  block_first_ = page;
+  block_pages_ = pages;
+  return block_.data();
 }
 
 Status PagedReader::read(std::uint64_t logical, std::uint8_t* out, std::size_t size) {
@@ -113,9 +128,10 @@ Status PagedReader::read(std::uint64_t logical, std::uint8_t* out, std::size_t s
   }
   while (size > 0) {
     const std::uint64_t page = logical / kPageData, offset = logical % kPageData;
-    if (Status s = load_page(page); !s) return s;
+    auto data = page_data(page);
+    if (!data) return data.error();
     const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(size, kPageData - offset));
-    std::memcpy(out, page_.data() + offset, n);
+    std::memcpy(out, *data + offset, n);
     out += n;
     size -= n;
     logical += n;

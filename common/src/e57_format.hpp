@@ -53,13 +53,15 @@ class PagedReader {
   Status read(std::uint64_t logical, std::uint8_t* out, std::size_t size);
 
  private:
-  PagedReader(std::filesystem::path path, std::FILE* file, std::uint64_t length) : path_(std::move(path)), file_(file), physical_length_(length) {}
-  Status load_page(std::uint64_t page);
+  static constexpr std::uint64_t kBlockPages = 256;  // read and checked together: 256 KiB
+  PagedReader(std::filesystem::path path, int fd, std::uint64_t length) : path_(std::move(path)), fd_(fd), physical_length_(length) {}
+  // The data of `page`, its block read and every page of it checked.
+  Result<const std::uint8_t*> page_data(std::uint64_t page);
   std::filesystem::path path_;
-  std::FILE* file_ = nullptr;
+  int fd_ = -1;
   std::uint64_t physical_length_ = 0;
-  std::array<std::uint8_t, kPageSize> page_{};
-  std::uint64_t page_index_ = UINT64_MAX;
+  std::vector<std::uint8_t> block_;
+  std::uint64_t block_first_ = UINT64_MAX, block_pages_ = 0;
 };
 
 // Writes a logical byte stream as checksummed pages to a file; page 0 is kept until

@@ -236,36 +236,47 @@ struct FieldStream {
     if (f.kind == FieldKind::floating) return total / (8 * f.value_bytes());
     return f.bits == 0 ? std::numeric_limits<std::uint64_t>::max() : total / static_cast<std::uint64_t>(f.bits);
   }
-  double take(const FieldSpec& f) {
+  // Decodes the next n values (available() of them at least) into out.
+  void take(const FieldSpec& f, std::size_t n, double* out) {
     if (f.kind == FieldKind::floating) {
-      const std::size_t at = static_cast<std::size_t>(bit / 8);
-      bit += 8 * f.value_bytes();
+      const std::uint8_t* at = bytes.data() + bit / 8;
       if (f.single) {
-        float v;
-        std::memcpy(&v, bytes.data() + at, 4);
-        return static_cast<double>(v);
+        for (std::size_t i = 0; i < n; ++i) {
+          float v;
+          std::memcpy(&v, at + 4 * i, 4);
+          out[i] = static_cast<double>(v);
+        }
+      } else {
+        std::memcpy(out, at, 8 * n);
       }
-      double v;
-      std::memcpy(&v, bytes.data() + at, 8);
-      return v;
+      bit += 8 * f.value_bytes() * n;
+      return;
     }
-    if (f.bits == 0) return f.value(f.minimum);
-    const std::size_t byte = static_cast<std::size_t>(bit >> 3);
-    const int shift = static_cast<int>(bit & 7u);
-    std::uint64_t raw;
-    if (shift + f.bits <= 64 && byte + 8 <= bytes.size()) {
-      std::uint64_t word;
-      std::memcpy(&word, bytes.data() + byte, 8);
-      raw = word >> shift;
-    } else {
-      u128 acc = 0;
-      const int need = (shift + f.bits + 7) / 8;
-      for (int i = 0; i < need; ++i) acc |= static_cast<u128>(bytes[byte + static_cast<std::size_t>(i)]) << (8 * i);
-      raw = static_cast<std::uint64_t>(acc >> shift);
+    if (f.bits == 0) {
+      std::fill(out, out + n, f.value(f.minimum));
+      return;
     }
-    if (f.bits < 64) raw &= (std::uint64_t{1} << f.bits) - 1;
-    bit += static_cast<std::uint64_t>(f.bits);
-    return f.value(static_cast<std::int64_t>(static_cast<std::uint64_t>(f.minimum) + raw));
+    const std::uint64_t mask = f.bits < 64 ? (std::uint64_t{1} << f.bits) - 1 : ~std::uint64_t{0};
+    const auto base = static_cast<std::uint64_t>(f.minimum);
+    const bool scaled = f.kind == FieldKind::scaled;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t byte = static_cast<std::size_t>(bit >> 3);
+      const int shift = static_cast<int>(bit & 7u);
+      std::uint64_t raw;
+      if (shift + f.bits <= 64 && byte + 8 <= bytes.size()) {
+        std::uint64_t word;
+        std::memcpy(&word, bytes.data() + byte, 8);
+        raw = word >> shift;
+      } else {
+        u128 acc = 0;
+        const int need = (shift + f.bits + 7) / 8;
+        for (int k = 0; k < need; ++k) acc |= static_cast<u128>(bytes[byte + static_cast<std::size_t>(k)]) << (8 * k);
+        raw = static_cast<std::uint64_t>(acc >> shift);
+      }
+      bit += static_cast<std::uint64_t>(f.bits);
+      const auto v = static_cast<std::int64_t>(base + (raw & mask));
+      out[i] = scaled ? static_cast<double>(v) * f.scale + f.offset : static_cast<double>(v);
+    }
   }
   void compact() {
     const std::size_t whole = static_cast<std::size_t>(bit / 8);
@@ -446,7 +457,7 @@ Result<PointCloud> E57Reader::read_scan(std::size_t k, const E57ReadOptions& opt
   cloud.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(L.records, std::uint64_t{1} << 28)));
   E57ScanCounts counts;
   std::vector<FieldStream> streams(F.size());
-  std::vector<double> record(F.size());
+  std::vector<std::vector<double>> columns(F.size());
   std::vector<std::uint8_t> packet;
   std::uint64_t position = e57::logical_of(data_offset);
   const double scale = options.scale_to_m;
@@ -496,13 +507,20 @@ Result<PointCloud> E57Reader::read_scan(std::size_t k, const E57ReadOptions& opt
       }
       std::uint64_t n = L.records - counts.records;
       for (std::size_t i = 0; i < F.size(); ++i) n = std::min(n, streams[i].available(F[i]));
-      for (std::uint64_t r = 0; r < n; ++r) {
-        for (std::size_t i = 0; i < F.size(); ++i) record[i] = streams[i].take(F[i]);
-        if (invalid >= 0 && record[static_cast<std::size_t>(invalid)] != 0.0) {
+      // Column by column (tight loops per field), then the records.
+      for (std::size_t i = 0; i < F.size(); ++i) {
+        columns[i].resize(static_cast<std::size_t>(n));
+        streams[i].take(F[i], static_cast<std::size_t>(n), columns[i].data());
+      }
+      auto col = [&](int i) { return i >= 0 ? columns[static_cast<std::size_t>(i)].data() : nullptr; };
+      const double *cx = col(x), *cy = col(y), *cz = col(z), *cinv = col(invalid), *ci = col(intensity), *cii = col(intensity_invalid);
+      const double *cr = col(red), *cg = col(green), *cb = col(blue);
+      for (std::size_t r = 0; r < static_cast<std::size_t>(n); ++r) {
+        if (cinv != nullptr && cinv[r] != 0.0) {
           ++counts.invalid;
           continue;
         }
-        Eigen::Vector3d p(record[static_cast<std::size_t>(x)], record[static_cast<std::size_t>(y)], record[static_cast<std::size_t>(z)]);
+        Eigen::Vector3d p(cx[r], cy[r], cz[r]);
         if (!cartesian) {
           const double range = p.x(), azimuth = p.y(), elevation = p.z();
           p = Eigen::Vector3d(range * std::cos(elevation) * std::cos(azimuth), range * std::cos(elevation) * std::sin(azimuth), range * std::sin(elevation));
@@ -513,10 +531,10 @@ Result<PointCloud> E57Reader::read_scan(std::size_t k, const E57ReadOptions& opt
           continue;
         }
         double value = 0.5;
-        if (intensity >= 0 && !(intensity_invalid >= 0 && record[static_cast<std::size_t>(intensity_invalid)] != 0.0)) {
-          value = i_hi > i_lo ? (record[static_cast<std::size_t>(intensity)] - i_lo) / (i_hi - i_lo) : 0.5;
+        if (ci != nullptr && !(cii != nullptr && cii[r] != 0.0)) {
+          value = i_hi > i_lo ? (ci[r] - i_lo) / (i_hi - i_lo) : 0.5;
         } else if (grey_from_colour && c_hi > 0.0) {
-          value = (record[static_cast<std::size_t>(red)] + record[static_cast<std::size_t>(green)] + record[static_cast<std::size_t>(blue)]) / (3.0 * c_hi);
+          value = (cr[r] + cg[r] + cb[r]) / (3.0 * c_hi);
         }
         cloud.push_back(p.cast<float>(), static_cast<float>(std::clamp(std::isfinite(value) ? value : 0.5, 0.0, 1.0)));
       }

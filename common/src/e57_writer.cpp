@@ -22,24 +22,37 @@ struct OutField {
   std::uint64_t bits_per_value() const { return kind == float_single ? 32 : kind == float_double ? 64 : static_cast<std::uint64_t>(bits); }
 };
 
-// Appends values LSB first, the E57 bitPackCodec.
+// Appends values LSB first, the E57 bitPackCodec, through a 64-bit register.
 class BitWriter {
  public:
   explicit BitWriter(std::vector<std::uint8_t>& out) : out_(out) {}
+  ~BitWriter() { flush(); }
   void put(std::uint64_t value, int bits) {
-    while (bits > 0) {
-      if (fill_ == 0) out_.push_back(0);
-      const int n = std::min(bits, 8 - fill_);
-      out_.back() = static_cast<std::uint8_t>(out_.back() | ((value & ((1u << n) - 1)) << fill_));
-      value >>= n;
-      bits -= n;
-      fill_ = (fill_ + n) % 8;
+    if (bits == 0) return;
+    if (bits < 64) value &= (std::uint64_t{1} << bits) - 1;
+    register_ |= value << fill_;
+    const int room = 64 - fill_;
+    if (bits >= room) {
+      emit(register_, 8);
+      register_ = room < 64 ? value >> room : 0;
+      fill_ = bits - room;
+    } else {
+      fill_ += bits;
     }
+  }
+  void flush() {
+    emit(register_, (fill_ + 7) / 8);
+    register_ = 0;
+    fill_ = 0;
   }
 
  private:
+  void emit(std::uint64_t word, int bytes) {
+    for (int i = 0; i < bytes; ++i) out_.push_back(static_cast<std::uint8_t>(word >> (8 * i)));
+  }
   std::vector<std::uint8_t>& out_;
-  int fill_ = 0;
+  std::uint64_t register_ = 0;
+  int fill_ = 0;  // bits held in register_
 };
 
 std::string real(double v) {
@@ -70,6 +83,21 @@ std::string guid_of(const std::string& seed) {
 }
 
 std::string float_element(const char* name, double v) { return std::string("<") + name + " type=\"Float\">" + real(v) + "</" + name + ">"; }
+
+// Where a field's values come from.
+enum class Source { x = 0, y = 1, z = 2, range, azimuth, elevation, intensity, grey, invalid };
+
+Source source_of(const std::string& field) {
+  if (field == "cartesianX") return Source::x;
+  if (field == "cartesianY") return Source::y;
+  if (field == "cartesianZ") return Source::z;
+  if (field == "sphericalRange") return Source::range;
+  if (field == "sphericalAzimuth") return Source::azimuth;
+  if (field == "sphericalElevation") return Source::elevation;
+  if (field == "intensity") return Source::intensity;
+  if (field.rfind("color", 0) == 0) return Source::grey;
+  return Source::invalid;
+}
 
 struct ScanPlan {
   std::vector<OutField> fields;
@@ -131,7 +159,7 @@ std::uint64_t section_bytes(const ScanPlan& plan, std::size_t records) {
   return n;
 }
 
-Status write_section(e57::PagedWriter& w, const E57WriteScan& scan, const ScanPlan& plan, const E57WriteOptions& options) {
+Status write_section(e57::PagedWriter& w, const E57WriteScan& scan, const ScanPlan& plan, const E57WriteOptions&) {
   const PointCloud& cloud = *scan.cloud_scan;
   const std::size_t n = cloud.size();
   std::uint8_t header[e57::kSectionHeaderSize] = {};
@@ -142,51 +170,72 @@ Status write_section(e57::PagedWriter& w, const E57WriteScan& scan, const ScanPl
   if (Status s = w.write(header, sizeof header); !s) return s;
   std::vector<std::vector<std::uint8_t>> streams(plan.fields.size());
   std::vector<std::uint8_t> packet;
+  std::vector<double> values;
+  std::vector<Source> sources;
+  for (const OutField& F : plan.fields) sources.push_back(source_of(F.name));
   for (std::size_t done = 0; done < n;) {
     const std::size_t m = std::min(plan.records_per_packet, n - done);
     for (auto& s : streams) s.clear();
     for (std::size_t f = 0; f < plan.fields.size(); ++f) {
       const OutField& F = plan.fields[f];
       std::vector<std::uint8_t>& out = streams[f];
-      BitWriter bits(out);
-      for (std::size_t i = done; i < done + m; ++i) {
-        const Eigen::Vector3d p = cloud.points[i].cast<double>();
-        double v = 0.0;
-        if (f < 3) {
-          if (options.coordinates == E57Coordinates::spherical) {
+      // The field's values for this packet, then encoded in one tight loop.
+      values.resize(m);
+      const Source source = sources[f];
+      for (std::size_t i = 0; i < m; ++i) {
+        const std::size_t k = done + i;
+        switch (source) {
+          case Source::x:
+          case Source::y:
+          case Source::z:
+            values[i] = static_cast<double>(cloud.points[k][static_cast<Eigen::Index>(source)]);
+            break;
+          case Source::range:
+            values[i] = static_cast<double>(cloud.points[k].norm());
+            break;
+          case Source::azimuth:
+            values[i] = std::atan2(static_cast<double>(cloud.points[k].y()), static_cast<double>(cloud.points[k].x()));
+            break;
+          case Source::elevation: {
+            const Eigen::Vector3d p = cloud.points[k].cast<double>();
             const double r = p.norm();
-            v = f == 0 ? r : f == 1 ? std::atan2(p.y(), p.x()) : (r > 0.0 ? std::asin(std::clamp(p.z() / r, -1.0, 1.0)) : 0.0);
-          } else {
-            v = p[static_cast<Eigen::Index>(f)];
+            values[i] = r > 0.0 ? std::asin(std::clamp(p.z() / r, -1.0, 1.0)) : 0.0;
+            break;
           }
-        } else if (F.name == "intensity") {
-          v = cloud.intensity[i];
-        } else if (F.name.rfind("color", 0) == 0) {
-          v = std::round(std::clamp(static_cast<double>(cloud.intensity[i]), 0.0, 1.0) * 255.0);
-        } else {
-          v = scan.invalid != nullptr && (*scan.invalid)[i] != 0 ? 2.0 : 0.0;
+          case Source::intensity:
+            values[i] = static_cast<double>(cloud.intensity[k]);
+            break;
+          case Source::grey:
+            values[i] = std::round(std::clamp(static_cast<double>(cloud.intensity[k]), 0.0, 1.0) * 255.0);
+            break;
+          case Source::invalid:
+            values[i] = scan.invalid != nullptr && (*scan.invalid)[k] != 0 ? 2.0 : 0.0;
+            break;
         }
-        switch (F.kind) {
-          case OutField::float_single: {
-            const float x = static_cast<float>(v);
-            std::uint8_t b[4];
-            std::memcpy(b, &x, 4);
-            out.insert(out.end(), b, b + 4);
-            break;
+      }
+      switch (F.kind) {
+        case OutField::float_single: {
+          out.resize(4 * m);
+          for (std::size_t i = 0; i < m; ++i) {
+            const float x = static_cast<float>(values[i]);
+            std::memcpy(out.data() + 4 * i, &x, 4);
           }
-          case OutField::float_double: {
-            std::uint8_t b[8];
-            std::memcpy(b, &v, 8);
-            out.insert(out.end(), b, b + 8);
-            break;
-          }
-          case OutField::integer:
-          case OutField::scaled: {
+          break;
+        }
+        case OutField::float_double:
+          out.resize(8 * m);
+          std::memcpy(out.data(), values.data(), 8 * m);
+          break;
+        case OutField::integer:
+        case OutField::scaled: {
+          out.reserve(static_cast<std::size_t>(stream_bytes(F, m)));
+          BitWriter bits(out);
+          for (std::size_t i = 0; i < m; ++i) {
+            const double v = values[i];
             const std::int64_t raw = F.kind == OutField::scaled ? static_cast<std::int64_t>(std::llround(v / F.scale)) : static_cast<std::int64_t>(v);
-            const std::int64_t value = std::clamp(raw, F.minimum, F.maximum);
-            bits.put(static_cast<std::uint64_t>(value - F.minimum), F.bits);
-            break;
+            bits.put(static_cast<std::uint64_t>(std::clamp(raw, F.minimum, F.maximum) - F.minimum), F.bits);
           }
+          break;
         }
       }
     }
