@@ -412,7 +412,20 @@ Result<E57Reader> E57Reader::open(const std::filesystem::path& path) {
   return reader;
 }
 
-Result<PointCloud> E57Reader::read_scan(std::size_t k, const E57ReadOptions& options, E57ScanCounts* counts_out) const {
+Result<PointCloud> E57Reader::read_scan(std::size_t k, const E57ReadOptions& options, E57ScanCounts* counts) const {
+  PointCloud all;
+  if (k < scans_.size()) all.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(scans_[k].records, std::uint64_t{1} << 28)));
+  Status s = read_scan_chunks(k, options, [&](const PointCloud& chunk) -> Status {
+    all.points.insert(all.points.end(), chunk.points.begin(), chunk.points.end());
+    all.intensity.insert(all.intensity.end(), chunk.intensity.begin(), chunk.intensity.end());
+    return {};
+  }, counts, std::size_t{1} << 16);
+  if (!s) return s.error();
+  return all;
+}
+
+Status E57Reader::read_scan_chunks(std::size_t k, const E57ReadOptions& options, const ChunkSink& sink, E57ScanCounts* counts_out,
+                                   std::size_t chunk_points) const {
   const std::string name = path_.string();
   if (k >= scans_.size()) return make_error(Errc::invalid_argument, name + ": no scan " + std::to_string(k) + " (the file has " + std::to_string(scans_.size()) + ")");
   const ScanLayout& L = layout_->scans[k];
@@ -454,7 +467,8 @@ Result<PointCloud> E57Reader::read_scan(std::size_t k, const E57ReadOptions& opt
   const bool grey_from_colour = intensity < 0 && red >= 0 && green >= 0 && blue >= 0;
 
   PointCloud cloud;
-  cloud.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(L.records, std::uint64_t{1} << 28)));
+  chunk_points = std::max<std::size_t>(chunk_points, 1);
+  cloud.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(L.records, chunk_points)));
   E57ScanCounts counts;
   std::vector<FieldStream> streams(F.size());
   std::vector<std::vector<double>> columns(F.size());
@@ -540,13 +554,21 @@ Result<PointCloud> E57Reader::read_scan(std::size_t k, const E57ReadOptions& opt
       }
       counts.records += n;
       for (auto& s : streams) s.compact();
+      if (cloud.size() >= chunk_points) {
+        if (Status s = sink(cloud); !s) return s;
+        cloud.points.clear();
+        cloud.intensity.clear();
+      }
     } else if (ph[0] != e57::kIndexPacket && ph[0] != e57::kEmptyPacket) {
       return make_error(Errc::invalid_data, where + ": unknown packet type " + std::to_string(ph[0]) + " at logical byte " + std::to_string(position));
     }
     position += length;
   }
+  if (!cloud.empty()) {
+    if (Status s = sink(cloud); !s) return s;
+  }
   if (counts_out != nullptr) *counts_out = counts;
-  return cloud;
+  return {};
 }
 
 }  // namespace tlsbim

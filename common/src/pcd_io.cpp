@@ -406,9 +406,91 @@ Result<PointCloud> read_pcd(const std::filesystem::path& path) {
   return std::move(scan->cloud);
 }
 
+namespace {
+
+// The header of a streamed file: its counts are written again, in place, when it is finished.
+std::string stream_header(std::uint64_t points) {
+  char counts[160];
+  std::snprintf(counts, sizeof counts, "WIDTH %012llu\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS %012llu\nDATA binary\n",
+                static_cast<unsigned long long>(points), static_cast<unsigned long long>(points));
+  return std::string("# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n") + counts;
+}
+
+}  // namespace
+
+Result<PcdStreamWriter> PcdStreamWriter::create(const std::filesystem::path& path) {
+  const std::filesystem::path tmp = temporary_name(path);
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (f == nullptr) return make_error(Errc::io_error, path.string() + ": cannot create " + tmp.string());
+  const std::string header = stream_header(0);
+  if (std::fwrite(header.data(), 1, header.size(), f) != header.size()) {
+    std::fclose(f);
+    std::filesystem::remove(tmp);
+    return make_error(Errc::io_error, path.string() + ": write failed (disk full?)");
+  }
+  return PcdStreamWriter(path, tmp, f);
+}
+
+PcdStreamWriter::PcdStreamWriter(PcdStreamWriter&& o) noexcept
+    : path_(std::move(o.path_)), tmp_(std::move(o.tmp_)), file_(o.file_), points_(o.points_), failed_(o.failed_) {
+  o.file_ = nullptr;
+}
+
+PcdStreamWriter::~PcdStreamWriter() {
+  if (file_ != nullptr) {
+    std::fclose(file_);
+    std::error_code ec;
+    std::filesystem::remove(tmp_, ec);
+  }
+}
+
+Status PcdStreamWriter::append(const PointCloud& chunk) {
+  if (file_ == nullptr) return make_error(Errc::invalid_argument, path_.string() + ": the writer is finished");
+  if (!is_consistent(chunk)) return make_error(Errc::invalid_argument, path_.string() + ": point cloud arrays have inconsistent lengths");
+  std::vector<float> records(4 * std::min<std::size_t>(chunk.size(), 1 << 16));
+  for (std::size_t done = 0; done < chunk.size();) {
+    const std::size_t m = std::min<std::size_t>(chunk.size() - done, 1 << 16);
+    for (std::size_t i = 0; i < m; ++i) {
+      const Eigen::Vector3f& p = chunk.points[done + i];
+      records[4 * i] = p.x();
+      records[4 * i + 1] = p.y();
+      records[4 * i + 2] = p.z();
+      records[4 * i + 3] = chunk.intensity[done + i];
+    }
+    if (std::fwrite(records.data(), sizeof(float), 4 * m, file_) != 4 * m) {
+      failed_ = true;
+      return make_error(Errc::io_error, path_.string() + ": write failed (disk full?)");
+    }
+    done += m;
+  }
+  points_ += chunk.size();
+  return {};
+}
+
+Status PcdStreamWriter::finish() {
+  if (file_ == nullptr) return make_error(Errc::invalid_argument, path_.string() + ": the writer is finished");
+  if (failed_) return make_error(Errc::io_error, path_.string() + ": an earlier write failed");
+  if (points_ == 0) return make_error(Errc::invalid_argument, path_.string() + ": refusing to write an empty point cloud");
+  const std::string header = stream_header(points_);
+  const bool ok = std::fseek(file_, 0, SEEK_SET) == 0 && std::fwrite(header.data(), 1, header.size(), file_) == header.size();
+  const bool closed = std::fclose(file_) == 0;
+  file_ = nullptr;
+  if (!ok || !closed) {
+    std::filesystem::remove(tmp_);
+    return make_error(Errc::io_error, path_.string() + ": write failed (disk full?)");
+  }
+  return commit_file(tmp_, path_);
+}
+
 Status write_pcd(const std::filesystem::path& path, const PointCloud& cloud) {
   if (!is_consistent(cloud)) return make_error(Errc::invalid_argument, path.string() + ": point cloud arrays have inconsistent lengths");
   if (cloud.empty()) return make_error(Errc::invalid_argument, path.string() + ": refusing to write an empty point cloud");
+  if (!cloud.has_normals()) {
+    auto writer = PcdStreamWriter::create(path);
+    if (!writer) return writer.error();
+    if (Status s = writer->append(cloud); !s) return s;
+    return writer->finish();
+  }
   const std::filesystem::path tmp = temporary_name(path);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);

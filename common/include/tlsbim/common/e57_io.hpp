@@ -57,6 +57,12 @@ class E57Reader {
   // (from intensityLimits, else the prototype's range, else grey from colour, else 0.5).
   Result<PointCloud> read_scan(std::size_t k, const E57ReadOptions& options = {}, E57ScanCounts* counts = nullptr) const;
 
+  // The same points in chunks of at most `chunk_points`, handed to `sink` as they are
+  // decoded, so that a scan of any size is read in bounded memory.
+  using ChunkSink = std::function<Status(const PointCloud& chunk)>;
+  Status read_scan_chunks(std::size_t k, const E57ReadOptions& options, const ChunkSink& sink, E57ScanCounts* counts = nullptr,
+                          std::size_t chunk_points = std::size_t{1} << 20) const;
+
   struct Layout;  // the decoded XML (e57_io.cpp)
   E57Reader(E57Reader&&) noexcept;
   E57Reader& operator=(E57Reader&&) noexcept;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <optional>
 
@@ -17,6 +18,29 @@ namespace tlsbim {
 
 // Writes x y z intensity (+ normal_x normal_y normal_z when present) as binary PCD.
 Status write_pcd(const std::filesystem::path& path, const PointCloud& cloud);
+
+// Writes binary x y z intensity PCD chunk by chunk, so that a scan of any size goes to disk
+// in bounded memory; the file appears under its name only when finish() succeeds (until
+// then it is a temporary, removed if the writer is dropped).
+class PcdStreamWriter {
+ public:
+  static Result<PcdStreamWriter> create(const std::filesystem::path& path);
+  PcdStreamWriter(PcdStreamWriter&& o) noexcept;
+  PcdStreamWriter& operator=(PcdStreamWriter&&) = delete;
+  ~PcdStreamWriter();
+
+  Status append(const PointCloud& chunk);
+  Status finish();  // the header's counts, fsync, rename; refuses a file of no points
+  std::uint64_t points() const { return points_; }
+
+ private:
+  PcdStreamWriter(std::filesystem::path path, std::filesystem::path tmp, std::FILE* file)
+      : path_(std::move(path)), tmp_(std::move(tmp)), file_(file) {}
+  std::filesystem::path path_, tmp_;
+  std::FILE* file_ = nullptr;
+  std::uint64_t points_ = 0;
+  bool failed_ = false;
+};
 
 struct PcdScan {
   PointCloud cloud;                   // every record, non-finite ones included
