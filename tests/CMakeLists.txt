@@ -58,6 +58,15 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND TLSBIM_BUILD_FUZZERS)
     target_link_options(${fuzzer} PRIVATE -fsanitize=fuzzer,address)
     tlsbim_target_defaults(${fuzzer})
   endforeach()
+  # The scan-file readers, one target per format (docs/fuzzing.md).
+  foreach(format pcd ply ptx xyz e57)
+    add_executable(fuzz_read_${format} fuzz_point_files.cpp)
+    target_link_libraries(fuzz_read_${format} PRIVATE tlsbim::common)
+    target_compile_definitions(fuzz_read_${format} PRIVATE TLSBIM_FUZZ_EXTENSION=".${format}")
+    target_compile_options(fuzz_read_${format} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(fuzz_read_${format} PRIVATE -fsanitize=fuzzer,address,undefined)
+    tlsbim_target_defaults(fuzz_read_${format})
+  endforeach()
 endif()
 tlsbim_test(test_registration
   SOURCES test_registration.cpp test_registration_accuracy.cpp test_scan_conditioning.cpp

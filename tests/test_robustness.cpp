@@ -172,6 +172,27 @@ TEST(NoisyProfile, TrapLongCorridorIsRightOrReportedUnverified) {
   EXPECT_GE(o.registered, 2u);
 }
 
+// The uniqueness check of a bridge edge: a restart that slides 0.5 m along the corridor
+// keeps as many inliers (it trades the points near one end for those near the other) but
+// moves the cabinet into seen-empty space; it must not make the bridge ambiguous. With the
+// noisy profile's steps, tilt and self-returns at 2 mm range noise, 1 of 6 stations was
+// registered before the check counted free-space violations.
+TEST(Verification, ACorridorSlideIntoFreeSpaceDoesNotMakeTheBridgeAmbiguous) {
+  auto path = sim::find_scene(std::string(TLSBIM_TEST_DATA) + "/trap-long-corridor.yaml");
+  ASSERT_TRUE(path.ok()) << path.error().message;
+  auto scene = sim::load_scene(*path);
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  ASSERT_TRUE(sim::apply_scanner_profile("noisy", scene->scanner).ok());
+  scene->scanner.range_noise = 0.002;
+  const std::uint64_t seed = scene->seed;
+  auto s = test::simulate_session(std::move(scene).value(), seed);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  const Outcome o = run_pipeline(*s, false);
+  expect_never_silently_wrong(o);
+  EXPECT_EQ(o.registered, o.stations);
+  EXPECT_LE(o.trans_max_mm, 10.0);
+}
+
 // The school floor on the noisy profile: 30/30, but not yet within the 0.1 deg and
 // 10 mm (measured 0.11 deg, 27 mm: the corridor chain adds up the pairs' errors); asserted
 // here is what holds, 30/30 and never silently wrong.

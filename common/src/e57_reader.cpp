@@ -94,7 +94,7 @@ Result<std::int64_t> parse_int(const std::string& s, const XmlError& err, const 
   errno = 0;
   char* end = nullptr;
   const long long v = std::strtoll(s.c_str(), &end, 10);
-  if (errno != 0 || end == s.c_str() || *end != '\0') return err.at(where, "'" + s.substr(0, 40) + "' is not an integer");
+  if (errno != 0 || end == s.c_str() || *end != '\0') return err.at(where, "'" + printable(s, 40) + "' is not an integer");
   return static_cast<std::int64_t>(v);
 }
 
@@ -102,7 +102,7 @@ Result<double> parse_double(const std::string& s, const XmlError& err, const std
   if (s.empty()) return 0.0;
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
-  if (end == s.c_str() || *end != '\0') return err.at(where, "'" + s.substr(0, 40) + "' is not a number");
+  if (end == s.c_str() || *end != '\0') return err.at(where, "'" + printable(s, 40) + "' is not a number");
   return v;
 }
 
@@ -131,7 +131,7 @@ Result<double> number(const xmlNode* node, const XmlError& err, const std::strin
     }
     return static_cast<double>(*raw) * scale + offset;
   }
-  return err.at(where, "expected a Float, Integer or ScaledInteger, found type '" + type + "'");
+  return err.at(where, "expected a Float, Integer or ScaledInteger, found type '" + printable(type) + "'");
 }
 
 Result<std::optional<double>> optional_number(const xmlNode* parent, const char* name, const XmlError& err, const std::string& where) {
@@ -144,7 +144,7 @@ Result<std::optional<double>> optional_number(const xmlNode* parent, const char*
 
 Result<FieldSpec> field_spec(const xmlNode* node, const XmlError& err, const std::string& where) {
   FieldSpec f;
-  f.name = reinterpret_cast<const char*>(node->name);
+  f.name = printable(reinterpret_cast<const char*>(node->name));
   const std::string type = type_of(node);
   auto int_attr = [&](const char* name, std::int64_t fallback) -> Result<std::int64_t> {
     auto a = attribute(node, name);
@@ -160,7 +160,7 @@ Result<FieldSpec> field_spec(const xmlNode* node, const XmlError& err, const std
   if (type == "Float") {
     f.kind = FieldKind::floating;
     const std::string precision = attribute(node, "precision").value_or("double");
-    if (precision != "single" && precision != "double") return err.at(where, "precision '" + precision + "' is neither single nor double");
+    if (precision != "single" && precision != "double") return err.at(where, "precision '" + printable(precision) + "' is neither single nor double");
     f.single = precision == "single";
     auto lo = real_attr("minimum"), hi = real_attr("maximum");
     if (!lo) return std::move(lo).error();
@@ -170,7 +170,7 @@ Result<FieldSpec> field_spec(const xmlNode* node, const XmlError& err, const std
     return f;
   }
   if (type != "Integer" && type != "ScaledInteger") {
-    return err.at(where, "field type '" + type + "' is not supported in a point record (Float, Integer, ScaledInteger are)");
+    return err.at(where, "field type '" + printable(type) + "' is not supported in a point record (Float, Integer, ScaledInteger are)");
   }
   f.kind = type == "Integer" ? FieldKind::integer : FieldKind::scaled;
   auto lo = int_attr("minimum", std::numeric_limits<std::int64_t>::min());
@@ -238,6 +238,7 @@ struct FieldStream {
   }
   // Decodes the next n values (available() of them at least) into out.
   void take(const FieldSpec& f, std::size_t n, double* out) {
+    if (n == 0) return;
     if (f.kind == FieldKind::floating) {
       const std::uint8_t* at = bytes.data() + bit / 8;
       if (f.single) {
@@ -334,8 +335,8 @@ Result<E57Reader> E57Reader::open(const std::filesystem::path& path) {
                                 XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING | XML_PARSE_NOCDATA);
   if (doc == nullptr) {
     const xmlError* e = xmlGetLastError();
-    std::string why = e != nullptr && e->message != nullptr ? e->message : "unknown error";
-    while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
+    std::string why = printable(e != nullptr && e->message != nullptr ? e->message : "unknown error", 160);
+    while (!why.empty() && (why.back() == ' ' || why.back() == ';')) why.pop_back();
     return make_error(Errc::parse_error, name + ": the XML section is not well formed (line " + std::to_string(e != nullptr ? e->line : 0) + ": " + why + ")");
   }
   struct DocGuard {
@@ -360,6 +361,7 @@ Result<E57Reader> E57Reader::open(const std::filesystem::path& path) {
     if (const xmlNode* n = child(scan, "name")) info.name = text(n);
     if (const xmlNode* g = child(scan, "guid")) info.guid = text(g);
     if (info.name.empty()) info.name = "scan " + std::to_string(k);
+    info.name = printable(info.name, 80);  // it is shown in messages and session.json
     auto pose = pose_of(scan, err, where);
     if (!pose) return std::move(pose).error();
     info.T_world_scan = *pose;
@@ -382,7 +384,7 @@ Result<E57Reader> E57Reader::open(const std::filesystem::path& path) {
     const auto fields = element_children(prototype);
     if (fields.empty()) return err.at(where + "/points/prototype", "no fields");
     for (const xmlNode* f : fields) {
-      auto spec = field_spec(f, err, where + "/points/prototype/" + reinterpret_cast<const char*>(f->name));
+      auto spec = field_spec(f, err, where + "/points/prototype/" + printable(reinterpret_cast<const char*>(f->name)));
       if (!spec) return std::move(spec).error();
       info.fields.push_back(spec->name);
       layout.fields.push_back(std::move(spec).value());

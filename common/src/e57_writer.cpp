@@ -247,7 +247,7 @@ Status write_section(e57::PagedWriter& w, const E57WriteScan& scan, const ScanPl
     std::size_t at = e57::kDataPacketHeaderSize + 2 * plan.fields.size();
     for (std::size_t f = 0; f < streams.size(); ++f) {
       e57::put_le(packet.data() + e57::kDataPacketHeaderSize + 2 * f, streams[f].size(), 2);
-      std::memcpy(packet.data() + at, streams[f].data(), streams[f].size());
+      if (!streams[f].empty()) std::memcpy(packet.data() + at, streams[f].data(), streams[f].size());
       at += streams[f].size();
     }
     if (Status s = w.write(packet.data(), packet.size()); !s) return s;

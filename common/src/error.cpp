@@ -27,4 +27,23 @@ const std::error_category& common_category() noexcept {
 
 std::error_code make_error_code(Errc e) noexcept { return {static_cast<int>(e), common_category()}; }
 
+std::string printable(std::string_view text, std::size_t max) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (out.size() >= max) {
+      out += "...";
+      break;
+    }
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c == '\n') {
+      if (i + 1 < text.size()) out += "; ";
+    } else if (c == '\r' || c == '\t') {
+      out += ' ';
+    } else {
+      out += c >= 0x20 && c < 0x7F ? static_cast<char>(c) : '?';
+    }
+  }
+  return out;
+}
+
 }  // namespace tlsbim

@@ -37,7 +37,7 @@ struct PcdHeader {
 // A decimal number without sign, or an error naming the key.
 Result<std::uint64_t> parse_count(const std::string& s, const std::string& where, std::uint64_t max) {
   if (s.empty() || s.size() > 15 || !std::all_of(s.begin(), s.end(), [](unsigned char c) { return c >= '0' && c <= '9'; })) {
-    return make_error(Errc::parse_error, where + ": '" + s.substr(0, 20) + "' is not a count");
+    return make_error(Errc::parse_error, where + ": '" + printable(s, 20) + "' is not a count");
   }
   const std::uint64_t v = std::stoull(s);
   if (v > max) return make_error(Errc::parse_error, where + ": " + s + " exceeds " + std::to_string(max));
@@ -65,8 +65,7 @@ Result<PcdHeader> parse_header(const std::filesystem::path& path, std::istream& 
     words >> key;
     const bool is_known = std::any_of(std::begin(known), std::end(known), [&](const char* k) { return key == k; });
     if (!is_known) {
-      std::string shown;
-      for (char c : key.substr(0, 24)) shown += std::isprint(static_cast<unsigned char>(c)) ? c : '?';
+      const std::string shown = printable(key, 24);
       return make_error(Errc::parse_error, name + ": not a PCD file (line " + std::to_string(number) + " starts with '" + shown + "', not a PCD header key)");
     }
     if (keys.count(key) != 0) return make_error(Errc::parse_error, name + ": PCD header key " + key + " appears twice");
@@ -89,17 +88,17 @@ Result<PcdHeader> parse_header(const std::filesystem::path& path, std::istream& 
   }
   for (std::size_t i = 0; i < names.size(); ++i) {
     PcdField f;
-    f.name = names[i];
+    f.name = printable(names[i], 40);
     const std::string where = name + ": PCD field " + f.name;
     auto size = parse_count(sizes[i], where + " SIZE", 8);
     if (!size) return std::move(size).error();
     f.size = static_cast<std::size_t>(*size);
-    if (f.size != 1 && f.size != 2 && f.size != 4 && f.size != 8) return make_error(Errc::parse_error, where + ": SIZE " + sizes[i] + " is not 1, 2, 4 or 8");
+    if (f.size != 1 && f.size != 2 && f.size != 4 && f.size != 8) return make_error(Errc::parse_error, where + ": SIZE " + printable(sizes[i], 20) + " is not 1, 2, 4 or 8");
     if (types[i].size() != 1 || std::string("IUF").find(types[i][0]) == std::string::npos) {
-      return make_error(Errc::parse_error, where + ": TYPE '" + types[i].substr(0, 8) + "' is not I, U or F");
+      return make_error(Errc::parse_error, where + ": TYPE '" + printable(types[i], 8) + "' is not I, U or F");
     }
     f.type = types[i][0];
-    if (f.type == 'F' && f.size != 4 && f.size != 8) return make_error(Errc::parse_error, where + ": a float of " + sizes[i] + " bytes");
+    if (f.type == 'F' && f.size != 4 && f.size != 8) return make_error(Errc::parse_error, where + ": a float of " + printable(sizes[i], 20) + " bytes");
     auto count = parse_count(counts[i], where + " COUNT", 1 << 16);
     if (!count) return std::move(count).error();
     if (*count == 0) return make_error(Errc::parse_error, where + ": COUNT 0");
@@ -133,7 +132,7 @@ Result<PcdHeader> parse_header(const std::filesystem::path& path, std::istream& 
     auto v = parse_count(*points, name + ": PCD POINTS", kMaxPoints);
     if (!v) return std::move(v).error();
     if (*v != h.points) {
-      return make_error(Errc::parse_error, name + ": PCD POINTS " + *points + " is not WIDTH x HEIGHT (" + std::to_string(h.points) + ")");
+      return make_error(Errc::parse_error, name + ": PCD POINTS " + printable(*points, 20) + " is not WIDTH x HEIGHT (" + std::to_string(h.points) + ")");
     }
   }
   if (h.points == 0) return make_error(Errc::invalid_data, name + ": the PCD file holds no points (POINTS 0)");
@@ -144,7 +143,7 @@ Result<PcdHeader> parse_header(const std::filesystem::path& path, std::istream& 
       char* end = nullptr;
       h.viewpoint[i] = std::strtod(v[i].c_str(), &end);
       if (end == v[i].c_str() || *end != '\0' || !std::isfinite(h.viewpoint[i])) {
-        return make_error(Errc::parse_error, name + ": PCD VIEWPOINT value '" + v[i].substr(0, 20) + "' is not a finite number");
+        return make_error(Errc::parse_error, name + ": PCD VIEWPOINT value '" + printable(v[i], 20) + "' is not a finite number");
       }
     }
     const double qn = std::sqrt(h.viewpoint[3] * h.viewpoint[3] + h.viewpoint[4] * h.viewpoint[4] + h.viewpoint[5] * h.viewpoint[5] +
@@ -155,7 +154,7 @@ Result<PcdHeader> parse_header(const std::filesystem::path& path, std::istream& 
   if (!data) return std::move(data).error();
   h.data = *data;
   if (h.data != "ascii" && h.data != "binary" && h.data != "binary_compressed") {
-    return make_error(Errc::parse_error, name + ": PCD DATA '" + h.data.substr(0, 20) + "' is not ascii, binary or binary_compressed");
+    return make_error(Errc::parse_error, name + ": PCD DATA '" + printable(h.data, 20) + "' is not ascii, binary or binary_compressed");
   }
   if (h.data == "binary" && (file_size < h.header_bytes || (file_size - h.header_bytes) / h.record < h.points)) {
     return make_error(Errc::invalid_data, name + ": the PCD header promises " + std::to_string(h.points) + " points (" +

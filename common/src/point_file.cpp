@@ -18,12 +18,6 @@ namespace {
 
 constexpr std::uint64_t kMaxPoints = std::uint64_t{1} << 36;
 
-std::string printable(const std::string& s, std::size_t max = 40) {
-  std::string out;
-  for (char c : s.substr(0, max)) out += std::isprint(static_cast<unsigned char>(c)) ? c : '?';
-  return out;
-}
-
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return s;
@@ -155,6 +149,7 @@ Result<FileScan> read_ply(const std::filesystem::path& path) {
       PlyElement e;
       std::string count;
       words >> e.name >> count;
+      e.name = printable(e.name, 40);
       if (e.name.empty() || count.empty() || !std::all_of(count.begin(), count.end(), [](unsigned char c) { return std::isdigit(c); }) || count.size() > 12) {
         return make_error(Errc::parse_error, where + ": 'element NAME COUNT' expected, got '" + printable(line) + "'");
       }
@@ -168,12 +163,14 @@ Result<FileScan> read_ply(const std::filesystem::path& path) {
       words >> type;
       if (type == "list") {
         words >> p.count_type >> p.type >> p.name;
+        p.name = printable(p.name, 40);
         if (ply_type_size(p.count_type) == 0 || ply_is_float(p.count_type) || ply_type_size(p.type) == 0 || p.name.empty()) {
           return make_error(Errc::parse_error, where + ": cannot read property '" + printable(line) + "' (a list needs an integer count type and a known item type)");
         }
       } else {
         p.type = type;
         words >> p.name;
+        p.name = printable(p.name, 40);
         if (ply_type_size(p.type) == 0 || p.name.empty()) return make_error(Errc::parse_error, where + ": cannot read property '" + printable(line) + "' (unknown type)");
       }
       p.size = ply_type_size(p.type);

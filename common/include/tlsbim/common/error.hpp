@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <type_traits>
 #include <utility>
@@ -25,6 +26,10 @@ struct Error {
   std::error_code code;
   std::string message;  // complete, human-readable; names the file/field/frame and the reason
 };
+
+// Text taken from a file, made fit for a one-line message: printable ASCII is kept, a line
+// break becomes "; ", anything else '?', and it is cut at `max` characters ("...").
+std::string printable(std::string_view text, std::size_t max = 60);
 
 inline Error make_error(Errc e, std::string message) { return {make_error_code(e), std::move(message)}; }
 
