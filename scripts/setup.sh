@@ -16,6 +16,7 @@ packages=(
   libxml2-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   umockdev libumockdev-dev
+  python3-open3d pcl-tools
 )
 # node runs the independent readers of the tests (web-e57 from the npm registry); a node
 # already on the machine is used as it is.

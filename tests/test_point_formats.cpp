@@ -7,6 +7,7 @@
 #include <pcl/point_types.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -233,6 +234,47 @@ TEST(Ply, WriteReadBackAndMalformedInputs) {
   EXPECT_NE(error_of(dir / "empty.ply").find("no points"), std::string::npos);
   write_text(dir / "noend.ply", "ply\nformat ascii 1.0\nelement vertex 1\n");
   EXPECT_NE(error_of(dir / "noend.ply").find("without end_header"), std::string::npos);
+  write_text(dir / "magic.ply", "PLY?\nformat ascii 1.0\n");
+  EXPECT_NE(error_of(dir / "magic.ply").find("not a PLY file"), std::string::npos) << error_of(dir / "magic.ply");
+  write_text(dir / "empty_file.ply", "");
+  EXPECT_NE(error_of(dir / "empty_file.ply").find("not a PLY file"), std::string::npos);
+}
+
+// Files made by other programs a surveyor has: Open3D (Debian's python3-open3d) writing PLY
+// and PCD in every encoding, and PCL's command-line converter pcl_pcd2ply. The test fails
+// when they are missing (scripts/setup.sh installs them).
+TEST(OtherWriters, Open3dAndPclToolsFilesReadTheSame) {
+  const fs::path dir = temp_dir("other-writers");
+  PointCloud ours;
+  std::ofstream text(dir / "points.txt");
+  for (int i = 0; i < 777; ++i) {
+    const Eigen::Vector3f p(0.013f * static_cast<float>(i), 3.0f - 0.007f * static_cast<float>(i), 0.25f * static_cast<float>(i % 9));
+    const float grey = static_cast<float>(i % 256) / 255.0f;
+    ours.push_back(p, grey);
+    text << p.x() << ' ' << p.y() << ' ' << p.z() << ' ' << grey << '\n';
+  }
+  text.close();
+  const std::string open3d = "/usr/bin/python3 " + std::string(TLSBIM_TEST_TOOLS) + "/open3d_write.py " + (dir / "points.txt").string() + " " +
+                             dir.string() + " > " + (dir / "o3d.log").string() + " 2>&1";
+  ASSERT_EQ(std::system(open3d.c_str()), 0) << "Open3D (python3-open3d) is missing or failed: run scripts/setup.sh";
+  ASSERT_TRUE(write_pcd(dir / "ours.pcd", ours).ok());
+  for (const char* format : {"0", "1"}) {
+    const std::string convert = std::string("pcl_pcd2ply -format ") + format + " " + (dir / "ours.pcd").string() + " " +
+                                (dir / (std::string("pcl_tools_") + format + ".ply")).string() + " > /dev/null 2>&1";
+    ASSERT_EQ(std::system(convert.c_str()), 0) << "pcl_pcd2ply (pcl-tools) is missing or failed: run scripts/setup.sh";
+  }
+  for (const char* name : {"o3d_ascii.ply", "o3d_binary.ply", "o3d_ascii.pcd", "o3d_binary.pcd", "o3d_compressed.pcd", "pcl_tools_0.ply", "pcl_tools_1.ply"}) {
+    const auto scans = scans_of(dir / name);
+    ASSERT_EQ(scans.size(), 1u) << name;
+    ASSERT_EQ(scans[0].cloud_scan.size(), ours.size()) << name;
+    double worst = 0.0, worst_grey = 0.0;
+    for (std::size_t i = 0; i < ours.size(); ++i) {
+      worst = std::max(worst, static_cast<double>((scans[0].cloud_scan.points[i] - ours.points[i]).cwiseAbs().maxCoeff()));
+      worst_grey = std::max(worst_grey, std::abs(static_cast<double>(scans[0].cloud_scan.intensity[i] - ours.intensity[i])));
+    }
+    EXPECT_LE(worst, 1e-5) << name;
+    EXPECT_LE(worst_grey, 1.0 / 255.0 + 1e-6) << name;  // colour is 8-bit in some of them
+  }
 }
 
 // ---- PTX ----
@@ -262,6 +304,10 @@ TEST(Ptx, ANonRigidMatrixATruncatedScanAndUnitsInMillimetres) {
   EXPECT_NE(error_of(dir / "shear.ptx").find("not a rigid transform"), std::string::npos) << error_of(dir / "shear.ptx");
   write_text(dir / "short.ptx", "10\n10\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n1 2 3 0.5\n");
   EXPECT_NE(error_of(dir / "short.ptx").find("truncated"), std::string::npos) << error_of(dir / "short.ptx");
+  write_text(dir / "zero.ptx", "0\n0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+  EXPECT_NE(error_of(dir / "zero.ptx").find("holds no points"), std::string::npos) << error_of(dir / "zero.ptx");
+  write_text(dir / "magic.ptx", "PTX file\n");
+  EXPECT_NE(error_of(dir / "magic.ptx").find("not a PTX file"), std::string::npos) << error_of(dir / "magic.ptx");
   write_text(dir / "mm.ptx", "1\n1\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n1 0 0 0\n0 1 0 0\n0 0 1 0\n1000 2000 0 1\n1000 2000 3000 0.5\n");
   const auto scans = scans_of(dir / "mm.ptx", 0.001);
   ASSERT_EQ(scans.size(), 1u);
@@ -282,6 +328,8 @@ TEST(Xyz, ColumnsWithAHeaderCommasAndComments) {
   EXPECT_NEAR(scans[0].cloud_scan.intensity[1], 1.0, 1e-6);  // by the maximum, 200
   write_text(dir / "bad.xyz", "1 2 3\n4 5\n");
   EXPECT_NE(error_of(dir / "bad.xyz").find("line 2: 2 columns"), std::string::npos) << error_of(dir / "bad.xyz");
+  write_text(dir / "empty.xyz", "# nothing\n\n");
+  EXPECT_NE(error_of(dir / "empty.xyz").find("no rows of points"), std::string::npos);
   write_text(dir / "what.dat", "1 2 3\n");
   EXPECT_NE(error_of(dir / "what.dat").find("unknown scan format"), std::string::npos);
 }

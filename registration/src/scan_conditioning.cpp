@@ -191,7 +191,7 @@ Result<ConditionedScan> condition_scan(const PointCloud& cloud_scan, const std::
   const double median_range = ranges[ranges.size() / 2];
   if (median_range > config.max_median_range_m) {
     return make_error(Errc::invalid_data, name + ": the points' median range is " + format("%.0f", median_range) +
-                                              " m: the coordinates are not in metres (millimetres would give 1000 times the size)");
+                                              " m: the coordinates are not in metres (millimetres would give 1000 times the size; tlsbim import --units mm reads such files)");
   }
 
   const std::optional<Eigen::Vector3d> up_surfaces = up_from_horizontal_surfaces(patches, config.max_tilt_deg);
