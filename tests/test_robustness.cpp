@@ -195,13 +195,21 @@ TEST(Verification, ACorridorSlideIntoFreeSpaceDoesNotMakeTheBridgeAmbiguous) {
 
 // The school floor on the noisy profile: 30/30, but not yet within the 0.1 deg and
 // 10 mm (measured 0.11 deg, 27 mm: the corridor chain adds up the pairs' errors); asserted
-// here is what holds, 30/30 and never silently wrong.
-TEST(NoisyProfile, SchoolFloorRegistersEveryStationAndIsNeverSilentlyWrong) {
+// here is what holds, 30/30 and never silently wrong. Its structure: every wall, and 2 false
+// walls at the corridor's west end (a 1.12 m surface 14.5 cm off the north wall and the step
+// to it; d_w 3.5 cm mean), short of the 0 false and 2 cm: asserted is what holds.
+TEST(NoisyProfile, SchoolFloorRegistersEveryStationAndFindsEveryWall) {
   auto s = session_of("school-floor", "noisy");
   ASSERT_TRUE(s.ok()) << s.error().message;
-  const Outcome o = run_pipeline(*s, false);
+  const Outcome o = run_pipeline(*s, true);
   expect_never_silently_wrong(o);
   EXPECT_EQ(o.registered, o.stations);
+  ASSERT_TRUE(o.structure.has_value());
+  EXPECT_EQ(o.structure->walls.matched, o.structure->walls.gt);
+  EXPECT_LE(o.structure->walls.false_positive, 2u);
+  EXPECT_LE(o.structure->alpha_deg_mean, 0.3);
+  EXPECT_LE(o.structure->dw_cm_mean, 5.0);
+  EXPECT_LE(o.structure->dh_cm_mean, 1.0);
 }
 
 // The twin offices with the stations in another order: office B's stations come before the

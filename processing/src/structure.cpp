@@ -341,13 +341,55 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
       else plane << c.inward.x(), c.inward.y(), 0.0, -c.inward.dot(c.point);
       return plane;
     };
+    // A candidate's top-view midpoint moved onto its fitted plane (the top view's raster is
+    // coarser than the plane).
+    const auto on_plane = [&](std::size_t k) -> Eigen::Vector2d {
+      const Eigen::Vector4d p = plane_of(k);
+      const Eigen::Vector2d n = p.head<2>();
+      const double norm = n.norm();
+      const Eigen::Vector2d q = work.candidates[k].point;
+      return q - (n.dot(q) + p.w()) / (norm * norm) * n;
+    };
+    // A line no wall surface backs (no planar patch, no point on its plane) is the raster's
+    // raggedness at a corner or a door when its neighbours close the outline without it:
+    // they meet near it, or they are one line (merged below). Otherwise it stays, said so.
+    for (std::size_t k = 0; k < work.candidates.size() && work.candidates.size() > 3;) {
+      if (fits[k].ok) {
+        ++k;
+        continue;
+      }
+      const std::size_t m = work.candidates.size();
+      const std::size_t before = (k + m - 1) % m, after = (k + 1) % m;
+      const WallCandidate& c = work.candidates[k];
+      const Eigen::Vector4d a = plane_of(before), b = plane_of(after);
+      const Eigen::Vector2d na = a.head<2>().normalized(), nb = b.head<2>().normalized();
+      const double offset = std::abs(na.dot(on_plane(after)) + a.w() / a.head<2>().norm());
+      const bool one_line = na.dot(nb) > std::cos(5.0 * M_PI / 180.0) && offset < std::max(3.0 * grid.pixel, 4.0 * scale.noise_m);
+      Eigen::Vector2d corner;
+      const double z_mid = 0.5 * (z_on(work.slabs.floor_plane, c.point) + z_on(work.slabs.ceiling_plane, c.point));
+      const bool meet_near = std::abs(na.dot(nb)) < std::cos(3.0 * M_PI / 180.0) &&
+                             intersect(line_at(a, z_mid), line_at(b, z_mid), corner) &&
+                             (corner - c.point).norm() < 0.5 * (c.u1 - c.u0) + std::max(0.5, 0.1 * (c.u1 - c.u0));
+      spdlog::debug("structure: unbacked line {} ({:.2f} m): neighbours' normals dot {:.5f}, offset {:.3f} m, corner {:.2f} m away", k, c.u1 - c.u0,
+                    na.dot(nb), offset, intersect(line_at(a, z_mid), line_at(b, z_mid), corner) ? (corner - c.point).norm() : -1.0);
+      if (!one_line && !meet_near) {
+        ++k;
+        continue;
+      }
+      model.notes.push_back(room.id + ": a top-view line of " + fmt("%.2f m", c.u1 - c.u0) + " that no wall surface backs (" + fits[k].why +
+                            ") is dropped; its neighbours " + (one_line ? "are one wall" : "meet at a corner"));
+      work.candidates.erase(work.candidates.begin() + static_cast<std::ptrdiff_t>(k));
+      work.wall_index.erase(work.wall_index.begin() + static_cast<std::ptrdiff_t>(k));
+      fits.erase(fits.begin() + static_cast<std::ptrdiff_t>(k));
+      k = 0;
+    }
     // Consecutive lines whose planes came out as one (a spur of the top view whose band held
     // the neighbour's wall): the shorter goes, so that every corner is a real intersection.
     for (std::size_t k = 0; k < work.candidates.size() && work.candidates.size() > 3;) {
       const std::size_t m = work.candidates.size(), next = (k + 1) % m;
       const Eigen::Vector4d a = plane_of(k), b = plane_of(next);
       const Eigen::Vector2d na = a.head<2>().normalized(), nb = b.head<2>().normalized();
-      const Eigen::Vector2d mid_b = work.candidates[next].point;
+      const Eigen::Vector2d mid_b = on_plane(next);
       const double offset = std::abs(na.dot(mid_b) + a.w() / a.head<2>().norm());
       if (na.dot(nb) > std::cos(5.0 * M_PI / 180.0) && offset < std::max(3.0 * grid.pixel, 4.0 * scale.noise_m)) {
         const std::size_t gone = work.candidates[k].u1 - work.candidates[k].u0 < work.candidates[next].u1 - work.candidates[next].u0 ? k : next;
