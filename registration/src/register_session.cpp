@@ -945,7 +945,8 @@ class Registrar {
       // A count of violations is Poisson-like: more than 3 sigma above the match's own, and at
       // least a handful, refutes the other placement.
       const double own = static_cast<double>(edge.free_space_violations);
-      const bool refuted = static_cast<double>(other.free_space_violations) > own + 3.0 * std::sqrt(own + 1.0) + 5.0;
+      const bool refuted = edge.icp.condition > config_.uniqueness_min_condition &&
+                           static_cast<double>(other.free_space_violations) > own + 3.0 * std::sqrt(own + 1.0) + 5.0;
       if ((dt > same_m || dr > 0.5) && !refuted &&
           static_cast<double>(other.icp.inliers) >= config_.uniqueness_score * static_cast<double>(edge.icp.inliers)) {
         reason = format("its match is ambiguous: ICP restarted nearby settles %.2f m and %.2f deg away with %.0f%% of the inliers", dt, dr,

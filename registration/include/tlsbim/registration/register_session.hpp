@@ -92,6 +92,11 @@ struct RegistrationConfig {
   // Verification of a station that hangs on one edge: ICP restarted this far around the match.
   double uniqueness_offset_m = 0.4, uniqueness_yaw_deg = 8.0;
   double uniqueness_score = 0.9;      // another solution with this share of the match's inliers makes it ambiguous
+  // Free space refutes such a solution only where the pair's geometry pins the pose: ICP's
+  // condition (smallest over largest eigenvalue of its information, per block) above this.
+  // Along a corridor the match and its alternatives are all slides, and the free-space count
+  // cannot say which slide is right (school floor at 1 deg steps: condition 2.7e-4).
+  double uniqueness_min_condition = 1e-3;
   double merge_voxel_m = 0.0;         // registered.pcd grid; 0 = from the data
   int threads = 0;                    // 0 = all cores
 };
