@@ -17,7 +17,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-double median_of(std::vector<float>& r);
+double median_of(std::vector<float>& r) {
+  if (r.empty()) return 0.0;
+  std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+  return static_cast<double>(r[r.size() / 2]);
+}
 
 // The median distance from the scanner of a strided sample of the points.
 double median_range(const PointCloud& cloud) {
@@ -35,12 +39,6 @@ std::string units_hint(double median_m, double scale) {
     std::snprintf(b, sizeof b, "the median range is %.4g m with the units given: pass the file's units with --units (m, mm, cm, ft, in)", median_m);
   }
   return b;
-}
-
-double median_of(std::vector<float>& r) {
-  if (r.empty()) return 0.0;
-  std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
-  return static_cast<double>(r[r.size() / 2]);
 }
 
 Status check_station(const ImportedStation& st, const ImportOptions& options) {

@@ -42,18 +42,21 @@ Status write_file_atomically(const std::filesystem::path& path, std::string_view
     }
     written += static_cast<std::size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    Error e = os_error(tmp, "fsync/close failed");
+  if (::close(fd) != 0) {
+    Error e = os_error(tmp, "close failed");
     ::unlink(tmp.c_str());
     return e;
   }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    Error e = os_error(path, "rename failed");
-    ::unlink(tmp.c_str());
-    return e;
-  }
-  fsync_directory(path.parent_path());
-  return {};
+  return commit_file(tmp, path);
+}
+
+Result<std::uint64_t> open_input(const std::filesystem::path& path, std::ifstream& in) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) return make_error(Errc::not_found, path.string() + ": cannot open (" + ec.message() + ")");
+  in.open(path, std::ios::binary);
+  if (!in) return make_error(Errc::io_error, path.string() + ": cannot open for reading");
+  return static_cast<std::uint64_t>(size);
 }
 
 std::filesystem::path temporary_name(const std::filesystem::path& path) { return path.string() + ".tmp." + std::to_string(::getpid()); }

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "tlsbim/common/file_io.hpp"
+#include "xyzi_records.hpp"
 
 namespace tlsbim {
 namespace {
@@ -235,12 +236,11 @@ double type_max(const PcdField& f) {
 
 Result<PcdScan> read_pcd_scan(const std::filesystem::path& path) {
   const std::string name = path.string();
-  std::error_code ec;
-  const auto file_size = std::filesystem::file_size(path, ec);
-  if (ec) return make_error(Errc::not_found, name + ": cannot open (" + ec.message() + ")");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return make_error(Errc::io_error, name + ": cannot open for reading");
-  auto header = parse_header(path, in, static_cast<std::uint64_t>(file_size));
+  std::ifstream in;
+  auto opened = open_input(path, in);
+  if (!opened) return opened.error();
+  const std::uint64_t file_size = *opened;
+  auto header = parse_header(path, in, file_size);
   if (!header) return std::move(header).error();
   const PcdHeader& h = *header;
   const int ix = find(h, "x"), iy = find(h, "y"), iz = find(h, "z");
@@ -389,12 +389,10 @@ Result<PcdScan> read_pcd_scan(const std::filesystem::path& path) {
 }
 
 Result<std::uint64_t> pcd_point_count(const std::filesystem::path& path) {
-  std::error_code ec;
-  const auto file_size = std::filesystem::file_size(path, ec);
-  if (ec) return make_error(Errc::not_found, path.string() + ": cannot open (" + ec.message() + ")");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return make_error(Errc::io_error, path.string() + ": cannot open for reading");
-  auto header = parse_header(path, in, static_cast<std::uint64_t>(file_size));
+  std::ifstream in;
+  auto opened = open_input(path, in);
+  if (!opened) return opened.error();
+  auto header = parse_header(path, in, *opened);
   if (!header) return std::move(header).error();
   return header->points;
 }
@@ -446,21 +444,10 @@ PcdStreamWriter::~PcdStreamWriter() {
 Status PcdStreamWriter::append(const PointCloud& chunk) {
   if (file_ == nullptr) return make_error(Errc::invalid_argument, path_.string() + ": the writer is finished");
   if (!is_consistent(chunk)) return make_error(Errc::invalid_argument, path_.string() + ": point cloud arrays have inconsistent lengths");
-  std::vector<float> records(4 * std::min<std::size_t>(chunk.size(), 1 << 16));
-  for (std::size_t done = 0; done < chunk.size();) {
-    const std::size_t m = std::min<std::size_t>(chunk.size() - done, 1 << 16);
-    for (std::size_t i = 0; i < m; ++i) {
-      const Eigen::Vector3f& p = chunk.points[done + i];
-      records[4 * i] = p.x();
-      records[4 * i + 1] = p.y();
-      records[4 * i + 2] = p.z();
-      records[4 * i + 3] = chunk.intensity[done + i];
-    }
-    if (std::fwrite(records.data(), sizeof(float), 4 * m, file_) != 4 * m) {
-      failed_ = true;
-      return make_error(Errc::io_error, path_.string() + ": write failed (disk full?)");
-    }
-    done += m;
+  const bool written = write_xyzi_records(chunk, [&](const float* records, std::size_t m) { return std::fwrite(records, sizeof(float), 4 * m, file_) == 4 * m; });
+  if (!written) {
+    failed_ = true;
+    return make_error(Errc::io_error, path_.string() + ": write failed (disk full?)");
   }
   points_ += chunk.size();
   return {};

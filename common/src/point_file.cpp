@@ -12,6 +12,7 @@
 #include "tlsbim/common/e57_io.hpp"
 #include "tlsbim/common/file_io.hpp"
 #include "tlsbim/common/pcd_io.hpp"
+#include "xyzi_records.hpp"
 
 namespace tlsbim {
 namespace {
@@ -111,11 +112,10 @@ double ply_value(const std::uint8_t* p, const std::string& t, std::size_t size, 
 
 Result<FileScan> read_ply(const std::filesystem::path& path) {
   const std::string name = path.string();
-  std::error_code ec;
-  const auto file_size = std::filesystem::file_size(path, ec);
-  if (ec) return make_error(Errc::not_found, name + ": cannot open (" + ec.message() + ")");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return make_error(Errc::io_error, name + ": cannot open for reading");
+  std::ifstream in;
+  auto opened = open_input(path, in);
+  if (!opened) return opened.error();
+  const std::uint64_t file_size = *opened;
   std::string line;
   std::size_t header_bytes = 0, number = 0;
   auto next_line = [&]() -> bool {
@@ -297,19 +297,10 @@ Status write_ply(const std::filesystem::path& path, const PointCloud& cloud) {
     if (!out) return make_error(Errc::io_error, path.string() + ": cannot create " + tmp.string());
     out << "ply\nformat binary_little_endian 1.0\ncomment tlsbim\nelement vertex " << cloud.size()
         << "\nproperty float x\nproperty float y\nproperty float z\nproperty float intensity\nend_header\n";
-    std::vector<float> record(4 * std::min<std::size_t>(cloud.size(), 1 << 16));
-    for (std::size_t done = 0; done < cloud.size();) {
-      const std::size_t m = std::min<std::size_t>(cloud.size() - done, 1 << 16);
-      for (std::size_t i = 0; i < m; ++i) {
-        const Eigen::Vector3f& p = cloud.points[done + i];
-        record[4 * i] = p.x();
-        record[4 * i + 1] = p.y();
-        record[4 * i + 2] = p.z();
-        record[4 * i + 3] = cloud.intensity[done + i];
-      }
-      out.write(reinterpret_cast<const char*>(record.data()), static_cast<std::streamsize>(4 * m * sizeof(float)));
-      done += m;
-    }
+    write_xyzi_records(cloud, [&](const float* records, std::size_t m) {
+      out.write(reinterpret_cast<const char*>(records), static_cast<std::streamsize>(4 * m * sizeof(float)));
+      return static_cast<bool>(out);
+    });
     out.flush();
     if (!out) {
       out.close();
@@ -342,11 +333,10 @@ bool numbers_of(const std::string& line, std::vector<double>& out) {
 
 Status read_ptx(const std::filesystem::path& path, const PointFileOptions& options, const std::function<Status(FileScan&&)>& each) {
   const std::string name = path.string();
-  std::error_code ec;
-  const auto file_size = std::filesystem::file_size(path, ec);
-  if (ec) return make_error(Errc::not_found, name + ": cannot open (" + ec.message() + ")");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return make_error(Errc::io_error, name + ": cannot open for reading");
+  std::ifstream in;
+  auto opened = open_input(path, in);
+  if (!opened) return opened.error();
+  const std::uint64_t file_size = *opened;
   std::string line;
   std::size_t number = 0;
   std::vector<double> v;

@@ -367,11 +367,11 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
       const bool one_line = na.dot(nb) > std::cos(5.0 * M_PI / 180.0) && offset < std::max(3.0 * grid.pixel, 4.0 * scale.noise_m);
       Eigen::Vector2d corner;
       const double z_mid = 0.5 * (z_on(work.slabs.floor_plane, c.point) + z_on(work.slabs.ceiling_plane, c.point));
-      const bool meet_near = std::abs(na.dot(nb)) < std::cos(3.0 * M_PI / 180.0) &&
-                             intersect(line_at(a, z_mid), line_at(b, z_mid), corner) &&
+      const bool crossing = intersect(line_at(a, z_mid), line_at(b, z_mid), corner);
+      const bool meet_near = std::abs(na.dot(nb)) < std::cos(3.0 * M_PI / 180.0) && crossing &&
                              (corner - c.point).norm() < 0.5 * (c.u1 - c.u0) + std::max(0.5, 0.1 * (c.u1 - c.u0));
       spdlog::debug("structure: unbacked line {} ({:.2f} m): neighbours' normals dot {:.5f}, offset {:.3f} m, corner {:.2f} m away", k, c.u1 - c.u0,
-                    na.dot(nb), offset, intersect(line_at(a, z_mid), line_at(b, z_mid), corner) ? (corner - c.point).norm() : -1.0);
+                    na.dot(nb), offset, crossing ? (corner - c.point).norm() : -1.0);
       if (!one_line && !meet_near) {
         ++k;
         continue;

@@ -1,7 +1,9 @@
 // File helpers: atomic writes (temporary name, fsync, rename) and JSON documents.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <iosfwd>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <string_view>
@@ -16,6 +18,9 @@ Status write_file_atomically(const std::filesystem::path& path, std::string_view
 // Completes an atomic write made under a temporary name: fsync `tmp`, rename it to `path`,
 // fsync the directory. On failure `tmp` is removed.
 Status commit_file(const std::filesystem::path& tmp, const std::filesystem::path& path);
+
+// Opens `path` for binary reading into `in` and returns its size; the error names the file.
+Result<std::uint64_t> open_input(const std::filesystem::path& path, std::ifstream& in);
 
 // The temporary name such writes use: `path` + ".tmp." + the process id.
 std::filesystem::path temporary_name(const std::filesystem::path& path);
