@@ -20,6 +20,20 @@ double median(std::vector<double> v) {
   return *mid;
 }
 
+// The spread across the plane from the median absolute residual (1.4826 MAD is sigma for
+// Gaussian noise): a patch at a depth edge holds a few mixed pixels behind its surface,
+// which would inflate sqrt(lambda_min) however flat the rest is. The fitted plane takes 3
+// of the n degrees of freedom.
+double robust_sigma(const std::vector<Eigen::Vector3f>& points, const std::vector<KeyIndex>& items, std::size_t begin, std::size_t end,
+                    const Eigen::Vector3d& centroid, const Eigen::Vector3d& normal, std::vector<double>& residuals) {
+  residuals.clear();
+  for (std::size_t k = begin; k < end; ++k) residuals.push_back(std::abs(normal.dot(points[items[k].index].cast<double>() - centroid)));
+  const auto mid = residuals.begin() + static_cast<std::ptrdiff_t>(residuals.size() / 2);
+  std::nth_element(residuals.begin(), mid, residuals.end());
+  const double n = static_cast<double>(end - begin);
+  return 1.4826 * *mid * std::sqrt(n / std::max(n - 3.0, 1.0));
+}
+
 }  // namespace
 
 SurfaceStatistics measure_surfaces(const std::vector<Eigen::Vector3f>& points, const std::optional<Eigen::Vector3f>& viewpoint,
@@ -38,6 +52,7 @@ SurfaceStatistics measure_surfaces(const std::vector<Eigen::Vector3f>& points, c
   const double stride_correction = std::sqrt(static_cast<double>(stride));
   constexpr std::int64_t kOffset = std::int64_t{1} << 20;
   std::vector<KeyIndex> items;
+  std::vector<double> residuals;
   items.reserve(finite / stride + 1);
   // Two grids of cubes, the second shifted by half a cube. A plane lying in a cube face of
   // one grid (a wall at x = 0, a floor at a round height) is split there, each half keeping
@@ -80,8 +95,7 @@ SurfaceStatistics measure_surfaces(const std::vector<Eigen::Vector3f>& points, c
         const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);  // ascending
         const Eigen::Vector3d centroid = origin + mean;
         Eigen::Vector3d normal = eig.eigenvectors().col(0);
-        // The fitted plane takes 3 of the n degrees of freedom.
-        const double sigma = std::sqrt(l(0) * static_cast<double>(n) / static_cast<double>(std::max<std::size_t>(n - 3, 1)));
+        const double sigma = robust_sigma(points, items, b, e, centroid, normal, residuals);
         int axis = 0;
         normal.cwiseAbs().maxCoeff(&axis);
         const double along = (centroid(axis) + shift) / h;

@@ -33,6 +33,10 @@ cv::Mat disc(double radius_m, double pixel) {
   return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1));
 }
 
+// Below the wall-top band, the depth of wall taken to enclose the ceiling's holes (see
+// segment_rooms): down to about door-head height under a 3 m ceiling.
+constexpr double kUpperWallBand = 0.6;
+
 }  // namespace
 
 std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid, const Slabs& slabs,
@@ -40,6 +44,7 @@ std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid,
                                       const StructureScale& scale, std::vector<std::string>& notes) {
   cv::Mat ceiling = cv::Mat::zeros(grid.rows, grid.cols, CV_8U);
   cv::Mat top_count = cv::Mat::zeros(grid.rows, grid.cols, CV_16U);
+  cv::Mat upper_wall = cv::Mat::zeros(grid.rows, grid.cols, CV_8U);
   const double half = 0.5 * slabs.epsilon;
   // The wall tops start clear of the ceiling slab's own noise (its tail beyond 4 sigma).
   const double top_from = std::max(half, 4.0 * scale.noise_m) + 0.01;
@@ -53,6 +58,8 @@ std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid,
     } else if (below > top_from && below < top_to) {
       auto& n = top_count.at<std::uint16_t>(r, c);
       if (n < 65535) ++n;
+    } else if (below >= top_to && below < top_to + kUpperWallBand) {
+      upper_wall.at<std::uint8_t>(r, c) = 255;
     }
   }
   const cv::Mat wall_top = top_count >= 1;
@@ -60,8 +67,22 @@ std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid,
   cv::bitwise_or(ceiling, wall_top, closed);
   cv::morphologyEx(closed, closed, cv::MORPH_CLOSE, disc(scale.ceiling_gap_m, grid.pixel));
   // A sparse scan leaves holes in its ceiling wider than any closing bridges (far from the
-  // stations, at grazing incidence); enclosed by ceiling and wall tops, they are ceiling.
+  // stations, at grazing incidence); enclosed by ceiling and wall tops, they are ceiling. Far
+  // walls are sampled as sparsely as that ceiling: a hole in a corner reaches the outside
+  // between the points of their tops unless, for the fill, the walls are taken over a deeper
+  // band below the ceiling (above doors and most furniture) and closed over twice the
+  // ceiling's gap. What that fill adds stops that far short of the walls, and is grown back
+  // to where the rest of the ceiling meets the tops' barrier (wall_top_gap_m from them), no
+  // further: through a gap in the tops it reaches less than a wall's thickness beyond.
   closed = fill_holes(closed);
+  const double tops_gap = 2.0 * scale.ceiling_gap_m;
+  cv::Mat tops_closed;
+  cv::bitwise_or(upper_wall, wall_top, upper_wall);
+  cv::dilate(upper_wall, tops_closed, disc(tops_gap, grid.pixel));
+  cv::bitwise_or(closed, tops_closed, tops_closed);
+  cv::Mat enclosed = fill_holes(tops_closed) & ~tops_closed;
+  cv::dilate(enclosed, enclosed, disc(std::max(tops_gap - scale.wall_top_gap_m, grid.pixel), grid.pixel));
+  closed.setTo(255, enclosed);
   cv::Mat barrier;
   cv::dilate(wall_top, barrier, disc(scale.wall_top_gap_m, grid.pixel));
   cv::Mat allowed = closed.clone();

@@ -17,6 +17,10 @@
 namespace tlsbim::proc::detail {
 namespace {
 
+// The coarsest cell a sparse wall is fitted with (see fit_wall).
+constexpr double kMaxWallCell = 0.6;
+
+
 struct Cell {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
@@ -58,11 +62,9 @@ PlaneFit fit_vertical_plane(const std::vector<Eigen::Vector3d>& points) {
   return out;
 }
 
-}  // namespace
-
-WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, const WallCandidate& candidate,
-                 double z_floor, double z_ceiling, double length, const StructureConfig& config, const StructureScale& scale,
-                 std::uint64_t seed) {
+WallFit fit_wall_with_cells(const PointCloud& cloud, const std::vector<std::size_t>& band, const WallCandidate& candidate,
+                            double z_floor, double z_ceiling, double length, const StructureConfig& config, const StructureScale& scale,
+                            std::uint64_t seed, double cell_m) {
   WallFit fit;
   const Eigen::Vector3d origin(candidate.point.x(), candidate.point.y(), 0.0);
   const Eigen::Vector3d u_axis(candidate.direction.x(), candidate.direction.y(), 0.0);
@@ -78,7 +80,7 @@ WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, 
     const double clearance = std::max(0.03, 3.0 * scale.noise_m);  // off the floor and ceiling slabs
     if (p.z() < z_floor + clearance || p.z() > z_ceiling - clearance) continue;
     const Eigen::Vector3d q = p - origin;
-    const auto [it, fresh] = cell_of_key.emplace(cell_key(q.dot(u_axis), p.z(), q.dot(w_axis), scale.wall_cell_m, scale.wall_cell_depth_m),
+    const auto [it, fresh] = cell_of_key.emplace(cell_key(q.dot(u_axis), p.z(), q.dot(w_axis), cell_m, scale.wall_cell_depth_m),
                                                  static_cast<int>(cells.size()));
     if (fresh) cells.emplace_back();
     Cell& c = cells[static_cast<std::size_t>(it->second)];
@@ -199,6 +201,26 @@ WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, 
   fit.plane << plane.head<3>(), plane.w() - plane.head<3>().dot(origin);
   fit.ok = true;
   return fit;
+}
+
+}  // namespace
+
+// The cells come from the cloud's sparse end (StructureScale), but a wall far from every
+// station at grazing incidence is sparser still (the end wall of a long corridor at 1 deg
+// steps: 10 cm between points, one or two per cell): where no plane is found, the cells are
+// doubled, up to twice, as long as the wall holds a few of them.
+WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, const WallCandidate& candidate,
+                 double z_floor, double z_ceiling, double length, const StructureConfig& config, const StructureScale& scale,
+                 std::uint64_t seed) {
+  WallFit first = fit_wall_with_cells(cloud, band, candidate, z_floor, z_ceiling, length, config, scale, seed, scale.wall_cell_m);
+  double cell_m = scale.wall_cell_m;
+  for (int doubling = 0; !first.ok && doubling < 2; ++doubling) {
+    cell_m *= 2.0;
+    if (cell_m > 0.25 * length || cell_m > kMaxWallCell) break;
+    WallFit coarser = fit_wall_with_cells(cloud, band, candidate, z_floor, z_ceiling, length, config, scale, seed, cell_m);
+    if (coarser.ok) return coarser;
+  }
+  return first;
 }
 
 bool on_wall(const WallFit& fit, const Eigen::Vector3f& p) {

@@ -11,6 +11,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <deque>
+#include <limits>
 #include <queue>
 #include <string>
 
@@ -187,6 +189,42 @@ Matrix6d upper_sqrt(const Matrix6d& information) {
   return llt.matrixL().transpose();
 }
 
+// A start for the solver: from the anchor outwards along the edges, the `prefer`red ones
+// first (a 0-1 breadth-first search), each node placed by chaining its edge's transform;
+// nodes not reached keep their pose in `current`.
+std::vector<Pose> chained_start(const std::vector<Pose>& current, const std::vector<PoseGraphEdge>& edges, const std::vector<bool>& prefer,
+                                int anchor) {
+  const std::size_t nodes = current.size();
+  std::vector<std::vector<std::size_t>> incident(nodes);
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    incident[static_cast<std::size_t>(edges[e].from)].push_back(e);
+    incident[static_cast<std::size_t>(edges[e].to)].push_back(e);
+  }
+  std::vector<Pose> start = current;
+  std::vector<bool> placed(nodes, false);
+  std::deque<std::size_t> queue{static_cast<std::size_t>(anchor)};
+  std::vector<int> cost(nodes, std::numeric_limits<int>::max());
+  cost[static_cast<std::size_t>(anchor)] = 0;
+  while (!queue.empty()) {
+    const std::size_t n = queue.front();
+    queue.pop_front();
+    if (placed[n]) continue;
+    placed[n] = true;
+    for (std::size_t e : incident[n]) {
+      const PoseGraphEdge& E = edges[e];
+      const bool forward = static_cast<std::size_t>(E.from) == n;
+      const std::size_t m = static_cast<std::size_t>(forward ? E.to : E.from);
+      const int c = cost[n] + (prefer[e] ? 0 : 1);
+      if (placed[m] || c >= cost[m]) continue;
+      cost[m] = c;
+      start[m] = forward ? start[n] * E.T_from_to : start[n] * E.T_from_to.inverse();
+      if (prefer[e]) queue.push_front(m);
+      else queue.push_back(m);
+    }
+  }
+  return start;
+}
+
 }  // namespace
 
 Matrix6d floored_information(const Matrix6d& information, const PoseGraphConfig& config) {
@@ -234,90 +272,133 @@ Result<PoseGraphResult> optimise_pose_graph(const std::vector<Pose>& initial_T_w
     sqrt_information[e] = upper_sqrt(information[e]);
   }
 
-  PoseGraphResult result;
-  std::vector<PoseBlock> blocks(nodes);
-  for (std::size_t n = 0; n < nodes; ++n) blocks[n] = to_block(initial_T_world_node[n]);
-  std::vector<bool> active(edges.size(), true);
+  // One hypothesis: the robust solve from a start, then the contradicted edges dropped one
+  // at a time, worst first.
+  struct Hypothesis {
+    std::vector<PoseBlock> blocks;
+    std::vector<bool> active;
+    PoseGraphResult stats;
+    double robust_cost = 0.0;  // over every edge, dropped ones included
+  };
+  auto solve_from = [&](const std::vector<Pose>& start) -> Result<Hypothesis> {
+    Hypothesis h;
+    h.blocks.resize(nodes);
+    for (std::size_t n = 0; n < nodes; ++n) h.blocks[n] = to_block(start[n]);
+    h.active.assign(edges.size(), true);
+    std::vector<PoseBlock>& blocks = h.blocks;
+    std::vector<bool>& active = h.active;
+    PoseGraphResult& result = h.stats;
 
-  auto solve = [&]() -> Status {
-    const std::vector<bool> in_component = reachable(nodes, edges, active, anchor);
-    ceres::AutoDiffManifold<Se3Functor, 7, 6> manifold;  // outlives the problem that uses it
-    ceres::Problem::Options problem_options;
-    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(problem_options);
-    std::size_t residual_blocks = 0;
-    for (std::size_t e = 0; e < edges.size(); ++e) {
-      if (!active[e] || !in_component[static_cast<std::size_t>(edges[e].from)]) continue;
-      auto* cost = new ceres::AutoDiffCostFunction<EdgeCost, 6, 7, 7>(new EdgeCost(edges[e].T_from_to, sqrt_information[e]));
-      problem.AddResidualBlock(cost, new ceres::CauchyLoss(config.cauchy_scale), blocks[static_cast<std::size_t>(edges[e].from)].data(),
-                               blocks[static_cast<std::size_t>(edges[e].to)].data());
-      ++residual_blocks;
+    auto solve = [&]() -> Status {
+      const std::vector<bool> in_component = reachable(nodes, edges, active, anchor);
+      ceres::AutoDiffManifold<Se3Functor, 7, 6> manifold;  // outlives the problem that uses it
+      ceres::Problem::Options problem_options;
+      problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+      ceres::Problem problem(problem_options);
+      std::size_t residual_blocks = 0;
+      for (std::size_t e = 0; e < edges.size(); ++e) {
+        if (!active[e] || !in_component[static_cast<std::size_t>(edges[e].from)]) continue;
+        auto* cost = new ceres::AutoDiffCostFunction<EdgeCost, 6, 7, 7>(new EdgeCost(edges[e].T_from_to, sqrt_information[e]));
+        problem.AddResidualBlock(cost, new ceres::CauchyLoss(config.cauchy_scale), blocks[static_cast<std::size_t>(edges[e].from)].data(),
+                                 blocks[static_cast<std::size_t>(edges[e].to)].data());
+        ++residual_blocks;
+      }
+      if (residual_blocks == 0) return {};
+      for (std::size_t n = 0; n < nodes; ++n) {
+        if (problem.HasParameterBlock(blocks[n].data())) problem.SetManifold(blocks[n].data(), &manifold);
+      }
+      problem.SetParameterBlockConstant(blocks[static_cast<std::size_t>(anchor)].data());
+      ceres::Solver::Options options;
+      options.linear_solver_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ? ceres::SPARSE_NORMAL_CHOLESKY
+                                                                                                         : ceres::DENSE_QR;
+      options.max_num_iterations = config.max_iterations;
+      options.function_tolerance = 1e-12;
+      options.gradient_tolerance = 1e-14;
+      options.parameter_tolerance = 1e-12;
+      options.logging_type = ceres::SILENT;
+      options.num_threads = 1;
+      ceres::Solver::Summary summary;
+      ceres::Solve(options, &problem, &summary);
+      if (!summary.IsSolutionUsable()) return make_error(Errc::invalid_data, "pose graph: Ceres failed: " + summary.message);
+      if (result.solves == 0) result.initial_cost = summary.initial_cost;
+      result.final_cost = summary.final_cost;
+      result.iterations += static_cast<int>(summary.iterations.size());
+      ++result.solves;
+      result.report = summary.BriefReport();
+      return {};
+    };
+
+    auto residual_of = [&](std::size_t e) {
+      return edge_residual(from_block(blocks[static_cast<std::size_t>(edges[e].from)]), from_block(blocks[static_cast<std::size_t>(edges[e].to)]),
+                           edges[e], information[e]);
+    };
+
+    if (Status st = solve(); !st) return st.error();
+    for (int drop = 0; config.drop_outliers && drop < config.max_drops; ++drop) {
+      // The worst contradicted edge whose removal keeps every node attached.
+      const std::vector<bool> before = reachable(nodes, edges, active, anchor);
+      std::vector<std::pair<double, std::size_t>> candidates;
+      for (std::size_t e = 0; e < edges.size(); ++e) {
+        if (!active[e]) continue;
+        const EdgeResidual r = residual_of(e);
+        if (r.chi2 > config.drop_chi2 &&
+            (r.rotation_deg > config.drop_min_rotation_deg || r.translation_mm > 1e3 * config.drop_min_translation_m)) {
+          candidates.emplace_back(r.chi2, e);
+        }
+      }
+      std::sort(candidates.rbegin(), candidates.rend());
+      bool dropped = false;
+      for (const auto& [chi2, e] : candidates) {
+        active[e] = false;
+        if (reachable(nodes, edges, active, anchor) == before) {
+          dropped = true;
+          break;
+        }
+        active[e] = true;  // a bridge: nothing else constrains its node
+      }
+      if (!dropped) break;
+      if (Status st = solve(); !st) return st.error();
     }
-    if (residual_blocks == 0) return {};
-    for (std::size_t n = 0; n < nodes; ++n) {
-      if (problem.HasParameterBlock(blocks[n].data())) problem.SetManifold(blocks[n].data(), &manifold);
-    }
-    problem.SetParameterBlockConstant(blocks[static_cast<std::size_t>(anchor)].data());
-    ceres::Solver::Options options;
-    options.linear_solver_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ? ceres::SPARSE_NORMAL_CHOLESKY
-                                                                                                       : ceres::DENSE_QR;
-    options.max_num_iterations = config.max_iterations;
-    options.function_tolerance = 1e-12;
-    options.gradient_tolerance = 1e-14;
-    options.parameter_tolerance = 1e-12;
-    options.logging_type = ceres::SILENT;
-    options.num_threads = 1;
-    ceres::Solver::Summary summary;
-    ceres::Solve(options, &problem, &summary);
-    if (!summary.IsSolutionUsable()) return make_error(Errc::invalid_data, "pose graph: Ceres failed: " + summary.message);
-    if (result.solves == 0) result.initial_cost = summary.initial_cost;
-    result.final_cost = summary.final_cost;
-    result.iterations += static_cast<int>(summary.iterations.size());
-    ++result.solves;
-    result.report = summary.BriefReport();
-    return {};
+    // The robust cost of every edge at the solution (Cauchy: c^2 log(1 + chi2 / c^2)).
+    const double c2 = config.cauchy_scale * config.cauchy_scale;
+    for (std::size_t e = 0; e < edges.size(); ++e) h.robust_cost += c2 * std::log1p(residual_of(e).chi2 / c2);
+    return h;
   };
 
-  auto residual_of = [&](std::size_t e) {
-    return edge_residual(from_block(blocks[static_cast<std::size_t>(edges[e].from)]), from_block(blocks[static_cast<std::size_t>(edges[e].to)]),
-                         edges[e], information[e]);
-  };
-
-  if (Status s = solve(); !s) return s.error();
-  for (int drop = 0; config.drop_outliers && drop < config.max_drops; ++drop) {
-    // The worst contradicted edge whose removal keeps every node attached.
-    const std::vector<bool> before = reachable(nodes, edges, active, anchor);
-    std::vector<std::pair<double, std::size_t>> candidates;
+  // A robust solve stays in the basin of its start: when the start hangs a group of nodes on
+  // a wrong edge, the many right edges to that group look like the outliers and are dropped.
+  // So the edges a solution dropped get their chance: a start chained along them first, a
+  // second solve, and the solution of the lower total robust cost wins.
+  auto best = solve_from(initial_T_world_node);
+  if (!best) return std::move(best).error();
+  for (int round = 0; round < config.max_hypotheses; ++round) {
+    std::vector<bool> prefer(edges.size(), false);
+    bool any = false;
     for (std::size_t e = 0; e < edges.size(); ++e) {
-      if (!active[e]) continue;
-      const EdgeResidual r = residual_of(e);
-      if (r.chi2 > config.drop_chi2 &&
-          (r.rotation_deg > config.drop_min_rotation_deg || r.translation_mm > 1e3 * config.drop_min_translation_m)) {
-        candidates.emplace_back(r.chi2, e);
-      }
+      prefer[e] = !best->active[e];
+      any = any || prefer[e];
     }
-    std::sort(candidates.rbegin(), candidates.rend());
-    bool dropped = false;
-    for (const auto& [chi2, e] : candidates) {
-      active[e] = false;
-      if (reachable(nodes, edges, active, anchor) == before) {
-        dropped = true;
-        break;
-      }
-      active[e] = true;  // a bridge: nothing else constrains its node
-    }
-    if (!dropped) break;
-    if (Status s = solve(); !s) return s.error();
+    if (!any) break;
+    std::vector<Pose> current(nodes);
+    for (std::size_t n = 0; n < nodes; ++n) current[n] = from_block(best->blocks[n]);
+    auto other = solve_from(chained_start(current, edges, prefer, anchor));
+    if (!other) return std::move(other).error();
+    if (!(other->robust_cost < best->robust_cost - 1e-9)) break;
+    const int solves = best->stats.solves + other->stats.solves, iterations = best->stats.iterations + other->stats.iterations;
+    best = std::move(other);
+    best->stats.solves = solves;
+    best->stats.iterations = iterations;
   }
-
+  PoseGraphResult result = std::move(best->stats);
   result.T_world_node.resize(nodes);
-  for (std::size_t n = 0; n < nodes; ++n) result.T_world_node[n] = from_block(blocks[n]);
+  for (std::size_t n = 0; n < nodes; ++n) result.T_world_node[n] = from_block(best->blocks[n]);
   result.residuals.resize(edges.size());
   for (std::size_t e = 0; e < edges.size(); ++e) {
-    result.residuals[e] = residual_of(e);
-    result.residuals[e].kept = active[e];
+    result.residuals[e] = edge_residual(result.T_world_node[static_cast<std::size_t>(edges[e].from)],
+                                        result.T_world_node[static_cast<std::size_t>(edges[e].to)], edges[e], information[e]);
+    result.residuals[e].kept = best->active[e];
   }
-  result.connected = reachable(nodes, edges, active, anchor);
+  result.connected = reachable(nodes, edges, best->active, anchor);
   return result;
 }
 

@@ -330,6 +330,17 @@ class Registrar {
 
   bool in_anchor_group(std::size_t k) const { return anchor_ >= 0 && work_[k].usable && find(k) == find(static_cast<std::size_t>(anchor_)); }
 
+  // The share of one scan of pair i-j that the other would see at T_ij (the larger of the
+  // two ways), on a coarse level of their pyramids.
+  double pair_overlap(std::size_t i, std::size_t j, const Pose& T_ij) const {
+    const std::size_t l = std::min<std::size_t>({config_.loop_first_level, work_[i].pyramid.levels.size() - 1, work_[j].pyramid.levels.size() - 1});
+    const auto& a = work_[i].pyramid.levels[l];
+    const auto& b = work_[j].pyramid.levels[l];
+    const double distance = 2.0 * a.voxel_size;
+    return std::max(predicted_overlap(a.tree, a.normals, b.tree.points(), b.normals, T_ij, distance, icp_.min_normal_cos),
+                    predicted_overlap(b.tree, b.normals, a.tree.points(), a.normals, T_ij.inverse(), distance, icp_.min_normal_cos));
+  }
+
   // Pairs of the anchor's group that the current poses predict to overlap and that were not
   // tried from these poses: the loop closures, best predicted first, a few per station.
   std::vector<std::pair<std::size_t, std::size_t>> loop_candidates() const {
@@ -340,12 +351,7 @@ class Registrar {
         if (!in_anchor_group(j) || edge_between_.count({i, j}) > 0 || loop_tried_.count({i, j}) > 0) continue;
         const Pose T_ij = work_[i].T_group.inverse() * work_[j].T_group;
         if (T_ij.translation().norm() > overlap_.max_pair_distance_m) continue;
-        const std::size_t l = std::min<std::size_t>(config_.loop_first_level, work_[i].pyramid.levels.size() - 1);
-        const auto& a = work_[i].pyramid.levels[l];
-        const auto& b = work_[j].pyramid.levels[l];
-        const double distance = 2.0 * a.voxel_size;
-        const double ov = std::max(predicted_overlap(a.tree, a.normals, b.tree.points(), b.normals, T_ij, distance, icp_.min_normal_cos),
-                                   predicted_overlap(b.tree, b.normals, a.tree.points(), a.normals, T_ij.inverse(), distance, icp_.min_normal_cos));
+        const double ov = pair_overlap(i, j, T_ij);
         if (ov >= overlap_.min_predicted_overlap) scored.push_back({ov, {i, j}});
       }
     }
@@ -559,12 +565,22 @@ class Registrar {
       const double d = (work_[i].T_group.translation() - T_pred.translation()).norm();
       if (!informative_priors_ || d <= overlap_.max_pair_distance_m) candidates.emplace_back(d, i);
     }
-    // The station the prediction came from first (its relative prior is the most reliable), then the nearest others.
-    std::sort(candidates.begin(), candidates.end(), [k](const auto& a, const auto& b) {
-      return (a.second == k) != (b.second == k) ? a.second == k : a < b;
-    });
+    // The nearest stations, then of those the one the prediction says sees most of j first: the
+    // prediction holds the odometry from k whichever station j is matched against, and a
+    // pair that shares a room pins j where one that meets through a doorway lets it slide (a
+    // weak match accepted first would seed every later edge to j near its error). Without
+    // priors that say anything, the prediction's station first, then the nearest others.
+    std::sort(candidates.begin(), candidates.end());
     if (candidates.size() > config_.max_candidates) candidates.resize(config_.max_candidates);
     if (candidates.empty()) return false;
+    if (informative_priors_) {
+      std::vector<std::pair<double, std::size_t>> by_overlap;
+      for (const auto& [d, i] : candidates) by_overlap.emplace_back(-pair_overlap(i, j, work_[i].T_group.inverse() * T_pred), i);
+      std::stable_sort(by_overlap.begin(), by_overlap.end());
+      candidates = std::move(by_overlap);
+    } else {
+      std::stable_sort(candidates.begin(), candidates.end(), [k](const auto& a, const auto& b) { return (a.second == k) && (b.second != k); });
+    }
     // The prediction's station standard then wide (the pair most likely to overlap well), then
     // the others standard, then wide; a weak pair's match is tried only after the strong pair's
     // wide search. A global match last, against the prediction's station and the nearest other.

@@ -19,7 +19,10 @@ namespace {
 
 // Closest range a TLS measures (Faro Focus/Photon class instruments: about 0.6 m).
 constexpr float kMinRange = 0.3f;
-// A depth jump larger than this between neighbouring samples is an edge the beam straddles.
+// A neighbouring sample this far off the plane of a sample's surface (behind it) lies on
+// another surface: an edge the beam straddles. Measured off the plane, not as a range
+// difference, so that a wall at oblique incidence, whose neighbouring ranges differ by
+// r tan(incidence) times the step, is not taken for an edge.
 constexpr float kEdgeJump = 0.05f;
 // Share of edge samples that come back as mixed pixels.
 constexpr double kMixedPixelProbability = 0.5;
@@ -68,8 +71,8 @@ class EmbreeTls final : public TlsSimulator {
     const auto t_start = std::chrono::steady_clock::now();
     const auto rows = static_cast<std::size_t>(pattern_.rows), cols = static_cast<std::size_t>(pattern_.cols);
     // Each row writes its returns into its own slot of the output. Workers take blocks of
-    // rows and cast one row ahead, which the mixed-pixel test needs (the neighbour in the next
-    // row); a block's first look-ahead row is cast twice. Finished blocks are compacted in
+    // rows and cast one row behind and one ahead, which the mixed-pixel test needs (the
+    // neighbours in the previous and the next row); a block's first rows are cast twice. Finished blocks are compacted in
     // row order as soon as all blocks before them are done (so finished rows can be streamed
     // while the scan runs): the compacted prefix only ever overwrites slots of rows already
     // compacted, never those of rows still being cast.
@@ -110,13 +113,15 @@ class EmbreeTls final : public TlsSimulator {
       }
     };
     parallel_for(blocks, options.threads, [&](std::size_t block) {
-      RowSamples current(cols), next(cols);
+      RowSamples previous(cols), current(cols), next(cols);
       const std::size_t r0 = block * kRowsPerBlock, r1 = std::min(rows, r0 + kRowsPerBlock);
+      cast_row(frame, (r0 + rows - 1) % rows, previous);
       cast_row(frame, r0, current);
       std::size_t block_mixed = 0;
       for (std::size_t r = r0; r < r1; ++r) {
         cast_row(frame, (r + 1) % rows, next);
-        returns[r] = finish_row(r, current, next, options.seed, cloud_scanner, block_mixed);
+        returns[r] = finish_row(r, {previous, current, next}, options.seed, cloud_scanner, block_mixed);
+        std::swap(previous, current);
         std::swap(current, next);
         if (options.on_rays_done) options.on_rays_done(cols);
       }
@@ -166,10 +171,12 @@ class EmbreeTls final : public TlsSimulator {
     Eigen::Matrix3f R_world_scanner;
     Eigen::Vector3f origin_world;
   };
-  // Noiseless range (kNoReturn for none) and intensity of every sample in one row.
+  // Noiseless range (kNoReturn for none), intensity and surface normal (scanner frame) of
+  // every sample in one row.
   struct RowSamples {
-    explicit RowSamples(std::size_t n) : range(n), intensity(n) {}
+    explicit RowSamples(std::size_t n) : range(n), intensity(n), normal_scanner(n, Eigen::Vector3f::UnitZ()) {}
     std::vector<float> range, intensity;
+    std::vector<Eigen::Vector3f> normal_scanner;
   };
 
   void cast_row(const Frame& frame, std::size_t r, RowSamples& out) const {
@@ -192,6 +199,7 @@ class EmbreeTls final : public TlsSimulator {
         if (radius >= ring.inner_radius && radius <= ring.outer_radius && (!hit || t < rh.ray.tfar)) {
           out.range[c] = t;
           out.intensity[c] = intensity_of(Material::plastic, -se, t);
+          out.normal_scanner[c] = Eigen::Vector3f::UnitZ();
           continue;
         }
       }
@@ -211,7 +219,14 @@ class EmbreeTls final : public TlsSimulator {
       }
       out.range[c] = range;
       out.intensity[c] = intensity_of(material, cos_incidence, range);
+      out.normal_scanner[c] = frame.R_world_scanner.transpose() * (ng / ng_norm);
     }
+  }
+
+  // The unit ray of column c in a row whose azimuth has cosine ca and sine sa (scanner frame).
+  Eigen::Vector3f direction(float ca, float sa, std::size_t c) const {
+    const auto ce = static_cast<float>(cos_elevation_[c]), se = static_cast<float>(sin_elevation_[c]);
+    return {ce * ca, ce * sa, se};
   }
 
   // A smooth bulge of amplitude 1 over walls: waves of a few metres along and up the wall.
@@ -222,12 +237,20 @@ class EmbreeTls final : public TlsSimulator {
 
   // Noise and mixed pixels for row r, written to its slot of the output; one random stream
   // per row so that results do not depend on threads. Returns the number of returns.
-  std::size_t finish_row(std::size_t r, const RowSamples& row, const RowSamples& next_row, std::uint64_t seed,
-                         PointCloud& out, std::size_t& mixed) const {
+  struct RowWithNeighbours {
+    const RowSamples& previous;
+    const RowSamples& row;
+    const RowSamples& next;
+  };
+  std::size_t finish_row(std::size_t r, const RowWithNeighbours& rows, std::uint64_t seed, PointCloud& out, std::size_t& mixed) const {
+    const RowSamples& row = rows.row;
     Rng rng(derive_seed(seed, r));
     const std::size_t cols = row.range.size();
     const double azimuth = static_cast<double>(r) * pattern_.horizontal_step_rad;
     const float ca = static_cast<float>(std::cos(azimuth)), sa = static_cast<float>(std::sin(azimuth));
+    const double step = pattern_.horizontal_step_rad;
+    const float ca_previous = static_cast<float>(std::cos(azimuth - step)), sa_previous = static_cast<float>(std::sin(azimuth - step));
+    const float ca_next = static_cast<float>(std::cos(azimuth + step)), sa_next = static_cast<float>(std::sin(azimuth + step));
     Eigen::Vector3f* points = out.points.data() + r * cols;
     float* intensity = out.intensity.data() + r * cols;
     std::size_t n = 0;
@@ -235,10 +258,23 @@ class EmbreeTls final : public TlsSimulator {
       float rho = row.range[c];
       if (rho == kNoReturn) continue;
       if (scanner_.mixed_pixels) {
-        // The beam straddles a depth edge: the return mixes the near and the far surface.
-        const float next_in_row = c + 1 < cols ? row.range[c + 1] : kNoReturn;
-        const float far = std::max(next_in_row, next_row.range[c]);
-        if (far != kNoReturn && far - rho > kEdgeJump && rng.uniform() < kMixedPixelProbability) {
+        // The beam straddles a depth edge: the return mixes the near and the far surface. The
+        // footprint overlaps the edge whichever side the far surface lies on, so all four
+        // grid neighbours count (real mixed pixels fringe both silhouettes of an object).
+        const Eigen::Vector3f p = rho * direction(ca, sa, c);
+        const Eigen::Vector3f& normal = row.normal_scanner[c];
+        float far = kNoReturn;
+        const auto consider = [&](const RowSamples& samples, std::size_t k, float ck, float sk) {
+          const float range = samples.range[k];
+          if (range == kNoReturn || range <= rho) return;
+          const Eigen::Vector3f q = range * direction(ck, sk, k);
+          if (std::abs(normal.dot(q - p)) > kEdgeJump) far = std::max(far, range);
+        };
+        if (c > 0) consider(row, c - 1, ca, sa);
+        if (c + 1 < cols) consider(row, c + 1, ca, sa);
+        consider(rows.previous, c, ca_previous, sa_previous);
+        consider(rows.next, c, ca_next, sa_next);
+        if (far != kNoReturn && rng.uniform() < kMixedPixelProbability) {
           rho += static_cast<float>(rng.uniform()) * (far - rho);
           ++mixed;
         }
@@ -251,8 +287,7 @@ class EmbreeTls final : public TlsSimulator {
       const double sigma = scanner_.range_noise + scanner_.range_noise_per_m * rho;
       rho += static_cast<float>(sigma * rng.normal());
       if (rho < kMinRange || rho > scanner_.max_range) continue;
-      const auto ce = static_cast<float>(cos_elevation_[c]), se = static_cast<float>(sin_elevation_[c]);
-      points[n] = rho * Eigen::Vector3f(ce * ca, ce * sa, se);
+      points[n] = rho * direction(ca, sa, c);
       intensity[n] = std::clamp(row.intensity[c] + static_cast<float>(0.01 * rng.normal()), 0.0f, 1.0f);
       ++n;
     }

@@ -5,7 +5,8 @@
 // data-dependent threshold downstream (ICP kernels, voxel sizes, RANSAC tolerances, cell
 // supports) is derived from these numbers instead of from the simulator's defaults.
 //
-// Per patch: sigma = sqrt(lambda_min) (times n/(n-3) for the fitted plane), the points' area
+// Per patch: sigma = 1.4826 x the median absolute distance to the fitted plane (times
+// sqrt(n/(n-3)); robust to mixed pixels behind an edge, unlike sqrt(lambda_min)), the points' area
 // from the in-plane spread (a uniform patch of sides a, b has lambda = a^2/12, b^2/12, so
 // area = 12 sqrt(lambda_1 lambda_2)) and spacing = sqrt(area / n). With a viewpoint (a scan
 // in its scanner frame) the noise is read along the ray (sigma / cos incidence), fitted as

@@ -35,6 +35,7 @@ struct PoseGraphConfig {
   double drop_min_rotation_deg = 0.05;  // ... and above one of these residuals
   double drop_min_translation_m = 0.005;
   int max_drops = 50;
+  int max_hypotheses = 3;          // re-solves from a start along the edges a solution dropped (see optimise_pose_graph)
   int max_iterations = 100;
 };
 
