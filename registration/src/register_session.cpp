@@ -565,12 +565,15 @@ class Registrar {
       const double d = (work_[i].T_group.translation() - T_pred.translation()).norm();
       if (!informative_priors_ || d <= overlap_.max_pair_distance_m) candidates.emplace_back(d, i);
     }
-    // The nearest stations, then of those the one the prediction says sees most of j first: the
+    // The station the prediction came from (its relative prior is the most reliable) and the
+    // nearest others; of those, the one the prediction says sees most of j first: the
     // prediction holds the odometry from k whichever station j is matched against, and a
     // pair that shares a room pins j where one that meets through a doorway lets it slide (a
     // weak match accepted first would seed every later edge to j near its error). Without
-    // priors that say anything, the prediction's station first, then the nearest others.
-    std::sort(candidates.begin(), candidates.end());
+    // priors that say anything, the prediction's station first.
+    std::sort(candidates.begin(), candidates.end(), [k](const auto& a, const auto& b) {
+      return (a.second == k) != (b.second == k) ? a.second == k : a < b;
+    });
     if (candidates.size() > config_.max_candidates) candidates.resize(config_.max_candidates);
     if (candidates.empty()) return false;
     if (informative_priors_) {
@@ -578,8 +581,6 @@ class Registrar {
       for (const auto& [d, i] : candidates) by_overlap.emplace_back(-pair_overlap(i, j, work_[i].T_group.inverse() * T_pred), i);
       std::stable_sort(by_overlap.begin(), by_overlap.end());
       candidates = std::move(by_overlap);
-    } else {
-      std::stable_sort(candidates.begin(), candidates.end(), [k](const auto& a, const auto& b) { return (a.second == k) && (b.second != k); });
     }
     // The prediction's station standard then wide (the pair most likely to overlap well), then
     // the others standard, then wide; a weak pair's match is tried only after the strong pair's
