@@ -3,6 +3,7 @@
 // tests/data/station-room.yaml, served by this process on loopback and UNIX endpoints. Each
 // scenario gets fresh simulators, so that its robot starts at the scene's start pose.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -363,6 +364,32 @@ TEST(ScanSession, DeviceFaultsAreRetriedAndListedInTheSummary) {
   EXPECT_NE(r.output.find("station 1/3 scan (attempt 2/3)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("station 1/3 inventory (attempt 2/3)"), std::string::npos) << r.output;
   expect_complete(dir / "session");
+  fs::remove_all(dir);
+}
+
+// An RFID reader that breaks down in the middle of a station's inventory: the station is
+// done with the failure on its record, and the reads the inventory did get are in its tags
+// file as well as in session.json (nothing acquired is lost).
+TEST(ScanSession, TagReadsOfAFailedInventoryAreKept) {
+  const fs::path dir = fresh_dir("rfid-breaks");
+  sim::SiteFaults faults;
+  faults.rfid.clean_first = 2;       // reader info and the first inventory round, then ...
+  faults.rfid.garbage_next = 100000;  // ... nothing but broken answers
+  Site site = Site::start(dir, faults);
+  std::ofstream(dir / "rfid.yaml") << "include: station.yaml\nretries: {attempts: 2, backoff_initial_s: 0.05}\n";
+  const auto r = run("scan --config " + (dir / "rfid.yaml").string() + " --out " + (dir / "session").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto stations = stations_of(dir / "session");
+  ASSERT_EQ(stations.size(), 3u);
+  const acq::StationRecord& first = stations.at(0);
+  EXPECT_EQ(first.status, "done");
+  EXPECT_NE(first.failure.find("RFID inventory failed"), std::string::npos) << first.failure;
+  EXPECT_EQ(tags_of(first), kTags);
+  std::ifstream tags_file(dir / "session" / acq::tag_file_name(0));
+  ASSERT_TRUE(tags_file.good()) << acq::tag_file_name(0);
+  const auto stored = nlohmann::json::parse(tags_file, nullptr, false);
+  ASSERT_FALSE(stored.is_discarded());
+  EXPECT_EQ(stored.at("tag_reads").size(), first.tag_reads.size());
   fs::remove_all(dir);
 }
 

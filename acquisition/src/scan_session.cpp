@@ -599,6 +599,9 @@ Status Session::run_station(int index) {
       failed = inventory_error_;
     }
     if (failed) {
+      // The reads the failed inventory did get are kept like any others (nothing acquired is
+      // lost); the station's record says the inventory is incomplete.
+      if (Status s = writer_.write_tags(index, reads); !s) return s;
       record.failure = "RFID inventory failed: " + failed->message;
       std::lock_guard lock(summary_mutex_);
       summary_.failures.push_back(label + ": " + record.failure + " (the scan is kept)");
