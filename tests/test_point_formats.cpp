@@ -238,6 +238,13 @@ TEST(Ply, WriteReadBackAndMalformedInputs) {
   EXPECT_NE(error_of(dir / "magic.ply").find("not a PLY file"), std::string::npos) << error_of(dir / "magic.ply");
   write_text(dir / "empty_file.ply", "");
   EXPECT_NE(error_of(dir / "empty_file.ply").find("not a PLY file"), std::string::npos);
+  // Found by fuzz_read_ply: an element before the vertices with two billion records of nothing (or
+  // more records than the file has bytes) looped for ever instead of failing.
+  const std::string vertices = "element vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  write_text(dir / "many.ply", "ply\nformat binary_little_endian 1.0\nelement skip 2000000000\nproperty uchar a\n" + vertices + "123456789012");
+  EXPECT_NE(error_of(dir / "many.ply").find("promises 2000000000 records of element skip"), std::string::npos) << error_of(dir / "many.ply");
+  write_text(dir / "nothing.ply", "ply\nformat binary_little_endian 1.0\nelement skip 2000000000\n" + vertices + std::string(12, '\0'));
+  EXPECT_EQ(scans_of(dir / "nothing.ply").at(0).cloud_scan.size(), 1u);
 }
 
 // Files made by other programs a surveyor has: Open3D (Debian's python3-open3d) writing PLY

@@ -208,8 +208,28 @@ Result<FileScan> read_ply(const std::filesystem::path& path) {
     record += vertex.properties[i].size;
   }
 
-  // Skip the elements before the vertices.
+  // Skip the elements before the vertices. In a binary file each record takes at least its
+  // scalars and its lists' counts: a header promising more of them than the file holds is
+  // refused before the loop (a count of 2^60 records of nothing would never end).
   for (auto e = elements.begin(); e != vertex_it; ++e) {
+    if (binary) {
+      std::uint64_t least = 0;
+      bool lists = false;
+      for (const auto& p : e->properties) {
+        lists = lists || !p.count_type.empty();
+        least += p.count_type.empty() ? p.size : ply_type_size(p.count_type);
+      }
+      if (least == 0) continue;  // records of no bytes
+      const auto here = static_cast<std::uint64_t>(in.tellg());
+      if (here > file_size || (file_size - here) / least < e->count) {
+        return make_error(Errc::invalid_data, name + ": the PLY header promises " + std::to_string(e->count) + " records of element " +
+                                                  printable(e->name) + ", more than the file holds: truncated");
+      }
+      if (!lists) {
+        in.seekg(static_cast<std::streamoff>(e->count * least), std::ios::cur);
+        continue;
+      }
+    }
     for (std::uint64_t k = 0; k < e->count; ++k) {
       if (!binary) {
         if (!std::getline(in, line)) return make_error(Errc::invalid_data, name + ": PLY element " + e->name + " ends early: truncated");
