@@ -369,6 +369,45 @@ TEST(PoseGraph, DropsTheContradictedEdgeAndKeepsTheRest) {
   EXPECT_GE(r->solves, 2);
 }
 
+// A start that hangs a node on its one wrong edge: from there the robust solve takes the
+// node's three right edges for the outliers and drops them. The edges a solution dropped get
+// their own start, and the solution of the lower total robust cost wins: the wrong edge goes.
+TEST(PoseGraph, AWrongStartingEdgeLosesToTheManyRightOnes) {
+  std::vector<Pose> truth;
+  for (int k = 0; k < 5; ++k) truth.push_back(pose_from_xyz_yaw(2.0 * k, 0.3 * k, 1.5, 0.2 * k));
+  std::vector<reg::PoseGraphEdge> edges;
+  reg::Matrix6d info = reg::Matrix6d::Identity();
+  info.topLeftCorner<3, 3>() *= 1e9;
+  info.bottomRightCorner<3, 3>() *= 1e8;
+  auto add = [&](int i, int j) { edges.push_back({i, j, truth[static_cast<std::size_t>(i)].inverse() * truth[static_cast<std::size_t>(j)], info}); };
+  for (int k = 0; k < 3; ++k) add(k, k + 1);
+  add(1, 3);  // node 3 is held by more than the wrong edge
+  const std::size_t wrong = edges.size();
+  add(3, 4);
+  edges[wrong].T_from_to = perturbed(edges[wrong].T_from_to, {0.20, 0.0, 0.0}, 0.0);  // slid 0.2 m
+  add(0, 4);
+  add(1, 4);
+  add(2, 4);
+  std::vector<Pose> initial = truth;
+  initial[4] = truth[3] * edges[wrong].T_from_to;  // placed through the wrong edge, as a chain would
+  auto r = reg::optimise_pose_graph(initial, edges, 0, reg::PoseGraphConfig{});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_FALSE(r->residuals[wrong].kept);
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    if (e != wrong) {
+      EXPECT_TRUE(r->residuals[e].kept) << e;
+    }
+  }
+  EXPECT_LT((r->T_world_node[4].translation() - truth[4].translation()).norm(), 1e-4);
+  EXPECT_GE(r->solves, 2);
+  // Without the second start the wrong edge stays and node 4 is 0.2 m off.
+  reg::PoseGraphConfig one;
+  one.max_hypotheses = 0;
+  auto single = reg::optimise_pose_graph(initial, edges, 0, one);
+  ASSERT_TRUE(single.ok());
+  EXPECT_GT((single->T_world_node[4].translation() - truth[4].translation()).norm(), 0.1);
+}
+
 TEST(PoseGraph, BadIndicesAreErrors) {
   const std::vector<Pose> nodes(2, Pose::Identity());
   EXPECT_FALSE(reg::optimise_pose_graph(nodes, {{0, 2, Pose::Identity(), reg::Matrix6d::Identity()}}, 0, {}).ok());

@@ -598,16 +598,15 @@ Status Session::run_station(int index) {
       reads = station_reads_;
       failed = inventory_error_;
     }
+    // The reads a failed inventory did get are kept like any others (nothing acquired is
+    // lost); the station's record then says the inventory is incomplete.
+    if (Status s = writer_.write_tags(index, reads); !s) return s;
     if (failed) {
-      // The reads the failed inventory did get are kept like any others (nothing acquired is
-      // lost); the station's record says the inventory is incomplete.
-      if (Status s = writer_.write_tags(index, reads); !s) return s;
       record.failure = "RFID inventory failed: " + failed->message;
       std::lock_guard lock(summary_mutex_);
       summary_.failures.push_back(label + ": " + record.failure + " (the scan is kept)");
-    } else {
-      if (Status s = writer_.write_tags(index, reads); !s) return s;
-      if (Status s = journal(Step::inventory_done, index, reads.size(), tag_file_name(index)); !s) return s;
+    } else if (Status s = journal(Step::inventory_done, index, reads.size(), tag_file_name(index)); !s) {
+      return s;
     }
     record.tag_reads = std::move(reads);
   } else {

@@ -95,13 +95,15 @@ SurfaceStatistics measure_surfaces(const std::vector<Eigen::Vector3f>& points, c
         const Eigen::Vector3d l = eig.eigenvalues().cwiseMax(0.0);  // ascending
         const Eigen::Vector3d centroid = origin + mean;
         Eigen::Vector3d normal = eig.eigenvectors().col(0);
-        const double sigma = robust_sigma(points, items, b, e, centroid, normal, residuals);
+        const bool planar = l(2) > 0.0 && l(0) <= config.max_flatness * l(1) && l(1) >= config.min_spread * l(2);
+        // The residuals' median only for the planes (most cubes of a cluttered scan are not).
+        const double sigma = planar ? robust_sigma(points, items, b, e, centroid, normal, residuals) : 0.0;
         int axis = 0;
         normal.cwiseAbs().maxCoeff(&axis);
         const double along = (centroid(axis) + shift) / h;
         const double to_face = h * std::abs(along - std::round(along));
         const bool cut = std::abs(normal(axis)) > 0.9 && to_face < 3.0 * sigma;
-        if (!cut && l(2) > 0.0 && l(0) <= config.max_flatness * l(1) && l(1) >= config.min_spread * l(2)) {
+        if (planar && !cut) {
           SurfacePatch patch;
           double cos_incidence = 1.0;
           if (viewpoint) {

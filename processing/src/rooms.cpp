@@ -76,9 +76,9 @@ std::vector<RoomRegion> segment_rooms(const PointCloud& cloud, const Grid& grid,
   // further: through a gap in the tops it reaches less than a wall's thickness beyond.
   closed = fill_holes(closed);
   const double tops_gap = 2.0 * scale.ceiling_gap_m;
-  cv::Mat tops_closed;
-  cv::bitwise_or(upper_wall, wall_top, upper_wall);
-  cv::dilate(upper_wall, tops_closed, disc(tops_gap, grid.pixel));
+  cv::Mat enclosing, tops_closed;
+  cv::bitwise_or(upper_wall, wall_top, enclosing);
+  cv::dilate(enclosing, tops_closed, disc(tops_gap, grid.pixel));
   cv::bitwise_or(closed, tops_closed, tops_closed);
   cv::Mat enclosed = fill_holes(tops_closed) & ~tops_closed;
   cv::dilate(enclosed, enclosed, disc(std::max(tops_gap - scale.wall_top_gap_m, grid.pixel), grid.pixel));

@@ -189,6 +189,48 @@ Matrix6d upper_sqrt(const Matrix6d& information) {
   return llt.matrixL().transpose();
 }
 
+// One robust solve of the active edges reachable from the anchor, from `blocks` in place;
+// the anchor held fixed. Counts the solve, its iterations and costs into `stats`.
+Status solve_once(std::vector<PoseBlock>& blocks, const std::vector<bool>& active, const std::vector<PoseGraphEdge>& edges,
+                  const std::vector<Matrix6d>& sqrt_information, int anchor, const PoseGraphConfig& config, PoseGraphResult& stats) {
+  const std::vector<bool> in_component = reachable(blocks.size(), edges, active, anchor);
+  ceres::AutoDiffManifold<Se3Functor, 7, 6> manifold;  // outlives the problem that uses it
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  std::size_t residual_blocks = 0;
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    if (!active[e] || !in_component[static_cast<std::size_t>(edges[e].from)]) continue;
+    auto* cost = new ceres::AutoDiffCostFunction<EdgeCost, 6, 7, 7>(new EdgeCost(edges[e].T_from_to, sqrt_information[e]));
+    problem.AddResidualBlock(cost, new ceres::CauchyLoss(config.cauchy_scale), blocks[static_cast<std::size_t>(edges[e].from)].data(),
+                             blocks[static_cast<std::size_t>(edges[e].to)].data());
+    ++residual_blocks;
+  }
+  if (residual_blocks == 0) return {};
+  for (auto& block : blocks) {
+    if (problem.HasParameterBlock(block.data())) problem.SetManifold(block.data(), &manifold);
+  }
+  problem.SetParameterBlockConstant(blocks[static_cast<std::size_t>(anchor)].data());
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ? ceres::SPARSE_NORMAL_CHOLESKY
+                                                                                                     : ceres::DENSE_QR;
+  options.max_num_iterations = config.max_iterations;
+  options.function_tolerance = 1e-12;
+  options.gradient_tolerance = 1e-14;
+  options.parameter_tolerance = 1e-12;
+  options.logging_type = ceres::SILENT;
+  options.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  if (!summary.IsSolutionUsable()) return make_error(Errc::invalid_data, "pose graph: Ceres failed: " + summary.message);
+  if (stats.solves == 0) stats.initial_cost = summary.initial_cost;
+  stats.final_cost = summary.final_cost;
+  stats.iterations += static_cast<int>(summary.iterations.size());
+  ++stats.solves;
+  stats.report = summary.BriefReport();
+  return {};
+}
+
 // A start for the solver: from the anchor outwards along the edges, the `prefer`red ones
 // first (a 0-1 breadth-first search), each node placed by chaining its edge's transform;
 // nodes not reached keep their pose in `current`.
@@ -285,48 +327,10 @@ Result<PoseGraphResult> optimise_pose_graph(const std::vector<Pose>& initial_T_w
     h.blocks.resize(nodes);
     for (std::size_t n = 0; n < nodes; ++n) h.blocks[n] = to_block(start[n]);
     h.active.assign(edges.size(), true);
-    std::vector<PoseBlock>& blocks = h.blocks;
+    const std::vector<PoseBlock>& blocks = h.blocks;
     std::vector<bool>& active = h.active;
-    PoseGraphResult& result = h.stats;
 
-    auto solve = [&]() -> Status {
-      const std::vector<bool> in_component = reachable(nodes, edges, active, anchor);
-      ceres::AutoDiffManifold<Se3Functor, 7, 6> manifold;  // outlives the problem that uses it
-      ceres::Problem::Options problem_options;
-      problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-      ceres::Problem problem(problem_options);
-      std::size_t residual_blocks = 0;
-      for (std::size_t e = 0; e < edges.size(); ++e) {
-        if (!active[e] || !in_component[static_cast<std::size_t>(edges[e].from)]) continue;
-        auto* cost = new ceres::AutoDiffCostFunction<EdgeCost, 6, 7, 7>(new EdgeCost(edges[e].T_from_to, sqrt_information[e]));
-        problem.AddResidualBlock(cost, new ceres::CauchyLoss(config.cauchy_scale), blocks[static_cast<std::size_t>(edges[e].from)].data(),
-                                 blocks[static_cast<std::size_t>(edges[e].to)].data());
-        ++residual_blocks;
-      }
-      if (residual_blocks == 0) return {};
-      for (std::size_t n = 0; n < nodes; ++n) {
-        if (problem.HasParameterBlock(blocks[n].data())) problem.SetManifold(blocks[n].data(), &manifold);
-      }
-      problem.SetParameterBlockConstant(blocks[static_cast<std::size_t>(anchor)].data());
-      ceres::Solver::Options options;
-      options.linear_solver_type = ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ? ceres::SPARSE_NORMAL_CHOLESKY
-                                                                                                         : ceres::DENSE_QR;
-      options.max_num_iterations = config.max_iterations;
-      options.function_tolerance = 1e-12;
-      options.gradient_tolerance = 1e-14;
-      options.parameter_tolerance = 1e-12;
-      options.logging_type = ceres::SILENT;
-      options.num_threads = 1;
-      ceres::Solver::Summary summary;
-      ceres::Solve(options, &problem, &summary);
-      if (!summary.IsSolutionUsable()) return make_error(Errc::invalid_data, "pose graph: Ceres failed: " + summary.message);
-      if (result.solves == 0) result.initial_cost = summary.initial_cost;
-      result.final_cost = summary.final_cost;
-      result.iterations += static_cast<int>(summary.iterations.size());
-      ++result.solves;
-      result.report = summary.BriefReport();
-      return {};
-    };
+    const auto solve = [&] { return solve_once(h.blocks, h.active, edges, sqrt_information, anchor, config, h.stats); };
 
     auto residual_of = [&](std::size_t e) {
       return edge_residual(from_block(blocks[static_cast<std::size_t>(edges[e].from)]), from_block(blocks[static_cast<std::size_t>(edges[e].to)]),
@@ -371,6 +375,7 @@ Result<PoseGraphResult> optimise_pose_graph(const std::vector<Pose>& initial_T_w
   // second solve, and the solution of the lower total robust cost wins.
   auto best = solve_from(initial_T_world_node);
   if (!best) return std::move(best).error();
+  int solves = best->stats.solves, iterations = best->stats.iterations;
   for (int round = 0; round < config.max_hypotheses; ++round) {
     std::vector<bool> prefer(edges.size(), false);
     bool any = false;
@@ -383,13 +388,14 @@ Result<PoseGraphResult> optimise_pose_graph(const std::vector<Pose>& initial_T_w
     for (std::size_t n = 0; n < nodes; ++n) current[n] = from_block(best->blocks[n]);
     auto other = solve_from(chained_start(current, edges, prefer, anchor));
     if (!other) return std::move(other).error();
+    solves += other->stats.solves;
+    iterations += other->stats.iterations;
     if (!(other->robust_cost < best->robust_cost - 1e-9)) break;
-    const int solves = best->stats.solves + other->stats.solves, iterations = best->stats.iterations + other->stats.iterations;
     best = std::move(other);
-    best->stats.solves = solves;
-    best->stats.iterations = iterations;
   }
   PoseGraphResult result = std::move(best->stats);
+  result.solves = solves;  // every hypothesis tried
+  result.iterations = iterations;
   result.T_world_node.resize(nodes);
   for (std::size_t n = 0; n < nodes; ++n) result.T_world_node[n] = from_block(best->blocks[n]);
   result.residuals.resize(edges.size());
