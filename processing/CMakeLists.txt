@@ -6,6 +6,7 @@ tlsbim_library(processing
     src/fitting.cpp
     src/model.cpp
     src/model_io.cpp
+    src/openings.cpp
     src/rooms.cpp
     src/slabs.cpp
     src/structure.cpp

@@ -33,6 +33,9 @@ tlsbim_test(test_structure
 tlsbim_test(test_structure_accuracy
   SOURCES test_structure_accuracy.cpp
   DEPS tlsbim::processing tlsbim::evaluation tlsbim::simulators tlsbim::registration)
+tlsbim_test(test_openings
+  SOURCES test_openings.cpp
+  DEPS tlsbim::processing tlsbim::evaluation tlsbim::simulators tlsbim::registration)
 tlsbim_test(test_cli
   SOURCES test_cli.cpp
   DEPS tlsbim::acquisition tlsbim::common tlsbim::devices)

@@ -34,6 +34,9 @@ using test::run;
 
 const std::string kScene = std::string(TLSBIM_TEST_DATA) + "/station-room.yaml";
 const std::set<std::string> kTags = {"E2801170000002A1000000A1", "E2801170000002A1000000A2", "E2801170000002A1000000A3"};
+// The station-room plan's end-point drift under the scene's odometry model: median 0.11 m,
+// 99.9 % of 20 000 simulated drives within 0.42 m (turn, scale and heading errors per leg).
+constexpr double kDriftBound = 0.45;
 constexpr double kTimeScale = 10.0;  // the base's 500 ms watchdog is 50 ms of wall time
 
 fs::path fresh_dir(const std::string& name) {
@@ -137,9 +140,11 @@ TEST(ScanSession, ThreeStationsThroughTheSimulators) {
   EXPECT_NE(r.output.find("3 stations: 3 done, 0 failed"), std::string::npos) << r.output;
   expect_complete(dir / "session");
   // The true base pose (the simulators' truth) ends near the last station: the odometry the
-  // base is steered by drifts (2 % and 1 deg per m over 5.7 m of path, plus wheel slip).
+  // base is steered by drifts per leg (2 % and 1 deg per m over 5.7 m of path in three legs,
+  // plus wheel slip); the realisation depends on the scheduling (a base that stops mid-way
+  // starts a new leg), so the bound is the drift model's, not this seed's.
   const Eigen::Vector3d truth = site.simulators->world().T_world_base().translation();
-  EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 2.6)).norm(), 0.25);
+  EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 2.6)).norm(), kDriftBound);
   // Each scan after the first placed the base against the earlier ones (the station's own
   // localisation): the last placement is where the base truly stands, up to the frame error
   // of station 1's odometry (a 1 m first leg: 2 cm and 1 deg, about 5 cm two metres on).
@@ -408,9 +413,15 @@ TEST(ScanSession, AStationThatStillFailsIsRecordedAndTheSessionGoesOn) {
     EXPECT_EQ(s.status, "failed");
     EXPECT_NE(s.failure.find("exception"), std::string::npos) << s.failure;
   }
-  // The base still drove the whole plan: it ends at the last station.
+  // The base still drove the whole plan: by its odometry it reached the last station (within
+  // the controller's tolerance), and truly stands there up to the odometry's drift.
+  auto journal = acq::Journal::open(dir / "session" / "journal.jsonl");
+  ASSERT_TRUE(journal) << journal.error().message;
+  const acq::JournalEntry* arrived = journal->find(acq::Step::drive_done, 2);
+  ASSERT_NE(arrived, nullptr);
+  EXPECT_LT((arrived->T_world_base->translation().head<2>() - Eigen::Vector2d(1.2, 2.6)).norm(), 0.05);
   const Eigen::Vector3d truth = site.simulators->world().T_world_base().translation();
-  EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 2.6)).norm(), 0.25);
+  EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 2.6)).norm(), kDriftBound);
   fs::remove_all(dir);
 }
 

@@ -9,8 +9,10 @@
 
 #include "registration_sim.hpp"
 #include "tlsbim/common/pose.hpp"
+#include "tlsbim/evaluation/opening_metrics.hpp"
 #include "tlsbim/evaluation/structure_metrics.hpp"
 #include "tlsbim/processing/brep.hpp"
+#include "tlsbim/processing/openings.hpp"
 #include "tlsbim/processing/structure.hpp"
 
 namespace tlsbim {
@@ -72,6 +74,48 @@ void expect_targets(const Simulated& s, const proc::BuildingModel& model) {
   ::testing::Test::RecordProperty("dw_cm_mean", std::to_string(m.dw_cm_mean));
 }
 
+// Issue 12's opening targets: every opening found with its type and state, none false; doors
+// d_c, d_h, d_w <= 1 cm; windows d_c <= 3 cm (the curtained one's hidden side is occluded,
+// not guessed). The B-Reps with their openings cut in still pass the topology check.
+eval::OpeningMetrics expect_openings(const Simulated& s, proc::BuildingModel& model) {
+  const proc::OpeningsResult found = proc::find_openings(s.cloud_world, s.stations, model);
+  const eval::OpeningMetrics m = eval::evaluate_openings(model, s.scene);
+  std::printf("%s: openings %zu/%zu matched, %zu missed, %zu false in %.2f s; mean d_c %.2f cm, d_h %.2f cm, d_w %.2f cm (paper: 14.54, 0.67, 30.0)\n",
+              s.scene.name.c_str(), m.matched, m.gt, m.missed, m.false_positive, found.seconds, m.dc_cm_mean, m.dh_cm_mean, m.dw_cm_mean);
+  for (const auto& r : m.rows) {
+    std::printf("  %-4s %-7s %-6s as %-4s %-7s %-6s d_c %.2f cm  d_h %.2f cm  d_w %.2f cm\n", r.gt.c_str(), r.gt_type.c_str(),
+                r.gt_state.c_str(), r.model.c_str(), r.type.c_str(), r.state.c_str(), r.dc_cm, r.dh_cm, r.dw_cm);
+  }
+  for (const auto& id : m.missed_ids) std::printf("  missed: %s\n", id.c_str());
+  for (const auto& id : m.false_ids) {
+    for (const auto& o : model.openings) {
+      if (o.id == id) {
+        std::printf("  false: %s %s on %s, u %.2f..%.2f m, v %.2f..%.2f m\n", id.c_str(), proc::to_string(o.type), o.wall.c_str(), o.u0,
+                    o.u1, o.v0, o.v1);
+      }
+    }
+  }
+  EXPECT_EQ(m.matched, m.gt);
+  EXPECT_EQ(m.false_positive, 0u);
+  EXPECT_EQ(m.type_wrong, 0u);
+  EXPECT_EQ(m.state_wrong, 0u);
+  for (const auto& r : m.rows) {
+    if (r.gt_type == "window") {
+      EXPECT_LE(r.dc_cm, 3.0) << r.gt;
+    } else {
+      EXPECT_LE(r.dc_cm, 1.0) << r.gt;
+      EXPECT_LE(r.dh_cm, 1.0) << r.gt;
+      EXPECT_LE(r.dw_cm, 1.0) << r.gt;
+    }
+  }
+  for (const auto& room : model.rooms) {
+    const proc::TopologyReport t = proc::check_topology(room.brep, static_cast<int>(room.columns.size()));
+    EXPECT_TRUE(t.ok()) << room.id << " with openings: " << (t.problems.empty() ? "Euler-Poincare " + std::to_string(t.euler_poincare) : t.problems.front());
+  }
+  ::testing::Test::RecordProperty("openings_dc_cm_mean", std::to_string(m.dc_cm_mean));
+  return m;
+}
+
 TEST(StructureAccuracy, LivingRoom) {
   const Simulated s = simulate("living-room");
   ASSERT_GE(s.cloud_world.size(), 5'000'000u);
@@ -81,6 +125,8 @@ TEST(StructureAccuracy, LivingRoom) {
   ASSERT_EQ(model->rooms.size(), 1u);
   EXPECT_EQ(model->rooms[0].stations.size(), 5u);
   EXPECT_TRUE(model->volumetric_walls.empty());
+  const eval::OpeningMetrics openings = expect_openings(s, model.value());
+  EXPECT_EQ(openings.gt, 3u);
 }
 
 TEST(StructureAccuracy, SchoolFloor) {
@@ -91,6 +137,8 @@ TEST(StructureAccuracy, SchoolFloor) {
   // Shared walls seen from both sides: 5 onto the corridor, 4 between classrooms, 0.15 m.
   EXPECT_EQ(model->volumetric_walls.size(), 9u);
   for (const auto& v : model->volumetric_walls) EXPECT_NEAR(v.thickness, 0.15, 0.01) << v.face_a << " | " << v.face_b;
+  const eval::OpeningMetrics openings = expect_openings(s, model.value());
+  EXPECT_EQ(openings.gt, 20u);  // 5 doors, 15 windows
 }
 
 }  // namespace

@@ -82,6 +82,11 @@ struct ModelSummary {
   std::size_t gt_rooms = 0, matched_rooms = 0, gt_columns = 0, matched_columns = 0, false_columns = 0;
   double delta_cm = 0.0, alpha_deg = 0.0, dh_cm = 0.0, dw_cm = 0.0;
   double seconds = 0.0;
+  std::size_t openings = 0, doors = 0, windows = 0, passages = 0;
+  double openings_seconds = 0.0;
+  std::size_t gt_openings = 0, matched_openings = 0, missed_openings = 0, false_openings = 0;
+  double dc_cm = 0.0, opening_dh_cm = 0.0, opening_dw_cm = 0.0;
+  std::vector<std::string> opening_rows;  // per matched opening, for the table beside the paper's
 };
 
 // Models DIR/registered.pcd (stations from DIR/poses.json) into DIR/model.json and

@@ -145,7 +145,7 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   }
   print_model_summary(structure.value());
   std::printf("  outputs       model.json, model.obj, metrics.json, error_maps/ in %s\n", out.c_str());
-  std::printf("  not yet       openings, furniture, IFC export: later stages of the pipeline\n");
+  std::printf("  not yet       furniture, IFC export: later stages of the pipeline\n");
   std::printf("  total         %.1f s\n", total_s);
   return 0;
 }

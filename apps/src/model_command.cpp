@@ -10,8 +10,10 @@
 #include "tlsbim/common/pose_json.hpp"
 #include "tlsbim/evaluation/error_maps.hpp"
 #include "tlsbim/evaluation/metrics_file.hpp"
+#include "tlsbim/evaluation/opening_metrics.hpp"
 #include "tlsbim/evaluation/structure_metrics.hpp"
 #include "tlsbim/processing/model_io.hpp"
+#include "tlsbim/processing/openings.hpp"
 #include "tlsbim/processing/structure.hpp"
 #include "tlsbim/simulators/scene_loader.hpp"
 
@@ -85,6 +87,10 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   config.threads = global.threads;
   auto model = proc::extract_structure(cloud.value(), stations.value(), config);
   if (!model) return Error{model.error().code, (dir / "registered.pcd").string() + ": " + model.error().message};
+  const double structure_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  proc::OpeningsConfig openings_config;
+  openings_config.threads = global.threads;
+  const proc::OpeningsResult openings = proc::find_openings(cloud.value(), stations.value(), *model, openings_config);
   if (Status s = proc::write_model_json(dir / "model.json", *model); !s) return s.error();
   if (Status s = proc::write_model_obj(dir / "model.obj", *model); !s) return s.error();
   ModelSummary summary;
@@ -94,7 +100,14 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   summary.columns = model->columns.size();
   summary.volumetric_walls = model->volumetric_walls.size();
   summary.notes = model->notes;
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  summary.seconds = structure_seconds;
+  summary.openings = model->openings.size();
+  for (const auto& o : model->openings) {
+    summary.doors += o.type == proc::Opening::Type::door;
+    summary.windows += o.type == proc::Opening::Type::window;
+    summary.passages += o.type == proc::Opening::Type::passage;
+  }
+  summary.openings_seconds = openings.seconds;
 
   const std::string name = scene_of(dir, scene_name);
   if (!name.empty()) {
@@ -108,11 +121,28 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
       const Eigen::Isometry3d T_truth_model = truth_from_model(dir);
       const eval::StructureMetrics m = eval::evaluate_structure(proc::transformed(*model, T_truth_model), *scene);
       const fs::path metrics = dir / "metrics.json";
+      const eval::OpeningMetrics om = eval::evaluate_openings(proc::transformed(*model, T_truth_model), *scene);
       for (const auto& [block, value] : {std::pair{"rooms", eval::rooms_block(m)}, std::pair{"walls", eval::walls_block(m)},
-                                         std::pair{"columns", eval::columns_block(m)}}) {
+                                         std::pair{"columns", eval::columns_block(m)}, std::pair{"openings", eval::openings_block(om)}}) {
         if (Status s = eval::update_metrics(metrics, scene->name, block, value); !s) return s.error();
       }
       if (Status s = eval::record_stage_time(metrics, "structure", summary.seconds); !s) return s.error();
+      if (Status s = eval::record_stage_time(metrics, "openings", summary.openings_seconds); !s) return s.error();
+      summary.gt_openings = om.gt;
+      summary.matched_openings = om.matched;
+      summary.missed_openings = om.missed;
+      summary.false_openings = om.false_positive;
+      summary.dc_cm = om.dc_cm_mean;
+      summary.opening_dh_cm = om.dh_cm_mean;
+      summary.opening_dw_cm = om.dw_cm_mean;
+      for (const auto& r : om.rows) {
+        char line[200];
+        std::snprintf(line, sizeof line, "%-4s %-7s %-6s as %-4s %-7s %-6s  d_c %5.2f cm  d_h %5.2f cm  d_w %5.2f cm", r.gt.c_str(),
+                      r.gt_type.c_str(), r.gt_state.c_str(), r.model.c_str(), r.type.c_str(), r.state.c_str(), r.dc_cm, r.dh_cm, r.dw_cm);
+        summary.opening_rows.emplace_back(line);
+      }
+      for (const auto& id : om.missed_ids) summary.opening_rows.push_back(id + "  missed");
+      for (const auto& id : om.false_ids) summary.opening_rows.push_back(id + "  false (no true opening there)");
       eval::ErrorMapOptions map_options;
       map_options.threads = global.threads;
       auto maps = eval::write_error_maps(dir / "error_maps", *model, cloud.value(), map_options);
@@ -140,12 +170,19 @@ void print_model_summary(const ModelSummary& s) {
   std::printf("  structure     %zu rooms, %zu walls, %zu columns, %zu volumetric walls from %zu points in %.2f s\n", s.rooms, s.walls,
               s.columns, s.volumetric_walls, s.points, s.seconds);
   for (const auto& n : s.notes) std::printf("                note: %s\n", n.c_str());
+  std::printf("  openings      %zu found (%zu doors, %zu windows, %zu passages) in %.2f s\n", s.openings, s.doors, s.windows,
+              s.passages, s.openings_seconds);
   if (!s.evaluated) return;
   std::printf("  vs truth      rooms %zu/%zu, walls %zu/%zu matched (%zu missed, %zu false), columns %zu/%zu (%zu false)\n",
               s.matched_rooms, s.gt_rooms, s.matched_walls, s.gt_walls, s.missed_walls, s.false_walls, s.matched_columns,
               s.gt_columns, s.false_columns);
   std::printf("  wall means    delta %.2f cm   alpha %.2f deg   d_h %.2f cm   d_w %.2f cm\n", s.delta_cm, s.alpha_deg, s.dh_cm, s.dw_cm);
   std::printf("  paper Table 2 delta 0.84 cm   alpha 0.77 deg   d_h 0.80 cm   d_w 1.29 cm\n");
+  std::printf("  vs truth      openings %zu/%zu matched (%zu missed, %zu false)\n", s.matched_openings, s.gt_openings,
+              s.missed_openings, s.false_openings);
+  for (const auto& row : s.opening_rows) std::printf("                %s\n", row.c_str());
+  std::printf("  opening means d_c %.2f cm   d_h %.2f cm   d_w %.2f cm\n", s.dc_cm, s.opening_dh_cm, s.opening_dw_cm);
+  std::printf("  paper Table 3 d_c 14.54 cm  d_h 0.67 cm   d_w 30.00 cm  (doors 0.78 / 1.07 cm, the curtained window 41.76 cm)\n");
 }
 
 int run_model(const GlobalOptions& global, const ModelOptions& options) {

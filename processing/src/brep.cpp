@@ -6,6 +6,8 @@
 #include "tlsbim/processing/brep.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 
@@ -45,6 +47,21 @@ class Builder {
     brep_.faces[static_cast<std::size_t>(f)].loops.push_back(uses);
   }
 
+  // Appends a loop through `vertices`, turned so that it runs counter-clockwise seen from the
+  // side `outward` points to (Newell's normal of the polygon).
+  void oriented_loop(int f, std::vector<int> vertices, const Eigen::Vector3d& outward) {
+    Eigen::Vector3d newell = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < vertices.size(); ++i) {
+      const Eigen::Vector3d& a = vertex_at(vertices[i]);
+      const Eigen::Vector3d& c = vertex_at(vertices[(i + 1) % vertices.size()]);
+      newell += Eigen::Vector3d((a.y() - c.y()) * (a.z() + c.z()), (a.z() - c.z()) * (a.x() + c.x()), (a.x() - c.x()) * (a.y() + c.y()));
+    }
+    if (newell.dot(outward) < 0) std::reverse(vertices.begin(), vertices.end());
+    loop(f, vertices);
+  }
+
+  const Eigen::Vector3d& vertex_at(int v) const { return brep_.vertices[static_cast<std::size_t>(v)]; }
+
   BRep take() { return std::move(brep_); }
 
  private:
@@ -79,6 +96,72 @@ std::vector<Eigen::Vector2d> cross_section(const Column& c) {
   return q;  // counter-clockwise seen from above
 }
 
+// An opening's corners, counter-clockwise in wall coordinates from its bottom left: front[]
+// on the wall's face, back[] on its pane `depth` behind.
+struct OpeningCorners {
+  BRepOpening spec;
+  std::array<int, 4> front{}, back{};
+  Eigen::Vector2d dir{1, 0};
+  Eigen::Vector3d inward{0, 1, 0};
+  double z0 = 0.0, z1 = 0.0;
+};
+
+Result<OpeningCorners> opening_corners(Builder& b, const Room& room, const Wall& w, const BRepOpening& o) {
+  OpeningCorners c;
+  c.spec = o;
+  const double width = (w.end - w.start).norm();
+  c.dir = (w.end - w.start) / width;
+  const Eigen::Vector4d face = w.plane / w.plane.head<3>().norm();
+  c.inward = face.head<3>();
+  const double floor_z = z_on(room.floor_plane, 0.5 * (w.start + w.end));
+  c.z0 = floor_z + o.v0;
+  c.z1 = floor_z + o.v1;
+  const Eigen::Vector4d pane(face.x(), face.y(), face.z(), face.w() + o.depth);  // w = -depth
+  const auto jamb = [&](double u) {
+    return Eigen::Vector4d(c.dir.x(), c.dir.y(), 0.0, -(c.dir.dot(w.start) + u));
+  };
+  const Eigen::Vector4d sill = o.reaches_floor ? room.floor_plane : Eigen::Vector4d(0, 0, 1, -c.z0);
+  const Eigen::Vector4d head(0, 0, 1, -c.z1);
+  const std::array<Eigen::Vector4d, 4> sides = {jamb(o.u0), jamb(o.u1), jamb(o.u1), jamb(o.u0)};
+  const std::array<Eigen::Vector4d, 4> levels = {sill, sill, head, head};
+  for (int k = 0; k < 4; ++k) {
+    Eigen::Vector3d pf, pb;
+    if (!intersect3(face, sides[static_cast<std::size_t>(k)], levels[static_cast<std::size_t>(k)], pf) ||
+        !intersect3(pane, sides[static_cast<std::size_t>(k)], levels[static_cast<std::size_t>(k)], pb)) {
+      return make_error(Errc::invalid_data, room.id + ": opening " + o.element + " has no corners on wall " + w.id);
+    }
+    c.front[static_cast<std::size_t>(k)] = b.vertex(pf);
+    c.back[static_cast<std::size_t>(k)] = b.vertex(pb);
+  }
+  return c;
+}
+
+// The pocket's faces, each counter-clockwise seen from outside the room's volume (which
+// takes the pocket in): jambs, head, sill (a door's threshold is floor), pane.
+void add_pocket(Builder& b, const Room& room, const Wall& w, const OpeningCorners& c) {
+  const auto& F = c.front;
+  const auto& B = c.back;
+  const Eigen::Vector3d along(c.dir.x(), c.dir.y(), 0.0);
+  const auto plane = [](const Eigen::Vector3d& n, const Eigen::Vector3d& through) {
+    return Eigen::Vector4d(n.x(), n.y(), n.z(), -n.dot(through));
+  };
+  const std::string& id = c.spec.element;
+  const auto V = [&](int v) { return b.vertex_at(v); };
+  const int left = b.face(BRep::FaceKind::opening, id, plane(-along, V(F[0])));
+  b.oriented_loop(left, {F[0], F[3], B[3], B[0]}, -along);
+  const int right = b.face(BRep::FaceKind::opening, id, plane(along, V(F[1])));
+  b.oriented_loop(right, {F[1], B[1], B[2], F[2]}, along);
+  const int head = b.face(BRep::FaceKind::opening, id, plane(Eigen::Vector3d::UnitZ(), V(F[2])));
+  b.oriented_loop(head, {F[3], F[2], B[2], B[3]}, Eigen::Vector3d::UnitZ());
+  const Eigen::Vector4d floor_out = -room.floor_plane / room.floor_plane.head<3>().norm();
+  const int sill = c.spec.reaches_floor ? b.face(BRep::FaceKind::floor, room.id + "/floor", floor_out)
+                                        : b.face(BRep::FaceKind::opening, id, plane(-Eigen::Vector3d::UnitZ(), V(F[0])));
+  b.oriented_loop(sill, {F[0], B[0], B[1], F[1]}, c.spec.reaches_floor ? Eigen::Vector3d(floor_out.head<3>()) : Eigen::Vector3d(-Eigen::Vector3d::UnitZ()));
+  const Eigen::Vector4d face = w.plane / w.plane.head<3>().norm();
+  const int pane = b.face(BRep::FaceKind::opening, id, -Eigen::Vector4d(face.x(), face.y(), face.z(), face.w() + c.spec.depth));
+  b.oriented_loop(pane, {B[0], B[3], B[2], B[1]}, -c.inward);
+}
+
 }  // namespace
 
 const char* to_string(BRep::FaceKind kind) {
@@ -87,11 +170,13 @@ const char* to_string(BRep::FaceKind kind) {
     case BRep::FaceKind::ceiling: return "ceiling";
     case BRep::FaceKind::wall: return "wall";
     case BRep::FaceKind::column: return "column";
+    case BRep::FaceKind::opening: return "opening";
   }
   return "unknown";
 }
 
-Result<BRep> build_room_brep(const Room& room, const std::vector<Wall>& walls, const std::vector<Column>& columns) {
+Result<BRep> build_room_brep(const Room& room, const std::vector<Wall>& walls, const std::vector<Column>& columns,
+                             const std::vector<BRepOpening>& openings) {
   const std::size_t n = room.walls.size();
   if (n < 3) return make_error(Errc::invalid_argument, room.id + ": a room B-Rep needs at least 3 walls, got " + std::to_string(n));
   const auto wall = [&](std::size_t j) -> const Wall& { return walls[static_cast<std::size_t>(room.walls[j % n])]; };
@@ -107,19 +192,45 @@ Result<BRep> build_room_brep(const Room& room, const std::vector<Wall>& walls, c
     bottom[j] = b.vertex(pb);
     top[j] = b.vertex(pt);
   }
+  // Openings per wall slot, along the wall; their corners from plane intersections.
+  std::vector<std::vector<OpeningCorners>> cut(n);
+  for (const BRepOpening& o : openings) {
+    if (o.wall_slot >= n) return make_error(Errc::invalid_argument, room.id + ": opening " + o.element + " on wall slot " + std::to_string(o.wall_slot) + " of " + std::to_string(n));
+    auto corners = opening_corners(b, room, wall(o.wall_slot), o);
+    if (!corners) return std::move(corners).error();
+    cut[o.wall_slot].push_back(*corners);
+  }
+  for (auto& list : cut) std::sort(list.begin(), list.end(), [](const OpeningCorners& a, const OpeningCorners& c) { return a.spec.u0 < c.spec.u0; });
   const int floor = b.face(BRep::FaceKind::floor, room.id + "/floor", -room.floor_plane);
   const int ceiling = b.face(BRep::FaceKind::ceiling, room.id + "/ceiling", -room.ceiling_plane);
+  // The floor's loop runs corner n-1, n-2, ..., 0: from corner k back along wall k to its
+  // start, past the thresholds of wall k's doors.
   std::vector<int> floor_loop, ceiling_loop;
-  for (std::size_t j = 0; j < n; ++j) {
-    floor_loop.push_back(bottom[n - 1 - j]);
-    ceiling_loop.push_back(top[j]);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t k = n - 1 - i;
+    floor_loop.push_back(bottom[k]);
+    for (auto it = cut[k].rbegin(); it != cut[k].rend(); ++it) {
+      if (!it->spec.reaches_floor) continue;
+      floor_loop.push_back(it->front[1]);
+      floor_loop.push_back(it->front[0]);
+    }
+    ceiling_loop.push_back(top[i]);
   }
   b.loop(floor, floor_loop);
   b.loop(ceiling, ceiling_loop);
   for (std::size_t j = 0; j < n; ++j) {
     const std::size_t s = (j + n - 1) % n;
     const int f = b.face(BRep::FaceKind::wall, wall(j).id, -wall(j).plane);
-    b.loop(f, {bottom[s], bottom[j], top[j], top[s]});
+    std::vector<int> outer = {bottom[s]};
+    for (const OpeningCorners& c : cut[j]) {
+      if (c.spec.reaches_floor) outer.insert(outer.end(), {c.front[0], c.front[3], c.front[2], c.front[1]});
+    }
+    outer.insert(outer.end(), {bottom[j], top[j], top[s]});
+    b.loop(f, outer);
+    for (const OpeningCorners& c : cut[j]) {
+      if (!c.spec.reaches_floor) b.oriented_loop(f, {c.front[0], c.front[3], c.front[2], c.front[1]}, c.inward);  // a hole: clockwise from outside
+      add_pocket(b, room, wall(j), c);
+    }
   }
   for (const Column& c : columns) {
     const auto q = cross_section(c);

@@ -42,3 +42,34 @@ BuildingModel transformed(const BuildingModel& model, const Eigen::Isometry3d& T
 }
 
 }  // namespace tlsbim::proc
+
+namespace tlsbim::proc {
+
+const char* to_string(Opening::Type type) {
+  switch (type) {
+    case Opening::Type::door: return "door";
+    case Opening::Type::window: return "window";
+    case Opening::Type::passage: return "passage";
+  }
+  return "unknown";
+}
+
+const char* to_string(Opening::State state) {
+  switch (state) {
+    case Opening::State::none: return "none";
+    case Opening::State::open: return "open";
+    case Opening::State::closed: return "closed";
+  }
+  return "unknown";
+}
+
+const char* to_string(Opening::Side side) {
+  switch (side) {
+    case Opening::Side::none: return "none";
+    case Opening::Side::molding: return "molding";
+    case Opening::Side::recess: return "recess";
+  }
+  return "unknown";
+}
+
+}  // namespace tlsbim::proc

@@ -104,6 +104,19 @@ json to_json(const BuildingModel& m) {
   for (const auto& v : m.volumetric_walls) {
     volumetric.push_back({{"id", v.id}, {"faces", {v.face_a, v.face_b}}, {"thickness", v.thickness}, {"overlap", v.overlap}});
   }
+  json openings = json::array();
+  for (const auto& o : m.openings) {
+    json item = {{"id", o.id}, {"wall", o.wall}, {"faces", o.faces}, {"type", to_string(o.type)},
+                 {"rectangle", {{"u", o.u0}, {"v", o.v0}, {"width", o.width()}, {"height", o.height()}}},
+                 {"sides", {{"left", to_string(o.left)}, {"right", to_string(o.right)}, {"bottom", to_string(o.bottom)}, {"top", to_string(o.top)}}},
+                 {"framed_by", o.molding ? "molding" : "recess"}, {"empty_share", o.empty_share}, {"occluded_share", o.occluded_share},
+                 {"rooms", o.rooms}, {"constraints", o.constraints}};
+    if (o.type == Opening::Type::door) item["state"] = to_string(o.state);
+    if (o.state == Opening::State::closed) item["leaf_depth"] = o.leaf_depth;
+    openings.push_back(item);
+  }
+  json links = json::array();
+  for (const auto& [a, b] : m.room_links) links.push_back({a, b});
   json rooms = json::array();
   for (const auto& r : m.rooms) {
     json outline = json::array(), wall_ids = json::array(), column_ids = json::array();
@@ -121,6 +134,8 @@ json to_json(const BuildingModel& m) {
           {"walls", walls},
           {"volumetric_walls", volumetric},
           {"columns", columns},
+          {"openings", openings},
+          {"room_links", links},
           {"notes", m.notes}};
 }
 

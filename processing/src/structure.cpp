@@ -159,6 +159,7 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
   config.wall_band_outside = scale.wall_band_outside_m;
   config.column_max_fit_rms = scale.column_max_fit_rms_m;
   model.scale = scale.summary();
+  model.point_spacing_p90 = scale.spacing_p90_m;
   spdlog::debug("structure: {}", model.scale);
 
   // 1. Floor and ceiling of the whole cloud, and the voxel size.

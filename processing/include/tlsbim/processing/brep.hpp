@@ -10,8 +10,24 @@
 
 namespace tlsbim::proc {
 
-// Vertices from plane intersections (wall i with wall i+1, with floor and ceiling).
-Result<BRep> build_room_brep(const Room& room, const std::vector<Wall>& walls, const std::vector<Column>& columns);
+// An opening cut into one of the room's wall faces (wall coordinates: u along the wall from its
+// start, v up from the room's floor at the wall's middle). The room's shell stays closed: the
+// opening is a pocket `depth` deep behind the face, bounded by its reveals (jambs, head, sill)
+// and its pane; a door's pocket reaches the floor, so the wall's outer loop goes round it and
+// its threshold joins the floor. Windows are inner loops of the wall's face.
+struct BRepOpening {
+  std::size_t wall_slot = 0;  // index into Room::walls
+  std::string element;        // the opening's id
+  double u0 = 0.0, u1 = 0.0, v0 = 0.0, v1 = 0.0;
+  double depth = 0.10;
+  bool reaches_floor = false;
+};
+
+// Vertices from plane intersections (wall i with wall i+1, with floor and ceiling; an
+// opening's corners with its jamb, head and sill planes). Openings of one wall must not
+// overlap and must lie inside the face.
+Result<BRep> build_room_brep(const Room& room, const std::vector<Wall>& walls, const std::vector<Column>& columns,
+                             const std::vector<BRepOpening>& openings = {});
 
 struct TopologyReport {
   bool closed = false;          // every edge bounds exactly two faces, used once in each direction

@@ -12,7 +12,7 @@ namespace tlsbim::proc {
 // Boundary representation of one room's volume (Mortenson): planar surfaces, faces bounded
 // by loops of oriented edges, edges between two faces, vertices.
 struct BRep {
-  enum class FaceKind { floor, ceiling, wall, column };
+  enum class FaceKind { floor, ceiling, wall, column, opening };  // opening: a reveal or the pane of a wall opening
   struct Edge {
     int v0 = -1, v1 = -1;
     int face_a = -1, face_b = -1;  // the two faces the edge bounds
@@ -67,6 +67,29 @@ struct VolumetricWall {
   double overlap = 0.0;        // length along which the faces face each other
 };
 
+// A door, window or passage through a wall (scene-format.md's types), in wall coordinates:
+// u along the wall from its start corner, v up from the room's floor.
+struct Opening {
+  enum class Type { door, window, passage };
+  enum class State { none, open, closed };  // doors only
+  enum class Side { none, molding, recess };  // what the profile across an edge showed (Fig. 9, 10)
+  std::string id;
+  std::string wall;                 // the face it was found on
+  std::vector<std::string> faces;   // every wall face it was found on (both sides of a volumetric wall)
+  Type type = Type::window;
+  State state = State::none;
+  double u0 = 0.0, u1 = 0.0, v0 = 0.0, v1 = 0.0;
+  Side left = Side::none, right = Side::none, bottom = Side::none, top = Side::none;
+  bool molding = false;             // a molding frames it (at least two sides)
+  double leaf_depth = 0.0;          // closed doors: the leaf's distance behind the wall's face
+  double empty_share = 0.0;         // of its cells: rays passed through ...
+  double occluded_share = 0.0;      // ... or something stood in front
+  std::vector<std::string> rooms;   // the rooms it connects (doors, passages)
+  std::vector<std::string> constraints;  // regularisation constraints applied
+  double width() const { return u1 - u0; }
+  double height() const { return v1 - v0; }
+};
+
 struct Room {
   std::string id;
   Eigen::Vector4d floor_plane{0, 0, 1, 0};    // normal up
@@ -85,13 +108,19 @@ struct BuildingModel {
   std::vector<Wall> walls;
   std::vector<Column> columns;
   std::vector<VolumetricWall> volumetric_walls;
+  std::vector<Opening> openings;
+  std::vector<std::pair<std::string, std::string>> room_links;  // rooms connected by a door or passage
   std::vector<std::string> notes;  // what could not be found, and why
   double voxel_size = 0.0;         // epsilon of the floor/ceiling voxel space
   double noise_sigma = 0.0;        // range noise estimated from the floor slab
+  double point_spacing_p90 = 0.0;  // the sparse end of the point spacing on the surfaces
   std::string scale;               // what the cloud measured and the sizes derived from it (StructureScale)
 };
 
 const char* to_string(BRep::FaceKind kind);
+const char* to_string(Opening::Type type);
+const char* to_string(Opening::State state);
+const char* to_string(Opening::Side side);
 
 }  // namespace tlsbim::proc
 

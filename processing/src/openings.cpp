@@ -1,0 +1,893 @@
+// Wall openings: the wall image (seed 002, Fig. 8a), ray-traced occupied / empty / occluded
+// labels (seed 004, Fig. 2), empty regions whose sides carry a molding or recess signature
+// (seed 002, Fig. 9 and 10), and their classification.
+#include "tlsbim/processing/openings.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+#include <set>
+
+#include "tlsbim/common/log.hpp"
+#include "tlsbim/common/parallel.hpp"
+#include "tlsbim/processing/brep.hpp"
+
+namespace tlsbim::proc {
+namespace {
+
+using V3 = Eigen::Vector3d;
+
+// A station stands in front of a wall when it is this far on the room's side of its plane.
+constexpr double kStationInFront = 0.10;
+// The scanner cannot look lower than this below the horizon (tripod and platform).
+constexpr double kMinElevationDeg = -60.0;
+// Slices across an edge for its position and signature: this high (or wide) ...
+constexpr double kSliceLength = 0.03;
+// ... over the middle of the side (its ends meet the other sides' moldings).
+constexpr double kSideMiddle = 0.8;
+// The profile across an edge reaches this far out from it (a molding is narrower).
+constexpr double kProfileReach = 0.15;
+constexpr double kProfileBin = 0.01;
+// An open leaf: points in front of the wall on a vertical plane through a hinge.
+constexpr double kLeafMinDistance = 0.15;
+constexpr double kLeafAngleTolerance = 0.06;  // rad
+// A reveal is looked for this far behind the face (walls are thicker; a room behind is further).
+constexpr double kRevealDepth = 0.06;
+// The pocket an opening makes in a wall whose thickness nobody measured (seen from one side).
+constexpr double kSingleSidedPocket = 0.10;
+// Floor and ceiling bands of the wall image: their points are the slabs, not the wall.
+constexpr double kSlabBand = 0.02;
+
+struct WallFrame {
+  Eigen::Vector2d start{0, 0}, dir{1, 0}, normal{0, 1};
+  double d = 0.0;        // w = normal . xy + d
+  double floor_z = 0.0;  // the room's floor at the wall's middle
+  double width = 0.0, height = 0.0;
+
+  double u(const Eigen::Vector3f& p) const { return dir.dot(p.head<2>().cast<double>() - start); }
+  double v(const Eigen::Vector3f& p) const { return static_cast<double>(p.z()) - floor_z; }
+  double w(const Eigen::Vector3f& p) const { return normal.dot(p.head<2>().cast<double>()) + d; }
+  double w(const V3& p) const { return normal.dot(p.head<2>()) + d; }
+  V3 at(double u_, double v_, double w_) const {
+    const Eigen::Vector2d xy = start + u_ * dir + w_ * normal;
+    return {xy.x(), xy.y(), floor_z + v_};
+  }
+};
+
+double z_on(const Eigen::Vector4d& plane, const Eigen::Vector2d& xy) {
+  return -(plane.x() * xy.x() + plane.y() * xy.y() + plane.w()) / plane.z();
+}
+
+WallFrame frame_of(const BuildingModel& model, const Wall& wall) {
+  WallFrame f;
+  f.start = wall.start;
+  f.width = (wall.end - wall.start).norm();
+  f.dir = f.width > 0 ? Eigen::Vector2d((wall.end - wall.start) / f.width) : Eigen::Vector2d(1, 0);
+  f.normal = wall.plane.head<2>().normalized();
+  f.d = wall.plane.w() / wall.plane.head<2>().norm();
+  f.height = wall.height;
+  for (const Room& r : model.rooms) {
+    if (r.id == wall.room) f.floor_z = z_on(r.floor_plane, 0.5 * (wall.start + wall.end));
+  }
+  return f;
+}
+
+// Point indices bucketed on a horizontal grid, so that each wall reads only its neighbourhood.
+struct Buckets {
+  Eigen::Vector2d origin{0, 0};
+  double size = 0.5;
+  int cols = 0, rows = 0;
+  std::vector<std::uint32_t> offsets, order;
+
+  Buckets(const PointCloud& cloud, double bucket) : size(bucket) {
+    Eigen::Vector2d lo(1e30, 1e30), hi(-1e30, -1e30);
+    for (const auto& p : cloud.points) {
+      lo = lo.cwiseMin(p.head<2>().cast<double>());
+      hi = hi.cwiseMax(p.head<2>().cast<double>());
+    }
+    if (cloud.empty()) return;
+    origin = lo;
+    cols = static_cast<int>((hi.x() - lo.x()) / size) + 1;
+    rows = static_cast<int>((hi.y() - lo.y()) / size) + 1;
+    offsets.assign(static_cast<std::size_t>(cols * rows) + 1, 0);
+    std::vector<std::uint32_t> cell(cloud.size());
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      cell[i] = static_cast<std::uint32_t>(index(cloud.points[i].x(), cloud.points[i].y()));
+      ++offsets[cell[i] + 1];
+    }
+    for (std::size_t k = 1; k < offsets.size(); ++k) offsets[k] += offsets[k - 1];
+    order.resize(cloud.size());
+    std::vector<std::uint32_t> fill(offsets.begin(), offsets.end() - 1);
+    for (std::size_t i = 0; i < cloud.size(); ++i) order[fill[cell[i]]++] = static_cast<std::uint32_t>(i);
+  }
+  int index(double x, double y) const {
+    const int c = std::clamp(static_cast<int>((x - origin.x()) / size), 0, cols - 1);
+    const int r = std::clamp(static_cast<int>((y - origin.y()) / size), 0, rows - 1);
+    return r * cols + c;
+  }
+  template <class F>
+  void visit(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, F&& f) const {
+    if (cols == 0) return;
+    const int c0 = index(lo.x(), lo.y()) % cols, r0 = index(lo.x(), lo.y()) / cols;
+    const int c1 = index(hi.x(), hi.y()) % cols, r1 = index(hi.x(), hi.y()) / cols;
+    for (int r = r0; r <= r1; ++r) {
+      for (int c = c0; c <= c1; ++c) {
+        const auto k = static_cast<std::size_t>(r * cols + c);
+        for (std::uint32_t j = offsets[k]; j < offsets[k + 1]; ++j) f(order[j]);
+      }
+    }
+  }
+};
+
+// What one wall's neighbourhood holds, in wall coordinates.
+struct WallPoints {
+  std::vector<Eigen::Vector3d> near;       // (u, v, w) within the wall's slab, front and back
+  std::vector<Eigen::Vector3d> occluders;  // world points in front of the wall (downsampled)
+};
+
+struct Candidate {
+  double u0, u1, v0, v1;
+  bool hidden_left = false, hidden_right = false, hidden_top = false, hidden_bottom = false;
+  double empty_share = 0.0, occluded_share = 0.0;
+};
+
+struct Scales {
+  double cell = 0.01;
+  double band = 0.01;     // |w| of the wall's own points
+  double voxel = 0.03;    // occluder voxels
+  double sigma = 0.002;
+};
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// The occluders of a room: voxel centres of the points above the floor band and below the
+// ceiling band inside the room's bounding box (everything that can stand between a station
+// and a wall of the room).
+std::vector<V3> room_occluders(const PointCloud& cloud, const Buckets& buckets, const Room& room, double voxel) {
+  Eigen::Vector2d lo(1e30, 1e30), hi(-1e30, -1e30);
+  for (const auto& p : room.outline) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  std::vector<std::uint64_t> keys;
+  const auto key = [&](const Eigen::Vector3f& p) {
+    const auto ix = static_cast<std::uint64_t>(std::floor((p.x() - lo.x()) / voxel) + 1);
+    const auto iy = static_cast<std::uint64_t>(std::floor((p.y() - lo.y()) / voxel) + 1);
+    const auto iz = static_cast<std::uint64_t>(std::floor((p.z() - room.floor_z) / voxel) + 1024);
+    return (ix << 42) | (iy << 21) | iz;
+  };
+  buckets.visit(lo, hi, [&](std::uint32_t i) {
+    const Eigen::Vector3f& p = cloud.points[i];
+    if (p.x() < lo.x() || p.y() < lo.y() || p.x() > hi.x() || p.y() > hi.y()) return;
+    const double up = static_cast<double>(p.z()) - z_on(room.floor_plane, p.head<2>().cast<double>());
+    const double down = z_on(room.ceiling_plane, p.head<2>().cast<double>()) - static_cast<double>(p.z());
+    if (up < kSlabBand || down < kSlabBand) return;
+    keys.push_back(key(p));
+  });
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  std::vector<V3> centres;
+  centres.reserve(keys.size());
+  const std::uint64_t mask = (std::uint64_t{1} << 21) - 1;
+  for (const std::uint64_t k : keys) {
+    const double ix = static_cast<double>(k >> 42) - 1, iy = static_cast<double>((k >> 21) & mask) - 1;
+    const double iz = static_cast<double>(k & mask) - 1024;
+    centres.emplace_back(lo.x() + (ix + 0.5) * voxel, lo.y() + (iy + 0.5) * voxel, room.floor_z + (iz + 0.5) * voxel);
+  }
+  return centres;
+}
+
+// Labels of one wall's image (seed 004): occupied where the wall's points are, empty where a
+// station's ray reached the plane unobstructed but found no wall, occluded where every
+// station's ray was blocked in front of it, unseen where no station looks at it.
+WallImage label_wall(const Wall& wall, const WallFrame& f, const WallPoints& pts, const std::vector<V3>& stations,
+                     const Scales& s, double molding_max_depth) {
+  WallImage img;
+  img.wall = wall.id;
+  img.cell = s.cell;
+  img.cols = std::max(1, static_cast<int>(std::ceil(f.width / s.cell)));
+  img.rows = std::max(1, static_cast<int>(std::ceil(f.height / s.cell)));
+  const auto n = static_cast<std::size_t>(img.cols * img.rows);
+  cv::Mat occupied(img.rows, img.cols, CV_8U, cv::Scalar(0));
+  for (const auto& p : pts.near) {
+    if (p.z() < -s.band || p.z() > molding_max_depth) continue;
+    if (p.y() < kSlabBand || p.y() > f.height - kSlabBand) continue;
+    const int c = static_cast<int>(std::floor(p.x() / s.cell)), r = static_cast<int>(std::floor(p.y() / s.cell));
+    if (c >= 0 && r >= 0 && c < img.cols && r < img.rows) occupied.at<std::uint8_t>(r, c) = 255;
+  }
+  // Gaps between scan lines are not holes in the wall.
+  cv::morphologyEx(occupied, occupied, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+
+  std::vector<std::uint8_t> clear(n, 0), looked(n, 0), shadow(n);
+  const double min_elev = std::tan(kMinElevationDeg * M_PI / 180.0);
+  for (const V3& st : stations) {
+    const double ws = f.w(st);
+    if (ws < kStationInFront) continue;
+    std::fill(shadow.begin(), shadow.end(), 0);
+    for (const V3& q : pts.occluders) {
+      const double wq = f.w(q);
+      if (wq <= molding_max_depth || wq >= ws) continue;
+      const double t = ws / (ws - wq);  // the ray station -> q meets the plane at st + t (q - st)
+      const V3 hit = st + t * (q - st);
+      const Eigen::Vector2d rel = hit.head<2>() - f.start;
+      const double u = f.dir.dot(rel), v = hit.z() - f.floor_z;
+      const double half = 0.5 * s.voxel * t;
+      const int c0 = static_cast<int>(std::floor((u - half) / s.cell)), c1 = static_cast<int>(std::floor((u + half) / s.cell));
+      const int r0 = static_cast<int>(std::floor((v - half) / s.cell)), r1 = static_cast<int>(std::floor((v + half) / s.cell));
+      if (c1 < 0 || r1 < 0 || c0 >= img.cols || r0 >= img.rows) continue;
+      for (int r = std::max(0, r0); r <= std::min(img.rows - 1, r1); ++r) {
+        for (int c = std::max(0, c0); c <= std::min(img.cols - 1, c1); ++c) shadow[static_cast<std::size_t>(r * img.cols + c)] = 1;
+      }
+    }
+    for (int r = 0; r < img.rows; ++r) {
+      for (int c = 0; c < img.cols; ++c) {
+        const V3 target = f.at((c + 0.5) * s.cell, (r + 0.5) * s.cell, 0.0);
+        const V3 ray = target - st;
+        if (ray.z() < min_elev * ray.head<2>().norm()) continue;  // below the scanner's field of view
+        const auto k = static_cast<std::size_t>(r * img.cols + c);
+        looked[k] = 1;
+        if (!shadow[k]) clear[k] = 1;
+      }
+    }
+  }
+  img.labels.assign(n, WallImage::unseen);
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c) {
+      const auto k = static_cast<std::size_t>(r * img.cols + c);
+      if (occupied.at<std::uint8_t>(r, c)) img.labels[k] = WallImage::occupied;
+      else if (clear[k]) img.labels[k] = WallImage::empty;
+      else if (looked[k]) img.labels[k] = WallImage::occluded;
+    }
+  }
+  return img;
+}
+
+// Empty regions of the image, their sides pushed through occluded cells (an opening goes on
+// behind a curtain) until the wall itself bounds them.
+std::vector<Candidate> empty_regions(const WallImage& img, const OpeningsConfig& config) {
+  cv::Mat empty(img.rows, img.cols, CV_8U, cv::Scalar(0));
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c) {
+      if (img.at(c, r) == WallImage::empty) empty.at<std::uint8_t>(r, c) = 255;
+    }
+  }
+  cv::morphologyEx(empty, empty, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+  cv::Mat labels, stats, centroids;
+  const int count = cv::connectedComponentsWithStats(empty, labels, stats, centroids, 4, CV_32S);
+  std::vector<Candidate> out;
+  const double cell = img.cell;
+  for (int k = 1; k < count; ++k) {
+    int c0 = stats.at<int>(k, cv::CC_STAT_LEFT), r0 = stats.at<int>(k, cv::CC_STAT_TOP);
+    int c1 = c0 + stats.at<int>(k, cv::CC_STAT_WIDTH) - 1, r1 = r0 + stats.at<int>(k, cv::CC_STAT_HEIGHT) - 1;
+    if ((c1 - c0 + 1) * cell < 0.5 * config.min_width || (r1 - r0 + 1) * cell < 0.5 * config.min_height) continue;
+    const auto share = [&](int ca, int cb, int ra, int rb, WallImage::Label label) {
+      int n = 0, hit = 0;
+      for (int r = std::max(0, ra); r <= std::min(img.rows - 1, rb); ++r) {
+        for (int c = std::max(0, ca); c <= std::min(img.cols - 1, cb); ++c) {
+          ++n;
+          hit += img.at(c, r) == label;
+        }
+      }
+      return n ? static_cast<double>(hit) / n : 0.0;
+    };
+    // Grow a side while the line beyond it is mostly occluded (not wall).
+    Candidate cand{};
+    const auto grow = [&](int& edge, int step, bool vertical_line, bool& hidden) {
+      int moved = 0;
+      for (;;) {
+        const int next = edge + step;
+        if (next < 0 || next >= (vertical_line ? img.cols : img.rows)) break;
+        const double occluded = vertical_line ? share(next, next, r0, r1, WallImage::occluded) : share(c0, c1, next, next, WallImage::occluded);
+        const double empty_share = vertical_line ? share(next, next, r0, r1, WallImage::empty) : share(c0, c1, next, next, WallImage::empty);
+        if (occluded + empty_share < 0.6 || occluded < 0.3) break;
+        edge = next;
+        ++moved;
+      }
+      hidden = moved > 2;
+    };
+    grow(c0, -1, true, cand.hidden_left);
+    grow(c1, +1, true, cand.hidden_right);
+    grow(r0, -1, false, cand.hidden_bottom);
+    grow(r1, +1, false, cand.hidden_top);
+    cand.u0 = c0 * cell;
+    cand.u1 = (c1 + 1) * cell;
+    cand.v0 = r0 * cell;
+    cand.v1 = (r1 + 1) * cell;
+    cand.empty_share = share(c0, c1, r0, r1, WallImage::empty);
+    cand.occluded_share = share(c0, c1, r0, r1, WallImage::occluded);
+    out.push_back(cand);
+  }
+  return out;
+}
+
+enum class SideName { left, right, bottom, top };
+
+struct SideFit {
+  std::optional<double> edge;  // refined position (u for left/right, v for bottom/top)
+  Opening::Side signature = Opening::Side::none;
+  double molding_width = 0.0;  // of the plateau, when a molding
+};
+
+// The reveal of a side: the median position of the points on the jamb surface behind the
+// wall's face (an open leaf stands in front and leaves it alone).
+std::optional<double> jamb_edge(const std::vector<Eigen::Vector3d>& near, const Candidate& c, SideName side, const Scales& s,
+                                double max_thickness) {
+  const double edge0 = side == SideName::left ? c.u0 : c.u1;
+  const double margin = 0.5 * (1.0 - kSideMiddle) * (c.v1 - c.v0);
+  const double search = 3.0 * s.cell + 0.05;
+  std::vector<double> u;
+  for (const auto& p : near) {
+    if (p.y() < c.v0 + margin || p.y() > c.v1 - margin || std::abs(p.x() - edge0) > search) continue;
+    if (p.z() > -s.band - 0.005 || p.z() < -max_thickness) continue;
+    u.push_back(p.x());
+  }
+  if (u.size() < 10) return std::nullopt;
+  return median(u);
+}
+
+// One side of a candidate: its position from the last wall (or molding) points before the
+// hole, slice by slice, and the depth profile across it: a plateau standing proud of the wall
+// next to the edge is a molding (Fig. 9, f1 not constant), points going back into the wall
+// at the edge are a recess's reveal (Fig. 10).
+SideFit fit_side(const std::vector<Eigen::Vector3d>& near, const Candidate& c, SideName side, const Scales& s,
+                 double molding_max_depth, double max_thickness) {
+  const bool vertical = side == SideName::left || side == SideName::right;
+  const double sign = (side == SideName::left || side == SideName::bottom) ? -1.0 : 1.0;  // outward
+  const double edge0 = side == SideName::left ? c.u0 : side == SideName::right ? c.u1 : side == SideName::bottom ? c.v0 : c.v1;
+  const double along0 = vertical ? c.v0 : c.u0, along1 = vertical ? c.v1 : c.u1;
+  const double margin = 0.5 * (1.0 - kSideMiddle) * (along1 - along0);
+  const double a0 = along0 + margin, a1 = along1 - margin;
+  const double search = 3.0 * s.cell + 0.02;
+  const int slices = std::max(1, static_cast<int>((a1 - a0) / kSliceLength));
+  std::vector<double> last(static_cast<std::size_t>(slices), std::numeric_limits<double>::quiet_NaN());
+  for (const auto& p : near) {
+    const double across = vertical ? p.x() : p.y(), along = vertical ? p.y() : p.x();
+    if (along < a0 || along >= a1) continue;
+    if (p.z() < -s.band || p.z() > molding_max_depth) continue;
+    const double out = sign * (across - edge0);  // > 0 outside the hole
+    if (out < -search || out > search) continue;
+    const auto k = static_cast<std::size_t>(std::min(slices - 1, static_cast<int>((along - a0) / kSliceLength)));
+    // The wall point nearest the hole in this slice.
+    if (std::isnan(last[k]) || out < sign * (last[k] - edge0)) last[k] = across;
+  }
+  std::vector<double> found;
+  for (double x : last) {
+    if (!std::isnan(x)) found.push_back(x);
+  }
+  SideFit fit;
+  if (found.size() < std::max<std::size_t>(3, static_cast<std::size_t>(slices) / 3)) return fit;
+  const double edge = median(found);
+  fit.edge = edge;
+  // Depth profile outward from the edge.
+  const double bin = std::max(kProfileBin, s.cell / 3.0);
+  const int bins = static_cast<int>(kProfileReach / bin);
+  std::vector<std::vector<double>> depth(static_cast<std::size_t>(bins));
+  int reveal = 0;
+  const double reveal_band = std::max(s.cell, 2.0 * s.sigma);
+  // The reveal's first centimetres behind the face: a neighbour room's face further back is
+  // parallel to the wall, not a reveal.
+  const double reveal_depth = std::min(kRevealDepth, 0.5 * max_thickness);
+  for (const auto& p : near) {
+    const double across = vertical ? p.x() : p.y(), along = vertical ? p.y() : p.x();
+    if (along < a0 || along >= a1) continue;
+    const double out = sign * (across - edge);
+    if (std::abs(out) <= reveal_band && p.z() < -s.band - 0.005 && p.z() > -reveal_depth) ++reveal;
+    if (out < 0 || out >= kProfileReach || p.z() < -s.band || p.z() > molding_max_depth) continue;
+    depth[std::min(static_cast<std::size_t>(bins - 1), static_cast<std::size_t>(out / bin))].push_back(p.z());
+  }
+  // f1 (Fig. 9): a plateau proud of the wall from the edge outward, then the wall. A bin's
+  // median is proud when it stands 3 standard errors clear of the wall (1.25 sigma / sqrt(n)).
+  int plateau_end = -1;
+  bool wall_beyond = false;
+  for (int b = 0; b < bins; ++b) {
+    const auto& d = depth[static_cast<std::size_t>(b)];
+    if (d.size() < 3) continue;
+    const double m = median(d);
+    const double proud = std::max(0.006, 3.0 * 1.25 * s.sigma / std::sqrt(static_cast<double>(d.size())));
+    if (m >= proud) {
+      if (wall_beyond) break;
+      if (plateau_end == b - 1 || plateau_end >= 0 || b <= 1) plateau_end = b;
+      else break;
+    } else if (m < 0.5 * proud) {
+      wall_beyond = plateau_end >= 0;
+      if (wall_beyond || b > 1) break;
+    }
+  }
+  const double plateau = (plateau_end + 1) * bin;
+  if (plateau >= 0.02 && wall_beyond) {
+    fit.signature = Opening::Side::molding;
+    fit.molding_width = plateau;
+  } else if (reveal >= 10) {
+    fit.signature = Opening::Side::recess;
+  }
+  return fit;
+}
+
+// A door leaf closed in the opening: points a little behind the face over most of it.
+std::optional<double> closed_leaf(const std::vector<Eigen::Vector3d>& near, const Opening& o, const Scales& s,
+                                  double max_thickness) {
+  const double mu = 0.1 * o.width(), mv = 0.1 * o.height();
+  const int cols = std::max(1, static_cast<int>(0.8 * o.width() / 0.05)), rows = std::max(1, static_cast<int>(0.8 * o.height() / 0.05));
+  std::vector<std::uint8_t> hit(static_cast<std::size_t>(cols * rows), 0);
+  std::vector<double> depths;
+  for (const auto& p : near) {
+    if (p.x() < o.u0 + mu || p.x() >= o.u1 - mu || p.y() < o.v0 + mv || p.y() >= o.v1 - mv) continue;
+    if (p.z() >= -s.band || p.z() < -max_thickness) continue;
+    const int c = std::min(cols - 1, static_cast<int>((p.x() - o.u0 - mu) / 0.05));
+    const int r = std::min(rows - 1, static_cast<int>((p.y() - o.v0 - mv) / 0.05));
+    hit[static_cast<std::size_t>(r * cols + c)] = 1;
+    depths.push_back(-p.z());
+  }
+  const double covered = static_cast<double>(std::count(hit.begin(), hit.end(), 1)) / static_cast<double>(hit.size());
+  if (covered < 0.5 || depths.size() < 20) return std::nullopt;
+  std::sort(depths.begin(), depths.end());
+  const double q1 = depths[depths.size() / 4], q3 = depths[3 * depths.size() / 4];
+  if (q3 - q1 > std::max(0.01, 3.0 * s.sigma)) return std::nullopt;  // not one flat leaf
+  return depths[depths.size() / 2];
+}
+
+// A leaf standing open into the room: points on a vertical plane through one of the hinges,
+// reaching out over most of the opening's width. The hinge's side (a SideName), -1 for none.
+int leaf_hinge(const std::vector<Eigen::Vector3d>& near, const Opening& o) {
+  for (const double hinge : {o.u0, o.u1}) {
+    const double toward = hinge == o.u0 ? 1.0 : -1.0;
+    std::vector<std::pair<double, double>> polar;  // (angle from the wall, distance from the hinge)
+    for (const auto& p : near) {
+      if (p.y() < o.v0 + 0.2 * o.height() || p.y() > o.v0 + 0.8 * o.height() || p.z() < kLeafMinDistance) continue;
+      const double du = toward * (p.x() - hinge), r = std::hypot(du, p.z());
+      if (r > o.width() * 1.05) continue;
+      polar.emplace_back(std::atan2(p.z(), du), r);
+    }
+    if (polar.size() < 30) continue;
+    std::vector<double> angles;
+    for (const auto& [a, r] : polar) angles.push_back(a);
+    const double angle = median(angles);
+    const int bins = 10;
+    std::vector<int> filled(bins, 0);
+    std::size_t on_line = 0;
+    for (const auto& [a, r] : polar) {
+      if (std::abs(a - angle) > kLeafAngleTolerance) continue;
+      ++on_line;
+      filled[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>(r / o.width() * bins)))] = 1;
+    }
+    if (static_cast<double>(on_line) >= 0.6 * static_cast<double>(polar.size()) && std::count(filled.begin(), filled.end(), 1) >= 6) {
+      return static_cast<int>(hinge == o.u0 ? SideName::left : SideName::right);
+    }
+  }
+  return -1;
+}
+
+// Closed doors whose leaf the wall's band cannot tell from the wall (noise as large as the
+// leaf's offset): the leaf is a surface set back from the face, reaching the floor. Cells
+// whose median depth lies clearly behind the face (3 standard errors of the median), grown
+// into rectangles; each side is where the profile across it steps up from the leaf to the
+// wall or its molding (half the step; Fig. 10).
+std::vector<Opening> recessed_leaves(const std::vector<Eigen::Vector3d>& near, const Wall& wall, const WallFrame& f, const Scales& s,
+                                     const OpeningsConfig& config) {
+  constexpr double kMaxLeafSetBack = 0.10;
+  const double cell = std::max(s.cell, 0.05);
+  const int cols = std::max(1, static_cast<int>(std::ceil(f.width / cell))), rows = std::max(1, static_cast<int>(std::ceil(f.height / cell)));
+  std::vector<std::vector<double>> depth(static_cast<std::size_t>(cols * rows));
+  for (const auto& p : near) {
+    if (p.z() < -kMaxLeafSetBack || p.z() > config.molding_max_depth || p.y() < kSlabBand) continue;
+    const int c = static_cast<int>(std::floor(p.x() / cell)), r = static_cast<int>(std::floor(p.y() / cell));
+    if (c >= 0 && r >= 0 && c < cols && r < rows) depth[static_cast<std::size_t>(r * cols + c)].push_back(p.z());
+  }
+  cv::Mat behind(rows, cols, CV_8U, cv::Scalar(0));
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const auto& d = depth[static_cast<std::size_t>(r * cols + c)];
+      if (d.size() < 3) continue;
+      const double limit = std::max(0.01, 3.0 * 1.25 * s.sigma / std::sqrt(static_cast<double>(d.size())));
+      if (median(d) < -limit) behind.at<std::uint8_t>(r, c) = 255;
+    }
+  }
+  cv::morphologyEx(behind, behind, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+  cv::morphologyEx(behind, behind, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+  cv::Mat labels, stats, centroids;
+  const int count = cv::connectedComponentsWithStats(behind, labels, stats, centroids, 4, CV_32S);
+  std::vector<Opening> out;
+  for (int k = 1; k < count; ++k) {
+    const int c0 = stats.at<int>(k, cv::CC_STAT_LEFT), r0 = stats.at<int>(k, cv::CC_STAT_TOP);
+    const int c1 = c0 + stats.at<int>(k, cv::CC_STAT_WIDTH), r1 = r0 + stats.at<int>(k, cv::CC_STAT_HEIGHT);
+    Opening o;
+    o.wall = wall.id;
+    o.faces = {wall.id};
+    o.u0 = c0 * cell;
+    o.u1 = c1 * cell;
+    o.v0 = r0 * cell;
+    o.v1 = r1 * cell;
+    if (o.v0 > config.door_sill_max + cell || o.width() < std::max(config.min_width, 0.5) || o.height() < 1.5) continue;
+    if (o.v1 >= f.height - cell) continue;  // a set-back band up to the ceiling is the wall's own shape
+    // The leaf's set-back: the median over its inner part.
+    std::vector<double> inner;
+    for (const auto& p : near) {
+      if (p.x() > o.u0 + 0.2 * o.width() && p.x() < o.u1 - 0.2 * o.width() && p.y() > 0.2 * o.v1 && p.y() < 0.8 * o.v1 &&
+          p.z() > -kMaxLeafSetBack && p.z() < config.molding_max_depth) {
+        inner.push_back(p.z());
+      }
+    }
+    if (inner.size() < 20) continue;
+    const double leaf = median(inner);
+    // Each side: the step from the leaf up to the wall, found on the profile across it.
+    const auto step = [&](bool vertical, double edge0, double sign) -> std::optional<double> {
+      const double a0 = vertical ? o.v1 * 0.2 : o.u0 + 0.2 * o.width(), a1 = vertical ? o.v1 * 0.8 : o.u1 - 0.2 * o.width();
+      const double reach = 2.0 * cell, bin = std::max(kProfileBin, cell / 3.0);
+      const int bins = static_cast<int>(2.0 * reach / bin);
+      std::vector<std::vector<double>> prof(static_cast<std::size_t>(bins));
+      for (const auto& p : near) {
+        const double across = vertical ? p.x() : p.y(), along = vertical ? p.y() : p.x();
+        if (along < a0 || along > a1 || p.z() < -kMaxLeafSetBack || p.z() > config.molding_max_depth) continue;
+        const double pos = sign * (across - edge0) + reach;  // 0 = inside the leaf, 2 reach = outside
+        if (pos < 0 || pos >= 2.0 * reach) continue;
+        prof[std::min(static_cast<std::size_t>(bins - 1), static_cast<std::size_t>(pos / bin))].push_back(p.z());
+      }
+      for (int b = 0; b < bins; ++b) {
+        if (prof[static_cast<std::size_t>(b)].size() < 3) continue;
+        if (median(prof[static_cast<std::size_t>(b)]) > 0.5 * leaf) return edge0 + sign * (b * bin - reach);
+      }
+      return std::nullopt;
+    };
+    const auto left = step(true, o.u0, -1.0), right = step(true, o.u1, 1.0), top = step(false, o.v1, 1.0);
+    if (!left || !right || !top) continue;
+    o.u0 = *left;
+    o.u1 = *right;
+    o.v1 = *top;
+    o.v0 = 0.0;
+    o.left = o.right = o.top = Opening::Side::recess;
+    o.type = Opening::Type::door;
+    o.state = Opening::State::closed;
+    o.leaf_depth = -leaf;
+    o.empty_share = 0.0;
+    out.push_back(o);
+  }
+  return out;
+}
+
+std::string fmt_m(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f", x);
+  return buf;
+}
+
+bool inside(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
+  bool in = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const auto& a = poly[i];
+    const auto& b = poly[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) in = !in;
+  }
+  return in;
+}
+
+struct WallResult {
+  WallImage image;
+  std::vector<Opening> openings;
+  std::vector<std::string> notes;
+};
+
+WallResult openings_of_wall(const BuildingModel& model, std::size_t wall_index, const WallPoints& pts,
+                            const std::vector<V3>& stations, const Scales& s, const OpeningsConfig& config) {
+  WallResult out;
+  const Wall& wall = model.walls[wall_index];
+  const WallFrame f = frame_of(model, wall);
+  out.image = label_wall(wall, f, pts, stations, s, config.molding_max_depth);
+  const bool seen = std::any_of(stations.begin(), stations.end(), [&](const V3& st) { return f.w(st) >= kStationInFront; });
+  if (pts.near.empty()) {
+    out.notes.push_back("wall " + wall.id + ": no points near its plane; no openings looked for");
+    return out;
+  }
+  if (!seen) {
+    out.notes.push_back("wall " + wall.id + ": no station stands in front of it, so an empty region cannot be told from an occluded one; no openings looked for");
+    return out;
+  }
+  for (const Candidate& c : empty_regions(out.image, config)) {
+    Opening o;
+    o.wall = wall.id;
+    o.faces = {wall.id};
+    o.u0 = c.u0;
+    o.u1 = c.u1;
+    o.v0 = c.v0;
+    o.v1 = c.v1;
+    o.empty_share = c.empty_share;
+    o.occluded_share = c.occluded_share;
+    const std::string where = "wall " + wall.id + ": empty region u " + fmt_m(c.u0) + ".." + fmt_m(c.u1) + " m, v " + fmt_m(c.v0) + ".." + fmt_m(c.v1) + " m";
+    const bool reaches_floor = c.v0 <= config.door_sill_max;
+    // An open leaf stands on its hinge at one side: that side's wall points are the leaf's,
+    // so the jamb behind the face gives the edge there.
+    const int hinge = reaches_floor ? leaf_hinge(pts.near, o) : -1;  // a SideName, or -1
+    int framed = 0;
+    std::vector<double> molding_widths;
+    std::vector<SideName> hidden_sides;
+    for (SideName side : {SideName::left, SideName::right, SideName::bottom, SideName::top}) {
+      const bool hidden = side == SideName::left ? c.hidden_left : side == SideName::right ? c.hidden_right : side == SideName::bottom ? c.hidden_bottom : c.hidden_top;
+      if (side == SideName::bottom && reaches_floor) continue;
+      if (hidden) {
+        hidden_sides.push_back(side);
+        continue;
+      }
+      double& edge = side == SideName::left ? o.u0 : side == SideName::right ? o.u1 : side == SideName::bottom ? o.v0 : o.v1;
+      SideFit fit = fit_side(pts.near, c, side, s, config.molding_max_depth, config.max_wall_thickness);
+      if (hinge == static_cast<int>(side)) {
+        fit.edge = jamb_edge(pts.near, c, side, s, config.max_wall_thickness);
+        fit.signature = fit.edge ? Opening::Side::recess : Opening::Side::none;
+      }
+      if (fit.edge) edge = *fit.edge;
+      (side == SideName::left ? o.left : side == SideName::right ? o.right : side == SideName::bottom ? o.bottom : o.top) = fit.signature;
+      framed += fit.signature != Opening::Side::none;
+      if (fit.signature == Opening::Side::molding) molding_widths.push_back(fit.molding_width);
+    }
+    // A side hidden behind something ends where the wall shows again; its molding, as wide as
+    // the visible sides' (one frame), lies hidden between that wall and the opening.
+    if (!molding_widths.empty()) {
+      const double mw = median(molding_widths);
+      for (SideName side : hidden_sides) {
+        double& edge = side == SideName::left ? o.u0 : side == SideName::right ? o.u1 : side == SideName::bottom ? o.v0 : o.v1;
+        edge += (side == SideName::left || side == SideName::bottom) ? mw : -mw;
+      }
+    }
+    spdlog::debug("openings: {} candidate u {:.3f}..{:.3f} v {:.3f}..{:.3f} -> u {:.3f}..{:.3f} v {:.3f}..{:.3f}, sides {} {} {} {}, hinge {}",
+                  wall.id, c.u0, c.u1, c.v0, c.v1, o.u0, o.u1, o.v0, o.v1, to_string(o.left), to_string(o.right), to_string(o.bottom),
+                  to_string(o.top), hinge);
+    if (reaches_floor) o.v0 = 0.0;
+    if (o.width() < config.min_width || o.height() < config.min_height) {
+      out.notes.push_back(where + ": " + fmt_m(o.width()) + " x " + fmt_m(o.height()) + " m, smaller than an opening; not one");
+      continue;
+    }
+    if (framed < 2) {
+      out.notes.push_back(where + ": " + std::to_string(framed) +
+                          " of its sides framed by a molding or a reveal; taken for a gap in the scan, not an opening");
+      continue;
+    }
+    if (o.v1 >= f.height - s.cell || (o.u0 <= s.cell && o.u1 >= f.width - s.cell)) {
+      out.notes.push_back(where + ": would cut the wall in two (it reaches the ceiling or both corners); not modelled as an opening");
+      continue;
+    }
+    o.molding = (o.left == Opening::Side::molding) + (o.right == Opening::Side::molding) + (o.top == Opening::Side::molding) +
+                    (o.bottom == Opening::Side::molding) >= 2;
+    if (reaches_floor) {
+      if (const auto leaf = closed_leaf(pts.near, o, s, config.max_wall_thickness)) {
+        o.type = Opening::Type::door;
+        o.state = Opening::State::closed;
+        o.leaf_depth = *leaf;
+      } else if (hinge >= 0) {
+        o.type = Opening::Type::door;
+        o.state = Opening::State::open;
+      } else {
+        o.type = Opening::Type::passage;
+      }
+    } else {
+      o.type = Opening::Type::window;
+    }
+    out.openings.push_back(o);
+  }
+  for (Opening& o : recessed_leaves(pts.near, wall, f, s, config)) {
+    const bool known = std::any_of(out.openings.begin(), out.openings.end(), [&](const Opening& k) {
+      return o.u0 < k.u1 && k.u0 < o.u1 && o.v0 < k.v1 && k.v0 < o.v1;
+    });
+    if (known) continue;  // the empty region showed it already
+    // The sides' signatures: a molding beside the step.
+    Candidate c{o.u0, o.u1, o.v0, o.v1};
+    for (SideName side : {SideName::left, SideName::right, SideName::top}) {
+      const SideFit fit = fit_side(pts.near, c, side, s, config.molding_max_depth, config.max_wall_thickness);
+      if (fit.signature == Opening::Side::molding) (side == SideName::left ? o.left : side == SideName::right ? o.right : o.top) = fit.signature;
+    }
+    o.molding = (o.left == Opening::Side::molding) + (o.right == Opening::Side::molding) + (o.top == Opening::Side::molding) >= 2;
+    out.openings.push_back(o);
+  }
+  // Overlapping candidates of one wall: the larger stands.
+  std::sort(out.openings.begin(), out.openings.end(), [](const Opening& a, const Opening& b) { return a.width() * a.height() > b.width() * b.height(); });
+  std::vector<Opening> kept;
+  for (const Opening& o : out.openings) {
+    const bool overlaps = std::any_of(kept.begin(), kept.end(), [&](const Opening& k) {
+      return o.u0 < k.u1 && k.u0 < o.u1 && o.v0 < k.v1 && k.v0 < o.v1;
+    });
+    if (overlaps) {
+      out.notes.push_back("wall " + wall.id + ": opening candidate at u " + fmt_m(o.u0) + " m overlaps a larger one; dropped");
+      continue;
+    }
+    kept.push_back(o);
+  }
+  std::sort(kept.begin(), kept.end(), [](const Opening& a, const Opening& b) { return a.u0 < b.u0; });
+  out.openings = std::move(kept);
+  return out;
+}
+
+int framed_sides(const Opening& o) {
+  return (o.left != Opening::Side::none) + (o.right != Opening::Side::none) + (o.top != Opening::Side::none) + (o.bottom != Opening::Side::none);
+}
+
+// Each opening into the B-Rep of every room whose face it was found on (brep.hpp's pockets);
+// a room whose B-Rep would not pass the topology check keeps the one it had, with a note.
+void cut_into_breps(BuildingModel& model) {
+  for (Room& room : model.rooms) {
+    std::vector<BRepOpening> cuts;
+    for (const Opening& o : model.openings) {
+      const Wall* first = nullptr;
+      for (const Wall& w : model.walls) {
+        if (w.id == o.wall) first = &w;
+      }
+      if (first == nullptr) continue;
+      const WallFrame f0 = frame_of(model, *first);
+      for (std::size_t slot = 0; slot < room.walls.size(); ++slot) {
+        const Wall& w = model.walls[static_cast<std::size_t>(room.walls[slot])];
+        if (std::find(o.faces.begin(), o.faces.end(), w.id) == o.faces.end()) continue;
+        const WallFrame f = frame_of(model, w);
+        BRepOpening cut;
+        cut.wall_slot = slot;
+        cut.element = o.id;
+        // The rectangle in this face's coordinates (the far face of a wall runs the other way).
+        const V3 a = f0.at(o.u0, o.v0, 0.0), b = f0.at(o.u1, o.v1, 0.0);
+        const double ua = f.dir.dot(a.head<2>() - f.start), ub = f.dir.dot(b.head<2>() - f.start);
+        cut.u0 = std::min(ua, ub);
+        cut.u1 = std::max(ua, ub);
+        cut.v0 = o.type == Opening::Type::window ? a.z() - f.floor_z : 0.0;
+        cut.v1 = b.z() - f.floor_z;
+        cut.reaches_floor = o.type != Opening::Type::window;
+        cut.depth = kSingleSidedPocket;
+        for (const VolumetricWall& v : model.volumetric_walls) {
+          if (v.face_a == w.id || v.face_b == w.id) cut.depth = v.thickness;
+        }
+        const double margin = 0.01;
+        if (cut.u0 < margin || cut.u1 > f.width - margin || cut.v1 > f.height - margin || (!cut.reaches_floor && cut.v0 < margin)) {
+          model.notes.push_back("opening " + o.id + ": reaches the edge of face " + w.id + "; not cut into room " + room.id + "'s B-Rep");
+          continue;
+        }
+        cuts.push_back(cut);
+      }
+    }
+    if (cuts.empty()) continue;
+    std::vector<Column> columns;
+    for (const int c : room.columns) columns.push_back(model.columns[static_cast<std::size_t>(c)]);
+    auto brep = build_room_brep(room, model.walls, columns, cuts);
+    if (!brep) {
+      model.notes.push_back("room " + room.id + ": openings not cut into its B-Rep: " + brep.error().message);
+      continue;
+    }
+    const TopologyReport t = check_topology(*brep, static_cast<int>(columns.size()));
+    if (!t.ok()) {
+      model.notes.push_back("room " + room.id + ": openings not cut into its B-Rep, which would fail the topology check (" +
+                            (t.problems.empty() ? "Euler-Poincare " + std::to_string(t.euler_poincare) : t.problems.front()) + ")");
+      continue;
+    }
+    room.brep = std::move(brep).value();
+  }
+}
+
+}  // namespace
+
+Eigen::Vector3d opening_center(const BuildingModel& model, const Opening& o) {
+  for (const Wall& w : model.walls) {
+    if (w.id == o.wall) return frame_of(model, w).at(0.5 * (o.u0 + o.u1), 0.5 * (o.v0 + o.v1), 0.0);
+  }
+  return Eigen::Vector3d::Zero();
+}
+
+OpeningsResult find_openings(const PointCloud& cloud, const std::vector<Eigen::Vector3d>& stations, BuildingModel& model,
+                             const OpeningsConfig& config) {
+  const auto t0 = std::chrono::steady_clock::now();
+  OpeningsResult result;
+  Scales s;
+  s.sigma = std::max(0.001, model.noise_sigma);
+  s.cell = config.cell_size > 0 ? config.cell_size : std::clamp(1.5 * model.point_spacing_p90, 0.01, 0.08);
+  s.band = std::max(0.01, 3.0 * s.sigma);
+  s.voxel = std::max(0.03, 2.0 * s.cell);
+  const Buckets buckets(cloud, 0.5);
+  // Occluders per room, shared by its walls.
+  std::vector<std::vector<V3>> occluders(model.rooms.size());
+  parallel_for_each_index(model.rooms.size(), config.threads, [&](std::size_t r) {
+    occluders[r] = room_occluders(cloud, buckets, model.rooms[r], s.voxel);
+  });
+  std::vector<WallResult> per_wall(model.walls.size());
+  parallel_for_each_index(model.walls.size(), config.threads, [&](std::size_t i) {
+    const Wall& wall = model.walls[i];
+    const WallFrame f = frame_of(model, wall);
+    WallPoints pts;
+    const double reach = config.max_wall_thickness + 0.1, front = std::max(1.2, 0.0);
+    Eigen::Vector2d lo = wall.start.cwiseMin(wall.end) - Eigen::Vector2d::Constant(std::max(reach, front) + 0.2);
+    Eigen::Vector2d hi = wall.start.cwiseMax(wall.end) + Eigen::Vector2d::Constant(std::max(reach, front) + 0.2);
+    buckets.visit(lo, hi, [&](std::uint32_t k) {
+      const Eigen::Vector3f& p = cloud.points[k];
+      const double u = f.u(p), v = f.v(p), w = f.w(p);
+      if (u < -0.2 || u > f.width + 0.2 || v < -0.05 || v > f.height + 0.05 || w < -reach || w > front) return;
+      pts.near.emplace_back(u, v, w);
+    });
+    std::vector<V3> room_stations;
+    std::size_t room_index = 0;
+    for (std::size_t r = 0; r < model.rooms.size(); ++r) {
+      if (model.rooms[r].id != wall.room) continue;
+      room_index = r;
+      for (const int st : model.rooms[r].stations) {
+        if (st >= 0 && static_cast<std::size_t>(st) < stations.size()) room_stations.push_back(stations[static_cast<std::size_t>(st)]);
+      }
+    }
+    pts.occluders = occluders.empty() ? std::vector<V3>{} : occluders[room_index];
+    per_wall[i] = openings_of_wall(model, i, pts, room_stations, s, config);
+  });
+
+  // One opening seen from both sides of a wall is one opening: the side that framed more of
+  // it stands, and lists both faces.
+  std::vector<Opening> all;
+  for (auto& w : per_wall) {
+    for (auto& o : w.openings) all.push_back(o);
+    for (auto& n : w.notes) model.notes.push_back(n);
+    result.images.push_back(std::move(w.image));
+  }
+  std::vector<bool> merged(all.size(), false);
+  const auto wall_of = [&](const std::string& id) -> const Wall& {
+    for (const Wall& w : model.walls) {
+      if (w.id == id) return w;
+    }
+    return model.walls.front();
+  };
+  for (std::size_t a = 0; a < all.size(); ++a) {
+    if (merged[a]) continue;
+    for (std::size_t b = a + 1; b < all.size(); ++b) {
+      if (merged[b] || all[a].wall == all[b].wall) continue;
+      const Wall& wa = wall_of(all[a].wall);
+      const Wall& wb = wall_of(all[b].wall);
+      if (wa.plane.head<2>().dot(wb.plane.head<2>()) > -0.95) continue;
+      const V3 ca = opening_center(model, all[a]), cb = opening_center(model, all[b]);
+      const V3 n(wa.plane.x(), wa.plane.y(), 0.0);
+      const V3 gap = cb - ca;
+      const double across = std::abs(gap.dot(n.normalized()));
+      const double along = (gap - gap.dot(n.normalized()) * n.normalized()).norm();
+      if (across > config.max_wall_thickness || along > 0.5 * std::min(all[a].width(), all[b].width())) continue;
+      Opening& keep = framed_sides(all[b]) > framed_sides(all[a]) ? all[b] : all[a];
+      Opening& drop = &keep == &all[a] ? all[b] : all[a];
+      keep.faces = {keep.wall, drop.wall};
+      if (drop.type == Opening::Type::door && keep.type == Opening::Type::passage) {
+        keep.type = Opening::Type::door;  // the leaf stands on the other side
+        keep.state = drop.state;
+        keep.leaf_depth = drop.leaf_depth;
+      }
+      merged[&drop == &all[a] ? a : b] = true;
+      if (merged[a]) break;
+    }
+  }
+  int next_id = 1;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    if (merged[i]) continue;
+    Opening o = all[i];
+    o.id = "o" + std::to_string(next_id++);
+    const Wall& w = wall_of(o.wall);
+    o.rooms = {w.room};
+    if (o.type != Opening::Type::window) {
+      if (o.faces.size() > 1) {
+        o.rooms.push_back(wall_of(o.faces[1]).room);
+      } else {
+        // The room behind: along the wall's outward normal from the opening's centre.
+        const V3 c = opening_center(model, o);
+        for (double behind = 0.1; behind <= config.max_wall_thickness + 0.3 && o.rooms.size() < 2; behind += 0.05) {
+          const Eigen::Vector2d p = c.head<2>() - behind * w.plane.head<2>().normalized();
+          for (const Room& r : model.rooms) {
+            if (r.id != w.room && inside(r.outline, p)) {
+              o.rooms.push_back(r.id);
+              break;
+            }
+          }
+        }
+      }
+      if (o.rooms.size() == 2) {
+        const std::pair<std::string, std::string> link = std::minmax(o.rooms[0], o.rooms[1]);
+        if (std::find(model.room_links.begin(), model.room_links.end(), link) == model.room_links.end()) model.room_links.push_back(link);
+      }
+    }
+    model.openings.push_back(std::move(o));
+  }
+  cut_into_breps(model);
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  spdlog::debug("openings: {} found on {} walls in {:.2f} s (cell {:.3f} m, band {:.3f} m)", model.openings.size(), model.walls.size(),
+                result.seconds, s.cell, s.band);
+  return result;
+}
+
+}  // namespace tlsbim::proc

@@ -1,0 +1,165 @@
+// Issue 12's opening stage on a scene written for it (tests/data/openings-room.yaml): a
+// recessed window without molding, two windows of different sizes in one wall, a passage
+// without a leaf, a closed door in a wall seen from one side only; a wardrobe in front of a
+// wall and a picture on one are not openings. At the default density and on the noisy
+// profile. The cloud is merged at the true poses (the stage is measured alone).
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <map>
+
+#include "registration_sim.hpp"
+#include "tlsbim/evaluation/opening_metrics.hpp"
+#include "tlsbim/processing/brep.hpp"
+#include "tlsbim/processing/openings.hpp"
+#include "tlsbim/processing/structure.hpp"
+
+namespace tlsbim {
+namespace {
+
+const std::string kScene = std::string(TLSBIM_TEST_DATA) + "/openings-room.yaml";
+
+struct Modelled {
+  sim::Scene scene;
+  proc::BuildingModel model;
+  proc::OpeningsResult openings;
+  eval::OpeningMetrics metrics;
+};
+
+Modelled model_of(const std::string& profile) {
+  Modelled out;
+  auto session = test::simulate_session(kScene, std::nullopt, profile);
+  EXPECT_TRUE(session.ok()) << session.error().message;
+  if (!session) return out;
+  out.scene = session->scene;
+  PointCloud cloud_world;
+  std::vector<Eigen::Vector3d> stations;
+  for (std::size_t k = 0; k < session->T_world_scan_true.size(); ++k) {
+    cloud_world.append(transformed(session->scan(k), session->T_world_scan_true[k]));
+    stations.push_back(session->T_world_scan_true[k].translation());
+  }
+  auto model = proc::extract_structure(cloud_world, stations);
+  EXPECT_TRUE(model.ok()) << model.error().message;
+  if (!model) return out;
+  out.model = std::move(model).value();
+  out.openings = proc::find_openings(cloud_world, stations, out.model);
+  out.metrics = eval::evaluate_openings(out.model, out.scene);
+  std::printf("%s (%s): %zu points; openings %zu/%zu matched, %zu missed, %zu false in %.2f s\n", out.scene.name.c_str(),
+              profile.empty() ? "default" : profile.c_str(), cloud_world.size(), out.metrics.matched, out.metrics.gt,
+              out.metrics.missed, out.metrics.false_positive, out.openings.seconds);
+  for (const auto& r : out.metrics.rows) {
+    std::printf("  %-3s %-7s %-6s as %-3s %-7s %-6s d_c %.2f cm  d_h %.2f cm  d_w %.2f cm\n", r.gt.c_str(), r.gt_type.c_str(),
+                r.gt_state.c_str(), r.model.c_str(), r.type.c_str(), r.state.c_str(), r.dc_cm, r.dh_cm, r.dw_cm);
+  }
+  for (const auto& id : out.metrics.false_ids) std::printf("  false: %s\n", id.c_str());
+  for (const auto& n : out.model.notes) std::printf("  note: %s\n", n.c_str());
+  return out;
+}
+
+const proc::Opening* opening_of(const proc::BuildingModel& model, const std::string& id) {
+  for (const auto& o : model.openings) {
+    if (o.id == id) return &o;
+  }
+  return nullptr;
+}
+
+// Every opening found with its type and state, nothing else; the wardrobe and the picture are
+// occluded or occupied wall, not empty.
+void expect_all_found(const Modelled& m, double max_dc_cm, double max_size_cm) {
+  EXPECT_EQ(m.metrics.gt, 5u);
+  EXPECT_EQ(m.metrics.matched, m.metrics.gt);
+  EXPECT_EQ(m.metrics.false_positive, 0u);
+  EXPECT_EQ(m.metrics.type_wrong, 0u);
+  EXPECT_EQ(m.metrics.state_wrong, 0u);
+  for (const auto& r : m.metrics.rows) {
+    EXPECT_LE(r.dc_cm, max_dc_cm) << r.gt;
+    EXPECT_LE(r.dw_cm, max_size_cm) << r.gt;
+    EXPECT_LE(r.dh_cm, max_size_cm) << r.gt;
+  }
+  for (const auto& room : m.model.rooms) {
+    const proc::TopologyReport t = proc::check_topology(room.brep, static_cast<int>(room.columns.size()));
+    EXPECT_TRUE(t.ok()) << room.id;
+  }
+}
+
+class OpeningsRoom : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { default_ = new Modelled(model_of("")); }
+  static void TearDownTestSuite() { delete default_; }
+  static Modelled* default_;
+};
+Modelled* OpeningsRoom::default_ = nullptr;
+
+TEST_F(OpeningsRoom, EveryOpeningFoundAtTheDefaultDensity) {
+  expect_all_found(*default_, 1.0, 1.0);
+}
+
+TEST_F(OpeningsRoom, FramesAndRoomsAreWhatTheWallsShow) {
+  const Modelled& m = *default_;
+  std::map<std::string, const proc::Opening*> by_truth;
+  for (const auto& r : m.metrics.rows) by_truth[r.gt] = opening_of(m.model, r.model);
+  ASSERT_EQ(by_truth.size(), 5u);
+  // Molded openings show the molding's profile, the bare ones their reveal (Fig. 9, 10).
+  EXPECT_TRUE(by_truth["W2"]->molding);
+  EXPECT_TRUE(by_truth["W3"]->molding);
+  EXPECT_TRUE(by_truth["D2"]->molding);
+  EXPECT_FALSE(by_truth["W1"]->molding);
+  EXPECT_EQ(by_truth["W1"]->top, proc::Opening::Side::recess);
+  EXPECT_FALSE(by_truth["P1"]->molding);
+  // A closed leaf a little behind the face (the simulator sets it 2 cm back).
+  EXPECT_NEAR(by_truth["D2"]->leaf_depth, 0.02, 0.01);
+  // Two windows in one wall keep their own sizes.
+  EXPECT_GT(by_truth["W2"]->width() - by_truth["W3"]->width(), 0.7);
+  // Nobody scanned the store: the passage leads out of the hall into no modelled room.
+  ASSERT_EQ(m.model.rooms.size(), 1u);
+  EXPECT_EQ(by_truth["P1"]->rooms, std::vector<std::string>{m.model.rooms[0].id});
+  EXPECT_TRUE(m.model.room_links.empty());
+  // Every opening is a pocket in the hall's B-Rep: 5 faces each (reveals, sill or threshold, pane).
+  int opening_faces = 0;
+  for (const auto& f : m.model.rooms[0].brep.faces) opening_faces += f.kind == proc::BRep::FaceKind::opening;
+  EXPECT_EQ(opening_faces, 3 * 5 + 2 * 4);  // windows: jambs, head, sill, pane; doors and passages: no sill
+}
+
+TEST(OpeningsRoomNoisy, EveryDoorAndWindowFoundWithin3cm) {
+  const Modelled m = model_of("noisy");
+  expect_all_found(m, 3.0, 6.0);
+}
+
+TEST(OpeningsInput, NoStationOrNoPointsIsANoteNotACrash) {
+  proc::BuildingModel model;
+  proc::Room room;
+  room.id = "r";
+  room.outline = {{0, 0}, {4, 0}, {4, 3}, {0, 3}};
+  room.floor_plane = {0, 0, 1, 0};
+  room.ceiling_plane = {0, 0, -1, 2.5};
+  room.ceiling_z = 2.5;
+  proc::Wall wall;
+  wall.id = "r/w0";
+  wall.room = "r";
+  wall.plane = {0, 1, 0, 0};
+  wall.start = {0, 0};
+  wall.end = {4, 0};
+  wall.width = 4;
+  wall.height = 2.5;
+  model.walls.push_back(wall);
+  room.walls = {0};
+  model.rooms.push_back(room);
+  PointCloud cloud;
+  for (int i = 0; i < 400; ++i) cloud.push_back(Eigen::Vector3f(0.01f * static_cast<float>(i), 0.0f, 1.0f), 0.5f);
+  // No station in the room: nothing can tell an empty region from an occluded one.
+  const proc::OpeningsResult none = proc::find_openings(cloud, {}, model);
+  EXPECT_TRUE(model.openings.empty());
+  ASSERT_EQ(none.images.size(), 1u);
+  ASSERT_FALSE(model.notes.empty());
+  EXPECT_NE(model.notes.back().find("no station stands in front of it"), std::string::npos) << model.notes.back();
+  // No points at all near the wall.
+  model.notes.clear();
+  model.rooms[0].stations = {0};
+  (void)proc::find_openings(PointCloud{}, {Eigen::Vector3d(2, 1.5, 1.5)}, model);
+  EXPECT_TRUE(model.openings.empty());
+  ASSERT_FALSE(model.notes.empty());
+  EXPECT_NE(model.notes.back().find("no points near its plane"), std::string::npos) << model.notes.back();
+}
+
+}  // namespace
+}  // namespace tlsbim
