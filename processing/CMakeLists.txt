@@ -7,6 +7,7 @@ tlsbim_library(processing
     src/model.cpp
     src/model_io.cpp
     src/openings.cpp
+    src/regularise.cpp
     src/rooms.cpp
     src/slabs.cpp
     src/structure.cpp

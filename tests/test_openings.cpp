@@ -12,6 +12,7 @@
 #include "tlsbim/evaluation/opening_metrics.hpp"
 #include "tlsbim/processing/brep.hpp"
 #include "tlsbim/processing/openings.hpp"
+#include "tlsbim/processing/regularise.hpp"
 #include "tlsbim/processing/structure.hpp"
 
 namespace tlsbim {
@@ -23,6 +24,7 @@ struct Modelled {
   sim::Scene scene;
   proc::BuildingModel model;
   proc::OpeningsResult openings;
+  proc::RegularisationReport regularisation;
   eval::OpeningMetrics metrics;
 };
 
@@ -43,7 +45,11 @@ Modelled model_of(const std::string& profile) {
   if (!model) return out;
   out.model = std::move(model).value();
   out.openings = proc::find_openings(cloud_world, stations, out.model);
+  out.regularisation = proc::regularise_openings(out.model);
   out.metrics = eval::evaluate_openings(out.model, out.scene);
+  std::printf("  regularisation bandwidth %.3f m\n", out.regularisation.bandwidth);
+  for (const auto& c : out.regularisation.applied) std::printf("  regularised: %s\n", c.c_str());
+  for (const auto& c : out.regularisation.dropped) std::printf("  dropped: %s\n", c.c_str());
   std::printf("%s (%s): %zu points; openings %zu/%zu matched, %zu missed, %zu false in %.2f s\n", out.scene.name.c_str(),
               profile.empty() ? "default" : profile.c_str(), cloud_world.size(), out.metrics.matched, out.metrics.gt,
               out.metrics.missed, out.metrics.false_positive, out.openings.seconds);
@@ -108,8 +114,12 @@ TEST_F(OpeningsRoom, FramesAndRoomsAreWhatTheWallsShow) {
   EXPECT_FALSE(by_truth["P1"]->molding);
   // A closed leaf a little behind the face (the simulator sets it 2 cm back).
   EXPECT_NEAR(by_truth["D2"]->leaf_depth, 0.02, 0.01);
-  // Two windows in one wall keep their own sizes.
+  // Two windows in one wall keep their own sizes: regularisation gives them no shape in common.
   EXPECT_GT(by_truth["W2"]->width() - by_truth["W3"]->width(), 0.7);
+  for (const auto& c : by_truth["W2"]->constraints) {
+    EXPECT_EQ(c.find("same"), std::string::npos) << c;
+    EXPECT_EQ(c.find("aligned"), std::string::npos) << c;  // the truth has neither sill nor head in common
+  }
   // Nobody scanned the store: the passage leads out of the hall into no modelled room.
   ASSERT_EQ(m.model.rooms.size(), 1u);
   EXPECT_EQ(by_truth["P1"]->rooms, std::vector<std::string>{m.model.rooms[0].id});

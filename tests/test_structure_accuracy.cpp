@@ -5,7 +5,10 @@
 // own targets). One test per scene: ctest runs every test in its own process.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdio>
+#include <map>
+#include <set>
 
 #include "registration_sim.hpp"
 #include "tlsbim/common/pose.hpp"
@@ -13,6 +16,7 @@
 #include "tlsbim/evaluation/structure_metrics.hpp"
 #include "tlsbim/processing/brep.hpp"
 #include "tlsbim/processing/openings.hpp"
+#include "tlsbim/processing/regularise.hpp"
 #include "tlsbim/processing/structure.hpp"
 
 namespace tlsbim {
@@ -139,6 +143,67 @@ TEST(StructureAccuracy, SchoolFloor) {
   for (const auto& v : model->volumetric_walls) EXPECT_NEAR(v.thickness, 0.15, 0.01) << v.face_a << " | " << v.face_b;
   const eval::OpeningMetrics openings = expect_openings(s, model.value());
   EXPECT_EQ(openings.gt, 20u);  // 5 doors, 15 windows
+
+  // Regularisation (issue 12): the 15 facade windows share one sill and one head height, one
+  // width and one height (within 1 mm); within each classroom their spacing is equal (2 mm).
+  // The truth spaces them equally in a classroom and differently across classrooms, so no
+  // spacing constraint may join two classrooms.
+  const auto spread = [&](const proc::BuildingModel& m, const char* what) {
+    std::vector<double> sill, head, width, height;
+    std::map<std::string, std::vector<double>> left_by_wall;
+    for (const auto& o : m.openings) {
+      if (o.type != proc::Opening::Type::window) continue;
+      const proc::Wall* wall = nullptr;
+      for (const auto& w : m.walls) {
+        if (w.id == o.wall) wall = &w;
+      }
+      const double z0 = proc::wall_floor_z(m, *wall);
+      sill.push_back(z0 + o.v0);
+      head.push_back(z0 + o.v1);
+      width.push_back(o.width());
+      height.push_back(o.height());
+      left_by_wall[o.wall].push_back(o.u0);
+    }
+    const auto range = [](const std::vector<double>& v) { return 1000.0 * (*std::max_element(v.begin(), v.end()) - *std::min_element(v.begin(), v.end())); };
+    double spacing_mm = 0.0;
+    for (auto& [w, lefts] : left_by_wall) {
+      std::sort(lefts.begin(), lefts.end());
+      std::vector<double> gaps;
+      for (std::size_t k = 1; k < lefts.size(); ++k) gaps.push_back(lefts[k] - lefts[k - 1]);
+      if (gaps.size() > 1) spacing_mm = std::max(spacing_mm, range(gaps));
+    }
+    std::printf("%s: 15 windows: sill range %.2f mm, head %.2f mm, width %.2f mm, height %.2f mm; spacing within a classroom %.2f mm\n", what,
+                range(sill), range(head), range(width), range(height), spacing_mm);
+    return std::array<double, 5>{range(sill), range(head), range(width), range(height), spacing_mm};
+  };
+  ASSERT_EQ(openings.matched, 20u);
+  spread(model.value(), "before regularisation");
+  const proc::RegularisationReport report = proc::regularise_openings(model.value());
+  std::printf("regularisation: bandwidth %.3f m, %zu constraints applied, %zu dropped\n", report.bandwidth, report.applied.size(), report.dropped.size());
+  for (const auto& c : report.applied) std::printf("  applied: %s\n", c.c_str());
+  for (const auto& c : report.dropped) std::printf("  dropped: %s\n", c.c_str());
+  const auto after = spread(model.value(), "after regularisation");
+  EXPECT_LE(after[0], 1.0);
+  EXPECT_LE(after[1], 1.0);
+  EXPECT_LE(after[2], 1.0);
+  EXPECT_LE(after[3], 1.0);
+  EXPECT_LE(after[4], 2.0);
+  for (const auto& c : report.applied) {
+    if (c.rfind("spacing", 0) != 0) continue;
+    // Both pairs of a spacing constraint lie in one classroom's wall.
+    std::set<std::string> walls;
+    for (const auto& o : model->openings) {
+      if (c.find(" " + o.id + "-") != std::string::npos || c.find("-" + o.id + " ") != std::string::npos ||
+          c.find("-" + o.id, c.size() - o.id.size() - 1) != std::string::npos) {
+        walls.insert(o.wall);
+      }
+    }
+    EXPECT_EQ(walls.size(), 1u) << c;
+  }
+  const eval::OpeningMetrics regularised = eval::evaluate_openings(model.value(), s.scene);
+  std::printf("after regularisation: mean d_c %.3f cm, d_h %.3f cm, d_w %.3f cm\n", regularised.dc_cm_mean, regularised.dh_cm_mean, regularised.dw_cm_mean);
+  EXPECT_EQ(regularised.matched, 20u);
+  for (const auto& room : model->rooms) EXPECT_TRUE(proc::check_topology(room.brep, static_cast<int>(room.columns.size())).ok()) << room.id;
 }
 
 }  // namespace

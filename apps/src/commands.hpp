@@ -84,6 +84,7 @@ struct ModelSummary {
   double seconds = 0.0;
   std::size_t openings = 0, doors = 0, windows = 0, passages = 0;
   double openings_seconds = 0.0;
+  std::size_t constraints_applied = 0, constraints_dropped = 0;
   std::size_t gt_openings = 0, matched_openings = 0, missed_openings = 0, false_openings = 0;
   double dc_cm = 0.0, opening_dh_cm = 0.0, opening_dw_cm = 0.0;
   std::vector<std::string> opening_rows;  // per matched opening, for the table beside the paper's

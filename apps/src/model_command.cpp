@@ -14,6 +14,7 @@
 #include "tlsbim/evaluation/structure_metrics.hpp"
 #include "tlsbim/processing/model_io.hpp"
 #include "tlsbim/processing/openings.hpp"
+#include "tlsbim/processing/regularise.hpp"
 #include "tlsbim/processing/structure.hpp"
 #include "tlsbim/simulators/scene_loader.hpp"
 
@@ -91,6 +92,9 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   proc::OpeningsConfig openings_config;
   openings_config.threads = global.threads;
   const proc::OpeningsResult openings = proc::find_openings(cloud.value(), stations.value(), *model, openings_config);
+  const auto t_regularise = std::chrono::steady_clock::now();
+  const proc::RegularisationReport regularised = proc::regularise_openings(*model);
+  const double openings_seconds = openings.seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_regularise).count();
   if (Status s = proc::write_model_json(dir / "model.json", *model); !s) return s.error();
   if (Status s = proc::write_model_obj(dir / "model.obj", *model); !s) return s.error();
   ModelSummary summary;
@@ -107,7 +111,9 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
     summary.windows += o.type == proc::Opening::Type::window;
     summary.passages += o.type == proc::Opening::Type::passage;
   }
-  summary.openings_seconds = openings.seconds;
+  summary.openings_seconds = openings_seconds;
+  summary.constraints_applied = regularised.applied.size();
+  summary.constraints_dropped = regularised.dropped.size();
 
   const std::string name = scene_of(dir, scene_name);
   if (!name.empty()) {
@@ -170,8 +176,8 @@ void print_model_summary(const ModelSummary& s) {
   std::printf("  structure     %zu rooms, %zu walls, %zu columns, %zu volumetric walls from %zu points in %.2f s\n", s.rooms, s.walls,
               s.columns, s.volumetric_walls, s.points, s.seconds);
   for (const auto& n : s.notes) std::printf("                note: %s\n", n.c_str());
-  std::printf("  openings      %zu found (%zu doors, %zu windows, %zu passages) in %.2f s\n", s.openings, s.doors, s.windows,
-              s.passages, s.openings_seconds);
+  std::printf("  openings      %zu found (%zu doors, %zu windows, %zu passages) in %.2f s; regularised by %zu constraints (%zu dropped)\n",
+              s.openings, s.doors, s.windows, s.passages, s.openings_seconds, s.constraints_applied, s.constraints_dropped);
   if (!s.evaluated) return;
   std::printf("  vs truth      rooms %zu/%zu, walls %zu/%zu matched (%zu missed, %zu false), columns %zu/%zu (%zu false)\n",
               s.matched_rooms, s.gt_rooms, s.matched_walls, s.gt_walls, s.missed_walls, s.false_walls, s.matched_columns,

@@ -314,6 +314,7 @@ struct SideFit {
   std::optional<double> edge;  // refined position (u for left/right, v for bottom/top)
   Opening::Side signature = Opening::Side::none;
   double molding_width = 0.0;  // of the plateau, when a molding
+  double scatter = 0.0;        // of the slices' edge positions (1.4826 MAD)
 };
 
 // The reveal of a side: the median position of the points on the jamb surface behind the
@@ -366,6 +367,9 @@ SideFit fit_side(const std::vector<Eigen::Vector3d>& near, const Candidate& c, S
   if (found.size() < std::max<std::size_t>(3, static_cast<std::size_t>(slices) / 3)) return fit;
   const double edge = median(found);
   fit.edge = edge;
+  std::vector<double> deviation;
+  for (double x : found) deviation.push_back(std::abs(x - edge));
+  fit.scatter = 1.4826 * median(deviation);
   // Depth profile outward from the edge.
   const double bin = std::max(kProfileBin, s.cell / 3.0);
   const int bins = static_cast<int>(kProfileReach / bin);
@@ -607,6 +611,7 @@ WallResult openings_of_wall(const BuildingModel& model, std::size_t wall_index, 
     int framed = 0;
     std::vector<double> molding_widths;
     std::vector<SideName> hidden_sides;
+    std::vector<double> scatters;
     for (SideName side : {SideName::left, SideName::right, SideName::bottom, SideName::top}) {
       const bool hidden = side == SideName::left ? c.hidden_left : side == SideName::right ? c.hidden_right : side == SideName::bottom ? c.hidden_bottom : c.hidden_top;
       if (side == SideName::bottom && reaches_floor) continue;
@@ -624,7 +629,9 @@ WallResult openings_of_wall(const BuildingModel& model, std::size_t wall_index, 
       (side == SideName::left ? o.left : side == SideName::right ? o.right : side == SideName::bottom ? o.bottom : o.top) = fit.signature;
       framed += fit.signature != Opening::Side::none;
       if (fit.signature == Opening::Side::molding) molding_widths.push_back(fit.molding_width);
+      if (fit.edge) scatters.push_back(fit.scatter);
     }
+    o.edge_scatter = median(scatters);
     // A side hidden behind something ends where the wall shows again; its molding, as wide as
     // the visible sides' (one frame), lies hidden between that wall and the opening.
     if (!molding_widths.empty()) {
@@ -705,9 +712,13 @@ int framed_sides(const Opening& o) {
   return (o.left != Opening::Side::none) + (o.right != Opening::Side::none) + (o.top != Opening::Side::none) + (o.bottom != Opening::Side::none);
 }
 
-// Each opening into the B-Rep of every room whose face it was found on (brep.hpp's pockets);
-// a room whose B-Rep would not pass the topology check keeps the one it had, with a note.
-void cut_into_breps(BuildingModel& model) {
+}  // namespace
+
+double wall_floor_z(const BuildingModel& model, const Wall& wall) { return frame_of(model, wall).floor_z; }
+
+double opening_cell_size(const BuildingModel& model) { return std::clamp(1.5 * model.point_spacing_p90, 0.01, 0.08); }
+
+void cut_openings_into_breps(BuildingModel& model) {
   for (Room& room : model.rooms) {
     std::vector<BRepOpening> cuts;
     for (const Opening& o : model.openings) {
@@ -744,9 +755,12 @@ void cut_into_breps(BuildingModel& model) {
         cuts.push_back(cut);
       }
     }
-    if (cuts.empty()) continue;
     std::vector<Column> columns;
     for (const int c : room.columns) columns.push_back(model.columns[static_cast<std::size_t>(c)]);
+    auto plain = build_room_brep(room, model.walls, columns);
+    if (!plain) continue;  // the structure stage built it, so this does not happen
+    room.brep = std::move(plain).value();
+    if (cuts.empty()) continue;
     auto brep = build_room_brep(room, model.walls, columns, cuts);
     if (!brep) {
       model.notes.push_back("room " + room.id + ": openings not cut into its B-Rep: " + brep.error().message);
@@ -762,8 +776,6 @@ void cut_into_breps(BuildingModel& model) {
   }
 }
 
-}  // namespace
-
 Eigen::Vector3d opening_center(const BuildingModel& model, const Opening& o) {
   for (const Wall& w : model.walls) {
     if (w.id == o.wall) return frame_of(model, w).at(0.5 * (o.u0 + o.u1), 0.5 * (o.v0 + o.v1), 0.0);
@@ -777,7 +789,7 @@ OpeningsResult find_openings(const PointCloud& cloud, const std::vector<Eigen::V
   OpeningsResult result;
   Scales s;
   s.sigma = std::max(0.001, model.noise_sigma);
-  s.cell = config.cell_size > 0 ? config.cell_size : std::clamp(1.5 * model.point_spacing_p90, 0.01, 0.08);
+  s.cell = config.cell_size > 0 ? config.cell_size : opening_cell_size(model);
   s.band = std::max(0.01, 3.0 * s.sigma);
   s.voxel = std::max(0.03, 2.0 * s.cell);
   const Buckets buckets(cloud, 0.5);
@@ -883,7 +895,7 @@ OpeningsResult find_openings(const PointCloud& cloud, const std::vector<Eigen::V
     }
     model.openings.push_back(std::move(o));
   }
-  cut_into_breps(model);
+  cut_openings_into_breps(model);
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   spdlog::debug("openings: {} found on {} walls in {:.2f} s (cell {:.3f} m, band {:.3f} m)", model.openings.size(), model.walls.size(),
                 result.seconds, s.cell, s.band);

@@ -25,7 +25,7 @@ rooms:
     ceiling: 2.70
     outline: [[6.15, 0.00], [8.65, 0.00], [8.65, 4.50], [6.15, 4.50]]
 openings:
-  - {id: W2, type: window, room: hall, edge: 0, offset: 0.80, width: 1.60, height: 1.30, sill: 0.85, recess: 0.12, glass: true,
+  - {id: W2, type: window, room: hall, edge: 0, offset: 0.80, width: 1.60, height: 1.45, sill: 0.80, recess: 0.12, glass: true,
      molding: {width: 0.06, depth: 0.012, sides: room}}
   - {id: W3, type: window, room: hall, edge: 0, offset: 3.40, width: 0.80, height: 1.00, sill: 1.00, recess: 0.12, glass: true,
      molding: {width: 0.06, depth: 0.012, sides: room}}

@@ -82,6 +82,7 @@ struct Opening {
   Side left = Side::none, right = Side::none, bottom = Side::none, top = Side::none;
   bool molding = false;             // a molding frames it (at least two sides)
   double leaf_depth = 0.0;          // closed doors: the leaf's distance behind the wall's face
+  double edge_scatter = 0.0;        // of its sides' slice-by-slice positions (1.4826 MAD), m
   double empty_share = 0.0;         // of its cells: rays passed through ...
   double occluded_share = 0.0;      // ... or something stood in front
   std::vector<std::string> rooms;   // the rooms it connects (doors, passages)

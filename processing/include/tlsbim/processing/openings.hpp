@@ -45,6 +45,17 @@ struct OpeningsResult {
 OpeningsResult find_openings(const PointCloud& cloud_world, const std::vector<Eigen::Vector3d>& stations_world,
                              BuildingModel& model, const OpeningsConfig& config = {});
 
+// The wall image's cell for this model: 1.5 times the sparse end of the point spacing,
+// 1 cm .. 8 cm (OpeningsConfig::cell_size = 0).
+double opening_cell_size(const BuildingModel& model);
+
+// Cuts model.openings into the room B-Reps (brep.hpp's pockets), from the rooms' plain
+// B-Reps; a room whose B-Rep would fail the topology check keeps its plain one, with a note.
+void cut_openings_into_breps(BuildingModel& model);
+
+// The room's floor height at the wall's middle: v = 0 of its wall coordinates.
+double wall_floor_z(const BuildingModel& model, const Wall& wall);
+
 // The opening's centre in the world (on its wall's plane).
 Eigen::Vector3d opening_center(const BuildingModel& model, const Opening& opening);
 
