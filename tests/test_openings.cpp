@@ -6,9 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 
 #include "registration_sim.hpp"
+#include "tlsbim/common/log.hpp"
 #include "tlsbim/evaluation/opening_metrics.hpp"
 #include "tlsbim/processing/brep.hpp"
 #include "tlsbim/processing/openings.hpp"
@@ -28,9 +30,10 @@ struct Modelled {
   eval::OpeningMetrics metrics;
 };
 
-Modelled model_of(const std::string& profile) {
+Modelled model_of(const std::string& profile, const std::string& scene = kScene) {
   Modelled out;
-  auto session = test::simulate_session(kScene, std::nullopt, profile);
+  if (std::getenv("TLSBIM_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);  // the stage's candidates, for a failing case
+  auto session = test::simulate_session(scene, std::nullopt, profile);
   EXPECT_TRUE(session.ok()) << session.error().message;
   if (!session) return out;
   out.scene = session->scene;
@@ -133,6 +136,26 @@ TEST_F(OpeningsRoom, FramesAndRoomsAreWhatTheWallsShow) {
 TEST(OpeningsRoomNoisy, EveryDoorAndWindowFoundWithin3cm) {
   const Modelled m = model_of("noisy");
   expect_all_found(m, 3.0, 6.0);
+}
+
+// The built-in scenes on the noisy profile (10 mm, 1 deg steps, 1 deg tilt, self-returns):
+// every door and window still found, d_c <= 3 cm.
+void expect_found_within(const Modelled& m, double max_dc_cm) {
+  EXPECT_EQ(m.metrics.matched, m.metrics.gt);
+  EXPECT_EQ(m.metrics.false_positive, 0u);
+  for (const auto& r : m.metrics.rows) EXPECT_LE(r.dc_cm, max_dc_cm) << r.gt;
+}
+
+TEST(OpeningsNoisy, LivingRoom) {
+  const Modelled m = model_of("noisy", "living-room");
+  EXPECT_EQ(m.metrics.gt, 3u);
+  expect_found_within(m, 3.0);
+}
+
+TEST(OpeningsNoisy, SchoolFloor) {
+  const Modelled m = model_of("noisy", "school-floor");
+  EXPECT_EQ(m.metrics.gt, 20u);
+  expect_found_within(m, 3.0);
 }
 
 TEST(OpeningsInput, NoStationOrNoPointsIsANoteNotACrash) {

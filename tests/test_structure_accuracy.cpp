@@ -7,10 +7,12 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <set>
 
 #include "registration_sim.hpp"
+#include "tlsbim/common/log.hpp"
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/evaluation/opening_metrics.hpp"
 #include "tlsbim/evaluation/structure_metrics.hpp"
@@ -30,6 +32,7 @@ struct Simulated {
 
 // The scans `tlsbim demo` takes (same poses and per-station seeds), merged at the true poses.
 Simulated simulate(const std::string& name) {
+  if (std::getenv("TLSBIM_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);  // the stages' candidates, for a failing case
   Simulated s;
   auto session = test::simulate_session(std::string(TLSBIM_SCENE_DIR) + "/" + name + ".yaml");
   EXPECT_TRUE(session.ok()) << session.error().message;

@@ -34,8 +34,14 @@ constexpr double kProfileBin = 0.01;
 // An open leaf: points in front of the wall on a vertical plane through a hinge.
 constexpr double kLeafMinDistance = 0.15;
 constexpr double kLeafAngleTolerance = 0.06;  // rad
+constexpr double kWallBelowShare = 0.8;
+constexpr double kHingeStep = 0.02;             // hinge positions tried around a side ...
+constexpr int kHingeSteps = 5;                  // ... this many steps either way
+// Points this far in front of a wall still belong to its cell's vote (curtains, furniture).
+constexpr double kFrontReach = 0.30;
 // A reveal is looked for this far behind the face (walls are thicker; a room behind is further).
 constexpr double kRevealDepth = 0.06;
+constexpr int kMinRevealPoints = 6;
 // The pocket an opening makes in a wall whose thickness nobody measured (seen from one side).
 constexpr double kSingleSidedPocket = 0.10;
 // Floor and ceiling bands of the wall image: their points are the slabs, not the wall.
@@ -196,12 +202,24 @@ WallImage label_wall(const Wall& wall, const WallFrame& f, const WallPoints& pts
   img.cols = std::max(1, static_cast<int>(std::ceil(f.width / s.cell)));
   img.rows = std::max(1, static_cast<int>(std::ceil(f.height / s.cell)));
   const auto n = static_cast<std::size_t>(img.cols * img.rows);
-  cv::Mat occupied(img.rows, img.cols, CV_8U, cv::Scalar(0));
+  // A cell is wall where most of the points in front of the plane (up to kFrontReach) lie on
+  // it or on a molding: a curtain's folds, noisy enough to reach the molding band, are not.
+  std::vector<std::int32_t> on_wall(n, 0), in_front(n, 0);
   for (const auto& p : pts.near) {
-    if (p.z() < -s.band || p.z() > molding_max_depth) continue;
+    if (p.z() < -s.band || p.z() > kFrontReach) continue;
     if (p.y() < kSlabBand || p.y() > f.height - kSlabBand) continue;
     const int c = static_cast<int>(std::floor(p.x() / s.cell)), r = static_cast<int>(std::floor(p.y() / s.cell));
-    if (c >= 0 && r >= 0 && c < img.cols && r < img.rows) occupied.at<std::uint8_t>(r, c) = 255;
+    if (c < 0 || r < 0 || c >= img.cols || r >= img.rows) continue;
+    const auto k = static_cast<std::size_t>(r * img.cols + c);
+    ++in_front[k];
+    on_wall[k] += p.z() <= molding_max_depth;
+  }
+  cv::Mat occupied(img.rows, img.cols, CV_8U, cv::Scalar(0));
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c) {
+      const auto k = static_cast<std::size_t>(r * img.cols + c);
+      if (on_wall[k] > 0 && 2 * on_wall[k] >= in_front[k]) occupied.at<std::uint8_t>(r, c) = 255;
+    }
   }
   // Gaps between scan lines are not holes in the wall.
   cv::morphologyEx(occupied, occupied, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
@@ -305,6 +323,32 @@ std::vector<Candidate> empty_regions(const WallImage& img, const OpeningsConfig&
     cand.occluded_share = share(c0, c1, r0, r1, WallImage::occluded);
     out.push_back(cand);
   }
+  // Noise breaks one empty region into pieces whose rectangles overlap: one candidate.
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (std::size_t a = 0; a < out.size() && !merged; ++a) {
+      for (std::size_t b = a + 1; b < out.size() && !merged; ++b) {
+        Candidate& p = out[a];
+        const Candidate& q = out[b];
+        const double du = std::min(p.u1, q.u1) - std::max(p.u0, q.u0), dv = std::min(p.v1, q.v1) - std::max(p.v0, q.v0);
+        if (du <= 0 || dv <= 0) continue;
+        const double area_p = (p.u1 - p.u0) * (p.v1 - p.v0), area_q = (q.u1 - q.u0) * (q.v1 - q.v0);
+        const double total = area_p + area_q;
+        p.empty_share = (p.empty_share * area_p + q.empty_share * area_q) / total;
+        p.occluded_share = (p.occluded_share * area_p + q.occluded_share * area_q) / total;
+        p.hidden_left = (p.u0 <= q.u0 ? p.hidden_left : q.hidden_left);
+        p.hidden_right = (p.u1 >= q.u1 ? p.hidden_right : q.hidden_right);
+        p.hidden_bottom = (p.v0 <= q.v0 ? p.hidden_bottom : q.hidden_bottom);
+        p.hidden_top = (p.v1 >= q.v1 ? p.hidden_top : q.hidden_top);
+        p.u0 = std::min(p.u0, q.u0);
+        p.u1 = std::max(p.u1, q.u1);
+        p.v0 = std::min(p.v0, q.v0);
+        p.v1 = std::max(p.v1, q.v1);
+        out.erase(out.begin() + static_cast<std::ptrdiff_t>(b));
+        merged = true;
+      }
+    }
+  }
   return out;
 }
 
@@ -327,7 +371,7 @@ std::optional<double> jamb_edge(const std::vector<Eigen::Vector3d>& near, const 
   std::vector<double> u;
   for (const auto& p : near) {
     if (p.y() < c.v0 + margin || p.y() > c.v1 - margin || std::abs(p.x() - edge0) > search) continue;
-    if (p.z() > -s.band - 0.005 || p.z() < -max_thickness) continue;
+    if (p.z() > -s.band - 0.005 || p.z() < -std::min(kRevealDepth, 0.5 * max_thickness)) continue;  // the reveal's first cm, not the room behind
     u.push_back(p.x());
   }
   if (u.size() < 10) return std::nullopt;
@@ -347,7 +391,9 @@ SideFit fit_side(const std::vector<Eigen::Vector3d>& near, const Candidate& c, S
   const double margin = 0.5 * (1.0 - kSideMiddle) * (along1 - along0);
   const double a0 = along0 + margin, a1 = along1 - margin;
   const double search = 3.0 * s.cell + 0.02;
-  const int slices = std::max(1, static_cast<int>((a1 - a0) / kSliceLength));
+  // Slices no thinner than the image cell: each should hold a scan line's points.
+  const double slice = std::max(kSliceLength, s.cell);
+  const int slices = std::max(1, static_cast<int>((a1 - a0) / slice));
   std::vector<double> last(static_cast<std::size_t>(slices), std::numeric_limits<double>::quiet_NaN());
   for (const auto& p : near) {
     const double across = vertical ? p.x() : p.y(), along = vertical ? p.y() : p.x();
@@ -355,7 +401,7 @@ SideFit fit_side(const std::vector<Eigen::Vector3d>& near, const Candidate& c, S
     if (p.z() < -s.band || p.z() > molding_max_depth) continue;
     const double out = sign * (across - edge0);  // > 0 outside the hole
     if (out < -search || out > search) continue;
-    const auto k = static_cast<std::size_t>(std::min(slices - 1, static_cast<int>((along - a0) / kSliceLength)));
+    const auto k = static_cast<std::size_t>(std::min(slices - 1, static_cast<int>((along - a0) / slice)));
     // The wall point nearest the hole in this slice.
     if (std::isnan(last[k]) || out < sign * (last[k] - edge0)) last[k] = across;
   }
@@ -409,7 +455,7 @@ SideFit fit_side(const std::vector<Eigen::Vector3d>& near, const Candidate& c, S
   if (plateau >= 0.02 && wall_beyond) {
     fit.signature = Opening::Side::molding;
     fit.molding_width = plateau;
-  } else if (reveal >= 10) {
+  } else if (reveal >= kMinRevealPoints) {
     fit.signature = Opening::Side::recess;
   }
   return fit;
@@ -440,9 +486,23 @@ std::optional<double> closed_leaf(const std::vector<Eigen::Vector3d>& near, cons
 
 // A leaf standing open into the room: points on a vertical plane through one of the hinges,
 // reaching out over most of the opening's width. The hinge's side (a SideName), -1 for none.
+int leaf_at(const std::vector<Eigen::Vector3d>& near, const Opening& o, double hinge, double toward);
+
 int leaf_hinge(const std::vector<Eigen::Vector3d>& near, const Opening& o) {
-  for (const double hinge : {o.u0, o.u1}) {
-    const double toward = hinge == o.u0 ? 1.0 : -1.0;
+  // The candidate's sides are a few cells off where a leaf stands: try hinges near each.
+  for (int k = 0; k < 2 * kHingeSteps + 1; ++k) {
+    for (const bool at_start : {true, false}) {
+      const double shift = (k % 2 ? 1.0 : -1.0) * ((k + 1) / 2) * kHingeStep;
+      const int side = leaf_at(near, o, (at_start ? o.u0 : o.u1) + shift, at_start ? 1.0 : -1.0);
+      if (side >= 0) return static_cast<int>(at_start ? SideName::left : SideName::right);
+    }
+  }
+  return -1;
+}
+
+// A leaf hinged at `hinge`, opening `toward` (+1: towards larger u): 0 when found, -1 not.
+int leaf_at(const std::vector<Eigen::Vector3d>& near, const Opening& o, double hinge, double toward) {
+  {
     std::vector<std::pair<double, double>> polar;  // (angle from the wall, distance from the hinge)
     for (const auto& p : near) {
       if (p.y() < o.v0 + 0.2 * o.height() || p.y() > o.v0 + 0.8 * o.height() || p.z() < kLeafMinDistance) continue;
@@ -450,7 +510,7 @@ int leaf_hinge(const std::vector<Eigen::Vector3d>& near, const Opening& o) {
       if (r > o.width() * 1.05) continue;
       polar.emplace_back(std::atan2(p.z(), du), r);
     }
-    if (polar.size() < 30) continue;
+    if (polar.size() < 30) return -1;
     std::vector<double> angles;
     for (const auto& [a, r] : polar) angles.push_back(a);
     const double angle = median(angles);
@@ -462,9 +522,7 @@ int leaf_hinge(const std::vector<Eigen::Vector3d>& near, const Opening& o) {
       ++on_line;
       filled[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>(r / o.width() * bins)))] = 1;
     }
-    if (static_cast<double>(on_line) >= 0.6 * static_cast<double>(polar.size()) && std::count(filled.begin(), filled.end(), 1) >= 6) {
-      return static_cast<int>(hinge == o.u0 ? SideName::left : SideName::right);
-    }
+    if (static_cast<double>(on_line) >= 0.6 * static_cast<double>(polar.size()) && std::count(filled.begin(), filled.end(), 1) >= 6) return 0;
   }
   return -1;
 }
@@ -474,8 +532,8 @@ int leaf_hinge(const std::vector<Eigen::Vector3d>& near, const Opening& o) {
 // whose median depth lies clearly behind the face (3 standard errors of the median), grown
 // into rectangles; each side is where the profile across it steps up from the leaf to the
 // wall or its molding (half the step; Fig. 10).
-std::vector<Opening> recessed_leaves(const std::vector<Eigen::Vector3d>& near, const Wall& wall, const WallFrame& f, const Scales& s,
-                                     const OpeningsConfig& config) {
+std::vector<Opening> recessed_leaves(const std::vector<Eigen::Vector3d>& near, const WallImage& img, const Wall& wall, const WallFrame& f,
+                                     const Scales& s, const OpeningsConfig& config) {
   constexpr double kMaxLeafSetBack = 0.10;
   const double cell = std::max(s.cell, 0.05);
   const int cols = std::max(1, static_cast<int>(std::ceil(f.width / cell))), rows = std::max(1, static_cast<int>(std::ceil(f.height / cell)));
@@ -509,7 +567,29 @@ std::vector<Opening> recessed_leaves(const std::vector<Eigen::Vector3d>& near, c
     o.u1 = c1 * cell;
     o.v0 = r0 * cell;
     o.v1 = r1 * cell;
-    if (o.v0 > config.door_sill_max + cell || o.width() < std::max(config.min_width, 0.5) || o.height() < 1.5) continue;
+    spdlog::debug("openings: {} set-back region u {:.3f}..{:.3f} v {:.3f}..{:.3f}", wall.id, o.u0, o.u1, o.v0, o.v1);
+    if (o.v0 > config.door_sill_max + cell) {
+      // Its foot hidden (a sofa in front) or lost in the floor's noisy band: it reaches the
+      // floor unless the wall's own face shows below it over nearly all of its width (a recess
+      // that stops above the floor has wall under all of it).
+      int wall_like = 0, total = 0;
+      const double floor_band = 3.0 * s.sigma + cell;
+      for (int r = std::max(0, static_cast<int>(floor_band / cell)); r < r0; ++r) {
+        for (int c = c0; c < c1; ++c) {
+          ++total;
+          const auto& d = depth[static_cast<std::size_t>(r * cols + c)];
+          const int ic = std::min(img.cols - 1, static_cast<int>((c + 0.5) * cell / img.cell));
+          const int ir = std::min(img.rows - 1, static_cast<int>((r + 0.5) * cell / img.cell));
+          if (d.size() >= 3 && img.at(ic, ir) == WallImage::occupied &&
+              median(d) > -std::max(0.01, 3.0 * 1.25 * s.sigma / std::sqrt(static_cast<double>(d.size())))) {
+            ++wall_like;
+          }
+        }
+      }
+      if (total > 0 && wall_like >= kWallBelowShare * total) continue;
+      o.bottom = Opening::Side::none;
+    }
+    if (o.width() < std::max(config.min_width, 0.5) || o.v1 < 1.5) continue;
     if (o.v1 >= f.height - cell) continue;  // a set-back band up to the ceiling is the wall's own shape
     // The leaf's set-back: the median over its inner part.
     std::vector<double> inner;
@@ -541,6 +621,7 @@ std::vector<Opening> recessed_leaves(const std::vector<Eigen::Vector3d>& near, c
       return std::nullopt;
     };
     const auto left = step(true, o.u0, -1.0), right = step(true, o.u1, 1.0), top = step(false, o.v1, 1.0);
+    spdlog::debug("openings: {} set-back {:.3f} m, steps {} {} {}", wall.id, leaf, left.has_value(), right.has_value(), top.has_value());
     if (!left || !right || !top) continue;
     o.u0 = *left;
     o.u1 = *right;
@@ -604,7 +685,13 @@ WallResult openings_of_wall(const BuildingModel& model, std::size_t wall_index, 
     o.empty_share = c.empty_share;
     o.occluded_share = c.occluded_share;
     const std::string where = "wall " + wall.id + ": empty region u " + fmt_m(c.u0) + ".." + fmt_m(c.u1) + " m, v " + fmt_m(c.v0) + ".." + fmt_m(c.v1) + " m";
-    const bool reaches_floor = c.v0 <= config.door_sill_max;
+    // The floor's own noisy band can cover the foot of a door: an unframed bottom side within
+    // that band of the floor (3 cells and 3 sigma) is the floor, not a sill.
+    const bool near_floor = c.v0 <= std::max(config.door_sill_max, 3.0 * s.cell + 3.0 * s.sigma);
+    bool reaches_floor = c.v0 <= config.door_sill_max || (near_floor && c.hidden_bottom);
+    if (!reaches_floor && near_floor) {
+      reaches_floor = fit_side(pts.near, c, SideName::bottom, s, config.molding_max_depth, config.max_wall_thickness).signature == Opening::Side::none;
+    }
     // An open leaf stands on its hinge at one side: that side's wall points are the leaf's,
     // so the jamb behind the face gives the edge there.
     const int hinge = reaches_floor ? leaf_hinge(pts.near, o) : -1;  // a SideName, or -1
@@ -615,7 +702,7 @@ WallResult openings_of_wall(const BuildingModel& model, std::size_t wall_index, 
     for (SideName side : {SideName::left, SideName::right, SideName::bottom, SideName::top}) {
       const bool hidden = side == SideName::left ? c.hidden_left : side == SideName::right ? c.hidden_right : side == SideName::bottom ? c.hidden_bottom : c.hidden_top;
       if (side == SideName::bottom && reaches_floor) continue;
-      if (hidden) {
+      if (hidden && hinge != static_cast<int>(side)) {  // an open leaf shades its hinge side: its jamb shows the edge
         hidden_sides.push_back(side);
         continue;
       }
@@ -676,7 +763,7 @@ WallResult openings_of_wall(const BuildingModel& model, std::size_t wall_index, 
     }
     out.openings.push_back(o);
   }
-  for (Opening& o : recessed_leaves(pts.near, wall, f, s, config)) {
+  for (Opening& o : recessed_leaves(pts.near, out.image, wall, f, s, config)) {
     const bool known = std::any_of(out.openings.begin(), out.openings.end(), [&](const Opening& k) {
       return o.u0 < k.u1 && k.u0 < o.u1 && o.v0 < k.v1 && k.v0 < o.v1;
     });

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <set>
 
 #include "tlsbim/processing/openings.hpp"
 
@@ -16,6 +17,7 @@ enum Var { X = 0, Y = 1, W = 2, H = 3 };
 constexpr int kVars = 4;
 constexpr double kPinWeight = 1e6;
 constexpr double kMinBandwidth = 0.01;
+constexpr int kActiveSetRounds = 8;
 
 struct Item {
   Opening* opening = nullptr;
@@ -100,18 +102,36 @@ class Problem {
     z_ = z0_;
   }
 
-  // Adds `c` when the layout under every accepted constraint plus `c` keeps every bound.
+  // Adds `c` when a layout under every accepted constraint plus `c` keeps the bounds of the
+  // constrained sizes: a size pushed past its bound is held there and the rest re-solved
+  // (an active set), a few times; a constraint that still cannot be met conflicts.
   bool try_add(const Constraint& c, const std::vector<Bound>& bounds) {
     accepted_.push_back(c);
-    const Eigen::VectorXd z = solve();
-    bool ok = z.allFinite();
-    for (const Bound& b : bounds) ok = ok && z(b.var) >= b.lo - 1e-9 && z(b.var) <= b.hi + 1e-9;
-    if (!ok) {
-      accepted_.pop_back();
-      return false;
+    for (const auto& [v, coef] : c.terms) constrained_.insert(v);
+    std::vector<std::pair<int, double>> held;
+    for (int round = 0; round < kActiveSetRounds; ++round) {
+      const Eigen::VectorXd z = solve(held);
+      if (!z.allFinite()) break;
+      bool violated = false;
+      for (const Bound& b : bounds) {
+        if (!constrained_.count(b.var)) continue;
+        if (z(b.var) < b.lo - 1e-9 || z(b.var) > b.hi + 1e-9) {
+          held.emplace_back(b.var, std::clamp(z(b.var), b.lo, b.hi));
+          violated = true;
+        }
+      }
+      if (!violated && satisfied(z, held)) {
+        z_ = z;
+        holds_ = held;
+        return true;
+      }
     }
-    z_ = z;
-    return true;
+    accepted_.pop_back();
+    constrained_.clear();
+    for (const auto& a : accepted_) {
+      for (const auto& [v, coef] : a.terms) constrained_.insert(v);
+    }
+    return false;
   }
 
   // Keeps a variable where it was (a door's sill is the floor).
@@ -122,10 +142,10 @@ class Problem {
  private:
   // min (z - z0)' Q (z - z0) s.t. A z = 0: the KKT system, solved by complete orthogonal
   // decomposition (chained constraints may be redundant).
-  Eigen::VectorXd solve() const {
-    const Eigen::Index n = z0_.size(), m = static_cast<Eigen::Index>(accepted_.size());
-    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + m, n + m);
-    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + m);
+  Eigen::VectorXd solve(const std::vector<std::pair<int, double>>& held) const {
+    const Eigen::Index n = z0_.size(), m = static_cast<Eigen::Index>(accepted_.size()), h = static_cast<Eigen::Index>(held.size());
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + m + h, n + m + h);
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n + m + h);
     K.topLeftCorner(n, n) = 2.0 * Q_;
     rhs.head(n) = 2.0 * Q_ * z0_;
     for (Eigen::Index r = 0; r < m; ++r) {
@@ -134,8 +154,28 @@ class Problem {
         K(var, n + r) += coef;
       }
     }
+    for (Eigen::Index r = 0; r < h; ++r) {
+      const auto& [var, value] = held[static_cast<std::size_t>(r)];
+      K(n + m + r, var) = 1.0;
+      K(var, n + m + r) = 1.0;
+      rhs(n + m + r) = value;
+    }
     const Eigen::VectorXd sol = K.completeOrthogonalDecomposition().solve(rhs);
     return sol.head(n);
+  }
+
+  // Every accepted constraint and every held size met (redundant rows solve in the least-
+  // squares sense, so an inconsistent set shows here).
+  bool satisfied(const Eigen::VectorXd& z, const std::vector<std::pair<int, double>>& held) const {
+    for (const Constraint& c : accepted_) {
+      double r = 0;
+      for (const auto& [var, coef] : c.terms) r += coef * z(var);
+      if (std::abs(r) > 1e-6) return false;
+    }
+    for (const auto& [var, value] : held) {
+      if (std::abs(z(var) - value) > 1e-6) return false;
+    }
+    return true;
   }
 
   std::vector<Item>& items_;
@@ -143,6 +183,8 @@ class Problem {
   Eigen::VectorXd z0_, z_;
   Eigen::MatrixXd Q_;
   std::vector<Constraint> accepted_;
+  std::set<int> constrained_;
+  std::vector<std::pair<int, double>> holds_;
 };
 
 int var(int item, Var v) { return item * kVars + v; }
