@@ -13,6 +13,7 @@
 #include "tlsbim/common/log.hpp"
 #include "tlsbim/evaluation/opening_metrics.hpp"
 #include "tlsbim/processing/brep.hpp"
+#include "tlsbim/processing/model_io.hpp"
 #include "tlsbim/processing/openings.hpp"
 #include "tlsbim/processing/regularise.hpp"
 #include "tlsbim/processing/structure.hpp"
@@ -131,6 +132,21 @@ TEST_F(OpeningsRoom, FramesAndRoomsAreWhatTheWallsShow) {
   int opening_faces = 0;
   for (const auto& f : m.model.rooms[0].brep.faces) opening_faces += f.kind == proc::BRep::FaceKind::opening;
   EXPECT_EQ(opening_faces, 3 * 5 + 2 * 4);  // windows: jambs, head, sill, pane; doors and passages: no sill
+  // The OBJ shows the holes: its wall triangles cover the wall faces less their openings.
+  const TriangleMesh mesh = proc::model_mesh(m.model);
+  double wall_area = 0.0;
+  for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
+    if (mesh.materials[t] != static_cast<std::uint8_t>(proc::BRep::FaceKind::wall)) continue;
+    const Eigen::Vector3i& tri = mesh.triangles[t];
+    const Eigen::Vector3d a = mesh.vertices[static_cast<std::size_t>(tri[0])].cast<double>();
+    const Eigen::Vector3d b = mesh.vertices[static_cast<std::size_t>(tri[1])].cast<double>();
+    const Eigen::Vector3d c = mesh.vertices[static_cast<std::size_t>(tri[2])].cast<double>();
+    wall_area += 0.5 * (b - a).cross(c - a).norm();
+  }
+  double expected = 0.0;
+  for (const auto& w : m.model.walls) expected += w.width * w.height;
+  for (const auto& o : m.model.openings) expected -= o.width() * o.height();
+  EXPECT_NEAR(wall_area, expected, 0.01 * expected);
 }
 
 TEST(OpeningsRoomNoisy, EveryDoorAndWindowFoundWithin3cm) {
@@ -144,6 +160,19 @@ void expect_found_within(const Modelled& m, double max_dc_cm) {
   EXPECT_EQ(m.metrics.matched, m.metrics.gt);
   EXPECT_EQ(m.metrics.false_positive, 0u);
   for (const auto& r : m.metrics.rows) EXPECT_LE(r.dc_cm, max_dc_cm) << r.gt;
+}
+
+// Sparser (0.5 deg, 10 mm, tilted, self-returns, dropouts) and denser (0.14 deg) than the
+// default: the same openings, no false ones.
+TEST(OpeningsRoomProfiles, SparseAndDense) {
+  for (const char* profile : {"sparse", "dense"}) {
+    const Modelled m = model_of(profile);
+    EXPECT_EQ(m.metrics.gt, 5u) << profile;
+    EXPECT_EQ(m.metrics.matched, 5u) << profile;
+    EXPECT_EQ(m.metrics.false_positive, 0u) << profile;
+    EXPECT_EQ(m.metrics.type_wrong, 0u) << profile;
+    for (const auto& r : m.metrics.rows) EXPECT_LE(r.dc_cm, std::string(profile) == "dense" ? 1.0 : 3.0) << profile << " " << r.gt;
+  }
 }
 
 TEST(OpeningsNoisy, LivingRoom) {

@@ -144,7 +144,7 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
                 r.rot_err_deg_max, r.rot_err_deg_mean, r.trans_err_mm_max, r.trans_err_mm_mean);
   }
   print_model_summary(structure.value());
-  std::printf("  outputs       model.json, model.obj, metrics.json, error_maps/ in %s\n", out.c_str());
+  std::printf("  outputs       model.json, model.obj, metrics.json, error_maps/, opening_images/ in %s\n", out.c_str());
   std::printf("  not yet       furniture, IFC export: later stages of the pipeline\n");
   std::printf("  total         %.1f s\n", total_s);
   return 0;

@@ -97,6 +97,8 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   const double openings_seconds = openings.seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_regularise).count();
   if (Status s = proc::write_model_json(dir / "model.json", *model); !s) return s.error();
   if (Status s = proc::write_model_obj(dir / "model.obj", *model); !s) return s.error();
+  auto opening_images = eval::write_opening_images(dir / "opening_images", *model, openings.images);
+  if (!opening_images) return std::move(opening_images).error();
   ModelSummary summary;
   summary.points = cloud->size();
   summary.rooms = model->rooms.size();

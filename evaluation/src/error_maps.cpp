@@ -81,4 +81,61 @@ Result<std::size_t> write_error_maps(const std::filesystem::path& dir, const pro
   return written;
 }
 
+Result<std::size_t> write_opening_images(const std::filesystem::path& dir, const proc::BuildingModel& model,
+                                         const std::vector<proc::WallImage>& images) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return make_error(Errc::io_error, dir.string() + ": cannot create the folder: " + ec.message());
+  std::size_t written = 0;
+  for (const proc::WallImage& img : images) {
+    if (img.cols <= 0 || img.rows <= 0) continue;
+    cv::Mat colour(img.rows, img.cols, CV_8UC3);
+    for (int r = 0; r < img.rows; ++r) {
+      for (int c = 0; c < img.cols; ++c) {
+        cv::Vec3b bgr(0, 0, 0);
+        switch (img.at(c, r)) {
+          case proc::WallImage::occupied: bgr = cv::Vec3b(120, 200, 120); break;
+          case proc::WallImage::empty: bgr = cv::Vec3b(255, 255, 255); break;
+          case proc::WallImage::occluded: bgr = cv::Vec3b(150, 150, 150); break;
+          case proc::WallImage::unseen: bgr = cv::Vec3b(0, 0, 0); break;
+        }
+        colour.at<cv::Vec3b>(img.rows - 1 - r, c) = bgr;  // the floor at the bottom
+      }
+    }
+    // Drawn at about 1 cm per pixel whatever the cell, so that walls compare at one scale.
+    const int scale = std::clamp(static_cast<int>(std::lround(img.cell / 0.01)), 1, 8);
+    if (scale > 1) cv::resize(colour, colour, cv::Size(), scale, scale, cv::INTER_NEAREST);
+    const double pixel = img.cell / scale;
+    for (const proc::Opening& o : model.openings) {
+      if (o.wall != img.wall) continue;
+      const cv::Scalar ink = o.type == proc::Opening::Type::door ? cv::Scalar(0, 0, 220)
+                             : o.type == proc::Opening::Type::window ? cv::Scalar(220, 0, 0) : cv::Scalar(200, 0, 200);
+      const auto px = [&](double u) { return static_cast<int>(std::lround(u / pixel)); };
+      const auto py = [&](double v) { return colour.rows - 1 - static_cast<int>(std::lround(v / pixel)); };
+      const auto side = [&](cv::Point a, cv::Point b, proc::Opening::Side sig) {
+        cv::line(colour, a, b, ink, sig == proc::Opening::Side::molding ? 3 : 1);
+      };
+      const cv::Point bl(px(o.u0), py(o.v0)), br(px(o.u1), py(o.v0)), tl(px(o.u0), py(o.v1)), tr(px(o.u1), py(o.v1));
+      side(bl, tl, o.left);
+      side(br, tr, o.right);
+      side(tl, tr, o.top);
+      side(bl, br, o.bottom);
+      cv::putText(colour, o.id, cv::Point(px(o.u0) + 3, py(o.v1) + 14), cv::FONT_HERSHEY_SIMPLEX, 0.45, ink, 1);
+    }
+    std::string name = img.wall;
+    std::replace(name.begin(), name.end(), '/', '_');
+    if (!cv::imwrite((dir / (name + ".png")).string(), colour)) {
+      return make_error(Errc::io_error, (dir / (name + ".png")).string() + ": cannot write the opening image");
+    }
+    ++written;
+  }
+  const std::string legend =
+      "Per-wall opening images (the paper's Fig. 8 and 19): about 1 cm per pixel (each image cell a square of pixels), the floor at the bottom; green = wall "
+      "points (occupied), white = empty (a station's ray reached the plane unobstructed and found no wall), grey = occluded "
+      "(every ray blocked in front), black = unseen; openings found: doors red, windows blue, passages magenta, a thick side "
+      "= molding found there, a thin one = reveal or none.\n";
+  if (Status s = write_file_atomically(dir / "legend.txt", legend); !s) return s.error();
+  return written;
+}
+
 }  // namespace tlsbim::eval

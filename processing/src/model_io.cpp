@@ -1,6 +1,8 @@
 #include "tlsbim/processing/model_io.hpp"
 
 #include <Eigen/Geometry>
+#include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "tlsbim/common/file_io.hpp"
@@ -31,20 +33,72 @@ json brep_json(const BRep& b) {
   return {{"vertices", vertices}, {"edges", edges}, {"faces", faces}};
 }
 
-// Ear clipping in the face's plane (outer loop only: inner loops are covered by the faces
-// of the column that fills them).
-void triangulate_face(const BRep& b, const BRep::Face& f, TriangleMesh& mesh, std::uint8_t material) {
-  if (f.loops.empty()) return;
+std::vector<Eigen::Vector3d> loop_points(const BRep& b, const std::vector<BRep::EdgeUse>& loop) {
   std::vector<Eigen::Vector3d> poly;
-  for (const auto& u : f.loops[0]) {
+  for (const auto& u : loop) {
     const auto& e = b.edges[static_cast<std::size_t>(u.edge)];
     poly.push_back(b.vertices[static_cast<std::size_t>(u.forward ? e.v0 : e.v1)]);
   }
+  return poly;
+}
+
+// Segments ab and cd cross (touching at an end does not count).
+bool segments_cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c, const Eigen::Vector2d& d) {
+  const auto orient = [](const Eigen::Vector2d& p, const Eigen::Vector2d& q, const Eigen::Vector2d& r) {
+    return (q - p).x() * (r - p).y() - (q - p).y() * (r - p).x();
+  };
+  const double d1 = orient(a, b, c), d2 = orient(a, b, d), d3 = orient(c, d, a), d4 = orient(c, d, b);
+  return ((d1 > 1e-12 && d2 < -1e-12) || (d1 < -1e-12 && d2 > 1e-12)) && ((d3 > 1e-12 && d4 < -1e-12) || (d3 < -1e-12 && d4 > 1e-12));
+}
+
+// Ear clipping in the face's plane. Inner loops (an opening in a wall, a column's foot in the
+// floor) are bridged into the outer loop first: each hole joined to the polygon by its
+// shortest segment that crosses no edge, walked round and back along the same segment.
+void triangulate_face(const BRep& b, const BRep::Face& f, TriangleMesh& mesh, std::uint8_t material) {
+  if (f.loops.empty()) return;
   const Eigen::Vector3d n = f.plane.head<3>();
   const Eigen::Vector3d ax = (std::abs(n.z()) < 0.9 ? Eigen::Vector3d::UnitZ().cross(n) : Eigen::Vector3d::UnitX().cross(n)).normalized();
   const Eigen::Vector3d ay = n.cross(ax);
+  const auto flat = [&](const Eigen::Vector3d& p) { return Eigen::Vector2d(p.dot(ax), p.dot(ay)); };
+  std::vector<Eigen::Vector3d> poly = loop_points(b, f.loops[0]);
+  std::vector<std::vector<Eigen::Vector3d>> holes;
+  for (std::size_t k = 1; k < f.loops.size(); ++k) holes.push_back(loop_points(b, f.loops[k]));
+  for (std::size_t h = 0; h < holes.size(); ++h) {
+    const auto& hole = holes[h];
+    const auto blocked = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& c) {
+      const auto crosses_loop = [&](const std::vector<Eigen::Vector3d>& loop) {
+        for (std::size_t i = 0; i < loop.size(); ++i) {
+          if (segments_cross(a, c, flat(loop[i]), flat(loop[(i + 1) % loop.size()]))) return true;
+        }
+        return false;
+      };
+      if (crosses_loop(poly)) return true;
+      for (std::size_t o = h; o < holes.size(); ++o) {
+        if (crosses_loop(holes[o])) return true;
+      }
+      return false;
+    };
+    double best = std::numeric_limits<double>::infinity();
+    std::size_t bi = 0, bj = 0;
+    for (std::size_t i = 0; i < poly.size(); ++i) {
+      for (std::size_t j = 0; j < hole.size(); ++j) {
+        const double d = (flat(poly[i]) - flat(hole[j])).squaredNorm();
+        if (d < best && !blocked(flat(poly[i]), flat(hole[j]))) {
+          best = d;
+          bi = i;
+          bj = j;
+        }
+      }
+    }
+    if (!std::isfinite(best)) continue;  // no bridge: the hole stays covered
+    std::vector<Eigen::Vector3d> joined(poly.begin(), poly.begin() + static_cast<std::ptrdiff_t>(bi) + 1);
+    for (std::size_t k = 0; k <= hole.size(); ++k) joined.push_back(hole[(bj + k) % hole.size()]);
+    joined.push_back(poly[bi]);
+    joined.insert(joined.end(), poly.begin() + static_cast<std::ptrdiff_t>(bi) + 1, poly.end());
+    poly = std::move(joined);
+  }
   std::vector<Eigen::Vector2d> q;
-  for (const auto& p : poly) q.emplace_back(p.dot(ax), p.dot(ay));
+  for (const auto& p : poly) q.push_back(flat(p));
   std::vector<int> idx(q.size());
   for (std::size_t i = 0; i < q.size(); ++i) idx[i] = static_cast<int>(i);
   const auto cross = [&](int a, int bb, int c) {
@@ -65,6 +119,12 @@ void triangulate_face(const BRep& b, const BRep::Face& f, TriangleMesh& mesh, st
       bool inside = false;
       for (const int k : idx) {
         if (k == a || k == c0 || k == c) continue;
+        const auto& Q = q[static_cast<std::size_t>(k)];
+        // A bridge's doubled vertex lies on the ear's corner, not inside it.
+        if ((Q - q[static_cast<std::size_t>(a)]).norm() < 1e-12 || (Q - q[static_cast<std::size_t>(c0)]).norm() < 1e-12 ||
+            (Q - q[static_cast<std::size_t>(c)]).norm() < 1e-12) {
+          continue;
+        }
         if (cross(a, c0, k) >= 0 && cross(c0, c, k) >= 0 && cross(c, a, k) >= 0) inside = true;
       }
       if (inside) continue;
