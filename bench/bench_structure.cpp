@@ -1,5 +1,6 @@
 // Room structure (floor/ceiling, rooms, walls, columns, B-Rep) on the merged living-room
 // cloud at the default scanner density (>= 5 M points). Target (issue 3): <= 3 s on 2 cores.
+// Openings and their regularisation on that model. Target (issue 12): <= 1 s on 2 cores.
 //   build/bench/bench_structure
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
@@ -9,6 +10,8 @@
 
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/common/random.hpp"
+#include "tlsbim/processing/openings.hpp"
+#include "tlsbim/processing/regularise.hpp"
 #include "tlsbim/processing/structure.hpp"
 #include "tlsbim/simulators/odometry.hpp"
 #include "tlsbim/simulators/scene_loader.hpp"
@@ -73,6 +76,26 @@ void BM_LivingRoomStructure(benchmark::State& state) {
   state.counters["peak_total_MiB"] = static_cast<double>(peak_rss_kb()) / 1024.0;
 }
 BENCHMARK(BM_LivingRoomStructure)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
+
+void BM_LivingRoomOpenings(benchmark::State& state) {
+  const Merged& m = living_room();
+  auto structure = proc::extract_structure(m.cloud_world, m.stations);
+  if (!structure) {
+    state.SkipWithError(structure.error().message.c_str());
+    return;
+  }
+  std::size_t openings = 0;
+  for (auto _ : state) {
+    proc::BuildingModel model = *structure;
+    (void)proc::find_openings(m.cloud_world, m.stations, model);
+    (void)proc::regularise_openings(model);
+    openings = model.openings.size();
+    benchmark::DoNotOptimize(model.openings.data());
+  }
+  state.counters["points"] = static_cast<double>(m.cloud_world.size());
+  state.counters["openings"] = static_cast<double>(openings);
+}
+BENCHMARK(BM_LivingRoomOpenings)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 
 }  // namespace
 
