@@ -174,12 +174,18 @@ TEST(Cli, DemoWritesTheSessionLayout) {
   ASSERT_TRUE(model.ok());
   EXPECT_EQ(model.value()["walls"].size(), 4u);
   ASSERT_EQ(model.value()["levels"][0]["rooms"].size(), 1u);
-  EXPECT_EQ(model.value()["levels"][0]["rooms"][0]["brep"]["faces"].size(), 6u);
+  // Floor, ceiling, 4 walls, and 5 faces per opening's pocket (jambs, head, sill or threshold,
+  // pane): the box room's open door, closed door and window.
+  EXPECT_EQ(model.value()["openings"].size(), 3u);
+  EXPECT_EQ(model.value()["levels"][0]["rooms"][0]["brep"]["faces"].size(), 6u + 5u * model.value()["openings"].size());
   auto metrics = read_json(out / "metrics.json");
   ASSERT_TRUE(metrics.ok());
   EXPECT_EQ(metrics.value()["scene"], "box-room");
   EXPECT_EQ(metrics.value()["walls"]["matched"], 4);
   EXPECT_EQ(metrics.value()["walls"]["false"], 0);
+  EXPECT_EQ(metrics.value()["openings"]["matched"], 3);
+  EXPECT_EQ(metrics.value()["openings"]["false"], 0);
+  EXPECT_TRUE(fs::is_regular_file(out / "opening_images" / "room-1_w0.png"));
   EXPECT_LT(metrics.value()["walls"]["delta_cm_mean"].get<double>(), 0.5);
   EXPECT_EQ(metrics.value()["registration"]["registered"], 2);
   EXPECT_TRUE(metrics.value()["timing_s"].contains("structure"));

@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <array>
 #include <map>
 
 #include "registration_sim.hpp"
@@ -221,6 +222,78 @@ TEST(OpeningsInput, NoStationOrNoPointsIsANoteNotACrash) {
   EXPECT_TRUE(model.openings.empty());
   ASSERT_FALSE(model.notes.empty());
   EXPECT_NE(model.notes.back().find("no points near its plane"), std::string::npos) << model.notes.back();
+}
+
+// A synthetic wall (4 m x 2.5 m, points every 5 mm) with a gap through its whole height,
+// framed by reveals on both sides: an opening there would cut the wall in two, so it is
+// explained in the notes and not modelled; the same gap stopping 0.5 m under the ceiling
+// is a passage.
+proc::BuildingModel one_wall_model() {
+  proc::BuildingModel model;
+  model.noise_sigma = 0.002;
+  model.point_spacing_p90 = 0.005;
+  proc::Room room;
+  room.id = "r";
+  room.outline = {{0, 0}, {4, 0}, {4, 3}, {0, 3}};
+  room.floor_plane = {0, 0, 1, 0};
+  room.ceiling_plane = {0, 0, -1, 2.5};
+  room.ceiling_z = 2.5;
+  room.stations = {0};
+  proc::Wall wall;
+  wall.id = "r/w0";
+  wall.room = "r";
+  wall.plane = {0, 1, 0, 0};
+  wall.start = {0, 0};
+  wall.end = {4, 0};
+  wall.width = 4;
+  wall.height = 2.5;
+  model.walls.push_back(wall);
+  room.walls = {0};
+  model.rooms.push_back(room);
+  return model;
+}
+
+PointCloud wall_with_gap(double gap_top) {
+  PointCloud cloud;
+  for (double u = 0.0025; u < 4.0; u += 0.005) {
+    for (double v = 0.0025; v < 2.5; v += 0.005) {
+      if (u > 1.5 && u < 2.5 && v < gap_top) continue;
+      cloud.push_back(Eigen::Vector3f(static_cast<float>(u), 0.0f, static_cast<float>(v)), 0.5f);
+    }
+  }
+  // The reveals: the gap's sides through the wall (y behind the face), and its head.
+  for (double v = 0.0025; v < gap_top; v += 0.005) {
+    for (double w = 0.0125; w < 0.15; w += 0.005) {
+      for (const double u : {1.5, 2.5}) cloud.push_back(Eigen::Vector3f(static_cast<float>(u), static_cast<float>(-w), static_cast<float>(v)), 0.5f);
+    }
+  }
+  for (double u = 1.5; gap_top < 2.5 && u < 2.5; u += 0.005) {
+    for (double w = 0.0125; w < 0.15; w += 0.005) cloud.push_back(Eigen::Vector3f(static_cast<float>(u), static_cast<float>(-w), static_cast<float>(gap_top)), 0.5f);
+  }
+  return cloud;
+}
+
+TEST(OpeningsInput, AnOpeningThatWouldCutTheWallInTwoIsANote) {
+  const std::vector<Eigen::Vector3d> stations = {{2.0, 2.0, 1.5}};
+  proc::BuildingModel cut = one_wall_model();
+  const proc::OpeningsResult images = proc::find_openings(wall_with_gap(2.5), stations, cut);
+  ASSERT_EQ(images.images.size(), 1u);
+  std::array<int, 4> counts{};
+  for (const auto l : images.images[0].labels) ++counts[l];
+  std::printf("  cells: unseen %d, occupied %d, empty %d, occluded %d (cell %.3f m)\n", counts[0], counts[1], counts[2], counts[3], images.images[0].cell);
+  EXPECT_TRUE(cut.openings.empty());
+  bool explained = false;
+  for (const auto& n : cut.notes) explained = explained || n.find("would cut the wall in two") != std::string::npos;
+  EXPECT_TRUE(explained);
+  for (const auto& n : cut.notes) std::printf("  note: %s\n", n.c_str());
+  // The same gap with a lintel: a passage, its B-Rep pocket closed.
+  proc::BuildingModel passage = one_wall_model();
+  (void)proc::find_openings(wall_with_gap(2.0), stations, passage);
+  ASSERT_EQ(passage.openings.size(), 1u);
+  EXPECT_EQ(passage.openings[0].type, proc::Opening::Type::passage);
+  EXPECT_NEAR(passage.openings[0].u0, 1.5, 0.01);
+  EXPECT_NEAR(passage.openings[0].u1, 2.5, 0.01);
+  EXPECT_NEAR(passage.openings[0].v1, 2.0, 0.01);
 }
 
 }  // namespace

@@ -37,6 +37,8 @@ constexpr double kLeafAngleTolerance = 0.06;  // rad
 constexpr double kWallBelowShare = 0.8;
 constexpr double kHingeStep = 0.02;             // hinge positions tried around a side ...
 constexpr int kHingeSteps = 5;                  // ... this many steps either way
+// A wall's neighbourhood reaches this far in front of it: an open leaf is narrower.
+constexpr double kNearFront = 1.2;
 // Points this far in front of a wall still belong to its cell's vote (curtains, furniture).
 constexpr double kFrontReach = 0.30;
 // A reveal is looked for this far behind the face (walls are thicker; a room behind is further).
@@ -131,7 +133,7 @@ struct Buckets {
 // What one wall's neighbourhood holds, in wall coordinates.
 struct WallPoints {
   std::vector<Eigen::Vector3d> near;       // (u, v, w) within the wall's slab, front and back
-  std::vector<Eigen::Vector3d> occluders;  // world points in front of the wall (downsampled)
+  const std::vector<Eigen::Vector3d>* occluders = nullptr;  // the room's voxel centres (world), shared by its walls
 };
 
 struct Candidate {
@@ -224,13 +226,15 @@ WallImage label_wall(const Wall& wall, const WallFrame& f, const WallPoints& pts
   // Gaps between scan lines are not holes in the wall.
   cv::morphologyEx(occupied, occupied, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
 
+  const std::vector<V3> none;
+  const std::vector<V3>& occluders = pts.occluders != nullptr ? *pts.occluders : none;
   std::vector<std::uint8_t> clear(n, 0), looked(n, 0), shadow(n);
   const double min_elev = std::tan(kMinElevationDeg * M_PI / 180.0);
   for (const V3& st : stations) {
     const double ws = f.w(st);
     if (ws < kStationInFront) continue;
     std::fill(shadow.begin(), shadow.end(), 0);
-    for (const V3& q : pts.occluders) {
+    for (const V3& q : occluders) {
       const double wq = f.w(q);
       if (wq <= molding_max_depth || wq >= ws) continue;
       const double t = ws / (ws - wq);  // the ray station -> q meets the plane at st + t (q - st)
@@ -263,6 +267,17 @@ WallImage label_wall(const Wall& wall, const WallFrame& f, const WallPoints& pts
       if (occupied.at<std::uint8_t>(r, c)) img.labels[k] = WallImage::occupied;
       else if (clear[k]) img.labels[k] = WallImage::empty;
       else if (looked[k]) img.labels[k] = WallImage::occluded;
+    }
+  }
+  // The floor's and the ceiling's bands hold the slabs' points, not the wall's: their cells
+  // take the label of the first row inside (a door's hole goes down to the floor, a wall's
+  // face too), so that no band of "empty" joins every opening along the wall.
+  const int low = std::min(img.rows - 1, static_cast<int>(std::ceil(kSlabBand / s.cell)));
+  const int high = std::max(0, img.rows - 1 - static_cast<int>(std::ceil(kSlabBand / s.cell)));
+  if (low < high) {
+    for (int c = 0; c < img.cols; ++c) {
+      for (int r = 0; r < low; ++r) img.labels[static_cast<std::size_t>(r * img.cols + c)] = img.labels[static_cast<std::size_t>(low * img.cols + c)];
+      for (int r = high + 1; r < img.rows; ++r) img.labels[static_cast<std::size_t>(r * img.cols + c)] = img.labels[static_cast<std::size_t>(high * img.cols + c)];
     }
   }
   return img;
@@ -890,7 +905,7 @@ OpeningsResult find_openings(const PointCloud& cloud, const std::vector<Eigen::V
     const Wall& wall = model.walls[i];
     const WallFrame f = frame_of(model, wall);
     WallPoints pts;
-    const double reach = config.max_wall_thickness + 0.1, front = std::max(1.2, 0.0);
+    const double reach = config.max_wall_thickness + 0.1, front = kNearFront;
     Eigen::Vector2d lo = wall.start.cwiseMin(wall.end) - Eigen::Vector2d::Constant(std::max(reach, front) + 0.2);
     Eigen::Vector2d hi = wall.start.cwiseMax(wall.end) + Eigen::Vector2d::Constant(std::max(reach, front) + 0.2);
     buckets.visit(lo, hi, [&](std::uint32_t k) {
@@ -908,7 +923,7 @@ OpeningsResult find_openings(const PointCloud& cloud, const std::vector<Eigen::V
         if (st >= 0 && static_cast<std::size_t>(st) < stations.size()) room_stations.push_back(stations[static_cast<std::size_t>(st)]);
       }
     }
-    pts.occluders = occluders.empty() ? std::vector<V3>{} : occluders[room_index];
+    pts.occluders = occluders.empty() ? nullptr : &occluders[room_index];
     per_wall[i] = openings_of_wall(model, i, pts, room_stations, s, config);
   });
 
