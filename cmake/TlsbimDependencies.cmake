@@ -7,6 +7,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(LibXml2 2.9 REQUIRED)  # the E57 reader's XML section (common/src/e57_reader.cpp)
+find_package(SQLite3 REQUIRED)  # the FM database (fmdb/)
 # PCL: only the components the project uses, to keep configure and link lean.
 # Debian's VTK (pulled in by PCL io) refers to MPI::MPI_C without finding MPI itself.
 find_package(MPI COMPONENTS C)

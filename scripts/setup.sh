@@ -17,6 +17,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   umockdev libumockdev-dev
   python3-open3d pcl-tools
+  sqlite3
 )
 # node runs the independent readers of the tests (web-e57 from the npm registry); a node
 # already on the machine is used as it is.

@@ -36,6 +36,10 @@ tlsbim_test(test_structure_accuracy
 tlsbim_test(test_openings
   SOURCES test_openings.cpp
   DEPS tlsbim::processing tlsbim::evaluation tlsbim::simulators tlsbim::registration)
+tlsbim_test(test_fmdb
+  SOURCES test_fmdb.cpp
+  DEPS tlsbim::fmdb SQLite::SQLite3)
+add_dependencies(test_fmdb tlsbim)
 tlsbim_test(test_cli
   SOURCES test_cli.cpp
   DEPS tlsbim::acquisition tlsbim::common tlsbim::devices)

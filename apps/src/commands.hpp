@@ -10,6 +10,7 @@
 
 #include "tlsbim/acquisition/station_config.hpp"
 #include "tlsbim/common/error.hpp"
+#include "tlsbim/fmdb/exchange.hpp"
 #include "tlsbim/simulators/scene.hpp"
 
 namespace tlsbim::app {
@@ -137,6 +138,17 @@ struct ExportOptions {
   std::string e57;      // directory for registered.e57
   std::string ply;      // directory for station_NNN.ply (world frame) and registered.ply
 };
+
+struct FmdbOptions {
+  std::string action;  // init | import | list | show | export
+  std::string db;      // the database file
+  std::string file;    // import / export: the CSV or JSON file; show: the FM id or tag
+  std::string room;    // list: only this room's items
+};
+
+int run_fmdb(const GlobalOptions& global, const FmdbOptions& options);
+// The FM records a simulated site's scene implies: its catalog's models in use, its furniture.
+fmdb::Exchange fm_records_of(const sim::Scene& scene);
 
 int run_import(const GlobalOptions& global, const ImportOptions& options);
 int run_export(const GlobalOptions& global, const ExportOptions& options);

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "tlsbim/fmdb/database.hpp"
 #include "scan_localiser.hpp"
 #include "tlsbim/acquisition/scan_session.hpp"
 #include "tlsbim/common/file_io.hpp"
@@ -111,11 +112,25 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   auto session = acq::run_scan_session(config, session_dir, session_options);
   if (!session) return fail(session.error());
   const double acquisition_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::size_t fm_models = 0, fm_items = 0;
 
   if (Status s = sim::write_ground_truth(truth_dir, *scene); !s) return fail(s.error());
   if (Status s = write_true_poses(truth_dir / "poses.json", scene->name, T_world_scan_true); !s) return fail(s.error());
   if (Status s = write_ply(truth_dir / "scene.ply", site.value()->mesh_world()); !s) return fail(s.error());
   site.value().reset();
+  // The site's FM database, as its facility manager would keep it: every tagged item's record
+  // and the models' geometry and meshes (docs/fmdb.md).
+  const fs::path fm_file = out / "site.fmdb";
+  std::error_code fm_ec;
+  fs::remove(fm_file, fm_ec);
+  {
+    auto db = fmdb::Database::open(fm_file, fmdb::OpenMode::create);
+    if (!db) return fail(db.error());
+    const fmdb::Exchange records = fm_records_of(*scene);
+    if (Status s = db->put(records.models, records.items); !s) return fail(s.error());
+    fm_models = records.models.size();
+    fm_items = records.items.size();
+  }
   if (Status s = eval::record_stage_time(out / "metrics.json", "acquisition", acquisition_s); !s) return fail(s.error());
   if (session->done == 0) return fail(session_dir.string() + ": no station was scanned; see the failures above");
 
@@ -144,6 +159,8 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
                 r.rot_err_deg_max, r.rot_err_deg_mean, r.trans_err_mm_max, r.trans_err_mm_mean);
   }
   print_model_summary(structure.value());
+  std::printf("  FM database   %s: %zu items of %zu models (tlsbim fmdb list %s)\n", (out / "site.fmdb").c_str(), fm_items, fm_models,
+              (out / "site.fmdb").c_str());
   std::printf("  outputs       model.json, model.obj, metrics.json, error_maps/, opening_images/ in %s\n", out.c_str());
   std::printf("  not yet       furniture, IFC export: later stages of the pipeline\n");
   std::printf("  total         %.1f s\n", total_s);

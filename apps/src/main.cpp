@@ -77,6 +77,13 @@ int main(int argc, char** argv) {
   export_cmd->add_option("--e57", export_options.e57, "Write DIR/registered.e57 here");
   export_cmd->add_option("--ply", export_options.ply, "Write station_NNN.ply and registered.ply here");
 
+  FmdbOptions fmdb_options;
+  auto* fmdb_cmd = app.add_subcommand("fmdb", "The FM database: init, import (CSV or JSON), list, show, export");
+  fmdb_cmd->add_option("action", fmdb_options.action, "init | import | list | show | export")->required()->check(CLI::IsMember({"init", "import", "list", "show", "export"}));
+  fmdb_cmd->add_option("db", fmdb_options.db, "The database file (e.g. site.fmdb)")->required();
+  fmdb_cmd->add_option("file", fmdb_options.file, "import/export: the .csv (items) or .json (models and items) file; show: the FM id or tag");
+  fmdb_cmd->add_option("--room", fmdb_options.room, "list: only the items recorded in this room");
+
   SimOptions sim_options;
   auto* sim_cmd = app.add_subcommand("sim", "Run the scene's device simulators on real endpoints and print them as YAML");
   sim_cmd->add_option("--scene", sim_options.scene, "Scene name or .yaml path")->capture_default_str();
@@ -121,6 +128,7 @@ int main(int argc, char** argv) {
     if (*sim_cmd) return run_sim(global, sim_options);
     if (*import_cmd) return run_import(global, import_options);
     if (*export_cmd) return run_export(global, export_options);
+    if (*fmdb_cmd) return run_fmdb(global, fmdb_options);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tlsbim: error: %s\n", e.what());
     return 2;
