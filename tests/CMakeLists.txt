@@ -36,6 +36,9 @@ tlsbim_test(test_structure_accuracy
 tlsbim_test(test_openings
   SOURCES test_openings.cpp
   DEPS tlsbim::processing tlsbim::evaluation tlsbim::simulators tlsbim::registration)
+tlsbim_test(test_furniture
+  SOURCES test_furniture.cpp
+  DEPS tlsbim::furniture tlsbim::evaluation tlsbim::simulators tlsbim::registration)
 tlsbim_test(test_fmdb
   SOURCES test_fmdb.cpp
   DEPS tlsbim::fmdb SQLite::SQLite3)

@@ -1,0 +1,461 @@
+#include "tlsbim/furniture/recognise.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "tlsbim/common/log.hpp"
+#include "tlsbim/common/parallel.hpp"
+#include "tlsbim/registration/kdtree.hpp"
+
+namespace tlsbim::furn {
+namespace {
+
+using V2 = Eigen::Vector2d;
+using V3 = Eigen::Vector3d;
+
+// Points of a room's furniture: inside its outline, this far from its walls and its floor
+// and ceiling (the slabs' noise is not furniture).
+constexpr double kWallMargin = 0.04;
+constexpr double kFloorMargin = 0.015;
+// Surface samples of a model, per square metre: about one per cm^2 (the clouds' spacing).
+constexpr double kSamplesPerM2 = 10000.0;
+// ICP: correspondences within this distance, shrinking to the last, iterations per stage.
+constexpr double kIcpReach[] = {0.08, 0.04, 0.02};
+constexpr int kIcpIterations = 15;
+constexpr std::size_t kIcpSamples = 3000;
+// Regions of a model's size fitted, closest in size first; a fit is an item when its visible
+// surface lies this close to the cloud on average, with this share within fit_inlier_m.
+constexpr std::size_t kMaxRegionsFitted = 4;
+constexpr double kSizeShare = 0.20;
+constexpr double kMaxFitDistance = 0.015;  // or 4 sigma of the range noise, when larger
+constexpr double kMinFitShare = 70.0;
+
+double z_on(const Eigen::Vector4d& plane, const V2& xy) { return -(plane.x() * xy.x() + plane.y() * xy.y() + plane.w()) / plane.z(); }
+
+bool inside(const std::vector<V2>& poly, const V2& p) {
+  bool in = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
+        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) + poly[i].x()) {
+      in = !in;
+    }
+  }
+  return in;
+}
+
+struct RoomCloud {
+  std::string id;
+  std::vector<V3> points;    // world
+  std::vector<double> up;    // height above the room's floor
+  std::vector<char> alive;   // not yet explained by a recognised item
+  std::vector<V3> stations;
+  std::vector<Eigen::Vector4d> walls;  // planes, normal into the room
+  Eigen::Vector4d floor{0, 0, 1, 0};
+};
+
+RoomCloud room_cloud(const PointCloud& cloud, const proc::BuildingModel& model, const proc::Room& room, const std::vector<V3>& stations) {
+  RoomCloud rc;
+  rc.id = room.id;
+  rc.floor = room.floor_plane;
+  for (const int w : room.walls) rc.walls.push_back(model.walls[static_cast<std::size_t>(w)].plane);
+  for (const int s : room.stations) {
+    if (s >= 0 && static_cast<std::size_t>(s) < stations.size()) rc.stations.push_back(stations[static_cast<std::size_t>(s)]);
+  }
+  V2 lo(1e30, 1e30), hi(-1e30, -1e30);
+  for (const auto& p : room.outline) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  for (const auto& pf : cloud.points) {
+    const V3 p = pf.cast<double>();
+    if (p.x() < lo.x() || p.y() < lo.y() || p.x() > hi.x() || p.y() > hi.y()) continue;
+    const double up = p.z() - z_on(room.floor_plane, p.head<2>());
+    const double down = z_on(room.ceiling_plane, p.head<2>()) - p.z();
+    if (up < kFloorMargin || down < 0.03) continue;
+    if (!inside(room.outline, p.head<2>())) continue;
+    // Near a wall: close to its plane within its extent (a room's outline need not be convex,
+    // so a wall's plane may cross the room elsewhere).
+    bool near_wall = false;
+    for (const int wi : room.walls) {
+      const proc::Wall& w = model.walls[static_cast<std::size_t>(wi)];
+      const double dist = std::abs(w.plane.head<3>().dot(p) + w.plane.w());
+      const V2 dir = (w.end - w.start).normalized();
+      const double u = dir.dot(p.head<2>() - w.start);
+      near_wall = near_wall || (dist < kWallMargin && u > -kWallMargin && u < (w.end - w.start).norm() + kWallMargin);
+    }
+    if (near_wall) continue;
+    rc.points.push_back(p);
+    rc.up.push_back(up);
+  }
+  rc.alive.assign(rc.points.size(), 1);
+  return rc;
+}
+
+// A region of a slice image: its points' indices and its 2D principal frame.
+struct Region {
+  std::vector<std::size_t> points;
+  V2 centre{0, 0}, major{1, 0};
+  double length = 0.0, width = 0.0;  // extents along major and minor axes (2nd..98th percentile)
+};
+
+// Compact regions of the alive points whose height lies in [z0, z1]: a binary image at
+// `pixel`, closed over `close` pixels, 8-connected.
+std::vector<Region> slice_regions(const RoomCloud& rc, double z0, double z1, double pixel, int close, const std::vector<char>* exclude = nullptr) {
+  std::vector<std::size_t> idx;
+  V2 lo(1e30, 1e30), hi(-1e30, -1e30);
+  for (std::size_t i = 0; i < rc.points.size(); ++i) {
+    if (!rc.alive[i] || rc.up[i] < z0 || rc.up[i] > z1 || (exclude != nullptr && (*exclude)[i])) continue;
+    idx.push_back(i);
+    lo = lo.cwiseMin(rc.points[i].head<2>());
+    hi = hi.cwiseMax(rc.points[i].head<2>());
+  }
+  std::vector<Region> out;
+  if (idx.size() < 10) return out;
+  lo -= V2::Constant(2 * pixel);
+  const int cols = static_cast<int>((hi.x() - lo.x()) / pixel) + 3, rows = static_cast<int>((hi.y() - lo.y()) / pixel) + 3;
+  cv::Mat mask(rows, cols, CV_8U, cv::Scalar(0));
+  const auto cell = [&](const V3& p) { return cv::Point(static_cast<int>((p.x() - lo.x()) / pixel), static_cast<int>((p.y() - lo.y()) / pixel)); };
+  for (const std::size_t i : idx) mask.at<std::uint8_t>(cell(rc.points[i])) = 255;
+  if (close > 0) cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * close + 1, 2 * close + 1)));
+  cv::Mat labels;
+  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+  std::vector<Region> regions(static_cast<std::size_t>(n));
+  for (const std::size_t i : idx) {
+    const int l = labels.at<int>(cell(rc.points[i]));
+    if (l > 0) regions[static_cast<std::size_t>(l)].points.push_back(i);
+  }
+  for (auto& r : regions) {
+    if (r.points.size() < 10) continue;
+    V2 mean = V2::Zero();
+    for (const auto i : r.points) mean += rc.points[i].head<2>();
+    mean /= static_cast<double>(r.points.size());
+    Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+    for (const auto i : r.points) {
+      const V2 d = rc.points[i].head<2>() - mean;
+      scatter += d * d.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(scatter);
+    r.major = eig.eigenvectors().col(1).normalized();
+    const V2 minor(-r.major.y(), r.major.x());
+    std::vector<double> a, b;
+    for (const auto i : r.points) {
+      const V2 d = rc.points[i].head<2>() - mean;
+      a.push_back(d.dot(r.major));
+      b.push_back(d.dot(minor));
+    }
+    std::sort(a.begin(), a.end());
+    std::sort(b.begin(), b.end());
+    const auto q = [](const std::vector<double>& v, double f) { return v[static_cast<std::size_t>(f * static_cast<double>(v.size() - 1))]; };
+    r.length = q(a, 0.98) - q(a, 0.02);
+    r.width = q(b, 0.98) - q(b, 0.02);
+    r.centre = mean + 0.5 * (q(a, 0.98) + q(a, 0.02)) * r.major + 0.5 * (q(b, 0.98) + q(b, 0.02)) * minor;
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+// The model's surface, sampled, with normals (item frame).
+struct Samples {
+  std::vector<V3> p, n;
+};
+
+Samples sample_surface(const TriangleMesh& mesh) {
+  Samples s;
+  for (const auto& t : mesh.triangles) {
+    const V3 a = mesh.vertices[static_cast<std::size_t>(t[0])].cast<double>(), b = mesh.vertices[static_cast<std::size_t>(t[1])].cast<double>(),
+             c = mesh.vertices[static_cast<std::size_t>(t[2])].cast<double>();
+    const V3 cross = (b - a).cross(c - a);
+    const double area = 0.5 * cross.norm();
+    if (area < 1e-9) continue;
+    const V3 n = cross.normalized();
+    const int k = std::max(1, static_cast<int>(std::round(std::sqrt(area * kSamplesPerM2 * 2.0))));
+    // A regular grid in barycentric coordinates: about one sample per square centimetre.
+    for (int i = 0; i < k; ++i) {
+      for (int j = 0; i + j < k; ++j) {
+        const double u = (i + 1.0 / 3.0) / k, v = (j + 1.0 / 3.0) / k;
+        s.p.push_back(a + u * (b - a) + v * (c - a));
+        s.n.push_back(n);
+      }
+    }
+  }
+  return s;
+}
+
+Eigen::Isometry3d pose_xy_yaw(const V2& c, double z, double yaw) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(yaw, V3::UnitZ()).toRotationMatrix();
+  T.translation() = V3(c.x(), c.y(), z);
+  return T;
+}
+
+struct Fit {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  double d = 1e9, p = 0.0;
+  std::size_t visible = 0;
+};
+
+// Point-to-plane ICP of the model's visible samples against the room's points, in yaw and
+// translation (furniture stands upright on the floor); the model's normals carry the planes.
+Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& target, const std::vector<V3>& stations,
+           Eigen::Isometry3d T, double inlier_m) {
+  // Visible samples: facing a station of the room, not the underside.
+  std::vector<std::size_t> visible;
+  for (std::size_t i = 0; i < s.p.size(); ++i) {
+    const V3 pw = T * s.p[i], nw = T.linear() * s.n[i];
+    if (nw.z() < -0.5) continue;
+    bool seen = false;
+    for (const V3& st : stations) seen = seen || nw.dot(st - pw) > 0.0;
+    if (seen) visible.push_back(i);
+  }
+  Fit fit;
+  fit.visible = visible.size();
+  if (visible.size() < 20) return fit;
+  // The iterations run on a strided subset; the score on every visible sample.
+  std::vector<std::size_t> subset;
+  const std::size_t stride = std::max<std::size_t>(1, visible.size() / kIcpSamples);
+  for (std::size_t k = 0; k < visible.size(); k += stride) subset.push_back(visible[k]);
+  for (const double reach : kIcpReach) {
+    for (int it = 0; it < kIcpIterations; ++it) {
+      Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
+      Eigen::Vector4d b = Eigen::Vector4d::Zero();
+      int pairs = 0;
+      for (const std::size_t i : subset) {
+        const V3 pw = T * s.p[i], nw = T.linear() * s.n[i];
+        std::uint32_t k = 0;
+        float d2 = 0;
+        if (!tree.nearest(pw.cast<float>(), static_cast<float>(reach * reach), k, d2)) continue;
+        const double e = (pw - target[k]).dot(nw);
+        Eigen::Vector4d J;
+        J << pw.cross(nw).z(), nw.x(), nw.y(), nw.z();
+        const double w = 1.0 / (1.0 + (e * e) / (0.25 * reach * reach));  // Cauchy: clutter pulls little
+        A += w * J * J.transpose();
+        b -= w * J * e;
+        ++pairs;
+      }
+      if (pairs < 10) break;
+      A += 1e-6 * Eigen::Matrix4d::Identity();
+      const Eigen::Vector4d x = A.ldlt().solve(b);
+      Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
+      step.linear() = Eigen::AngleAxisd(x(0), V3::UnitZ()).toRotationMatrix();
+      step.translation() = x.tail<3>();
+      T = step * T;
+      if (x.head<1>().norm() < 1e-6 && x.tail<3>().norm() < 1e-5) break;
+    }
+  }
+  double sum = 0.0;
+  int within = 0;
+  for (const std::size_t i : visible) {
+    std::uint32_t k = 0;
+    float d2 = 0;
+    const double cap = 0.05;
+    const double d = tree.nearest((T * s.p[i]).cast<float>(), static_cast<float>(cap * cap), k, d2) ? std::sqrt(d2) : cap;
+    sum += d;
+    within += d <= inlier_m;
+  }
+  fit.T = T;
+  fit.d = sum / static_cast<double>(visible.size());
+  fit.p = 100.0 * within / static_cast<double>(visible.size());
+  return fit;
+}
+
+// The yaws the model's shape cannot tell apart: 2 for a rectangle, 4 for a square footprint.
+std::vector<double> symmetric_starts(const fmdb::ModelRecord& m, double yaw) {
+  const auto& g = m.geometry;
+  // A chair's seat is square: its principal axis says little, so every 45 degrees.
+  if (m.cls == "chair") {
+    std::vector<double> starts;
+    for (int k = 0; k < 8; ++k) starts.push_back(yaw + k * M_PI_4);
+    return starts;
+  }
+  if (m.cls == "basket" && g.section == "circle") return {0.0};
+  const bool square = std::abs(g.length - g.width) < 0.05;
+  if (square) return {yaw, yaw + M_PI_2, yaw + M_PI, yaw - M_PI_2};
+  return {yaw, yaw + M_PI};
+}
+
+// The footprint (length along the model's x, width along y) and the slice its recogniser looks at.
+struct Signature {
+  double length = 0.0, width = 0.0;
+  double z0 = 0.0, z1 = 0.0;
+  bool partial = false;  // the slice may show only the faces seen (wardrobes' sides)
+};
+
+Signature signature_of(const fmdb::ModelRecord& m) {
+  const auto& g = m.geometry;
+  Signature s;
+  if (m.cls == "table") {
+    s = {g.length, g.width, g.height - g.thickness - 0.015, g.height + 0.015, false};
+  } else if (m.cls == "chair") {
+    s = {g.seat_length, g.seat_width, g.seat_height - 0.05, g.seat_height + 0.015, false};
+  } else if (m.cls == "wardrobe") {
+    s = {g.length, g.width, g.height - 0.25, g.height - 0.02, true};
+  } else {  // basket
+    const double d = g.section == "circle" ? 2.0 * g.radius : 0.0;
+    s = {g.section == "circle" ? d : g.length, g.section == "circle" ? d : g.width, 0.5 * g.height, g.height - 0.01, true};
+  }
+  return s;
+}
+
+// The paper's order: tables, chairs, wardrobe-like furniture, baskets.
+int order_of(const std::string& cls) {
+  return cls == "table" ? 0 : cls == "chair" ? 1 : cls == "wardrobe" ? 2 : 3;
+}
+
+}  // namespace
+
+FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::BuildingModel& model, const std::vector<V3>& stations,
+                                    const std::vector<Candidate>& candidates, const FurnitureConfig& config) {
+  const auto t0 = std::chrono::steady_clock::now();
+  FurnitureResult result;
+  const double pixel = config.pixel > 0 ? config.pixel : std::clamp(2.0 * model.point_spacing_p90, 0.01, 0.03);
+  const double tolerance = config.size_tolerance > 0 ? config.size_tolerance : std::max(0.04, 3.0 * pixel);
+  std::vector<RoomCloud> rooms(model.rooms.size());
+  parallel_for_each_index(model.rooms.size(), config.threads, [&](std::size_t r) { rooms[r] = room_cloud(cloud_world, model, model.rooms[r], stations); });
+  for (const auto& rc : rooms) spdlog::debug("furniture: room {}: {} points off its walls, floor and ceiling; {} stations", rc.id, rc.points.size(), rc.stations.size());
+  std::vector<const Candidate*> order;
+  for (const auto& c : candidates) order.push_back(&c);
+  std::stable_sort(order.begin(), order.end(), [](const Candidate* a, const Candidate* b) { return order_of(a->model.cls) < order_of(b->model.cls); });
+  for (const Candidate* c : order) {
+    Signature sig = signature_of(c->model);
+    const Samples samples = sample_surface(c->model.mesh);
+    // The slice's footprint is the model's own within it (a chair's seat with its back's foot).
+    {
+      V2 lo(1e30, 1e30), hi(-1e30, -1e30);
+      for (const V3& p : samples.p) {
+        if (p.z() < sig.z0 || p.z() > sig.z1) continue;
+        lo = lo.cwiseMin(p.head<2>());
+        hi = hi.cwiseMax(p.head<2>());
+      }
+      if (hi.x() > lo.x()) {
+        sig.length = hi.x() - lo.x();
+        sig.width = hi.y() - lo.y();
+        if (sig.width > sig.length) std::swap(sig.length, sig.width);  // the region's major axis is its longer side
+      }
+    }
+    // The slice's extents carry the sampling and the edges' mixed pixels: a share of the size.
+    const double size_tolerance = std::max(tolerance, kSizeShare * std::max(sig.length, sig.width));
+    bool placed = false;
+    for (const std::string& room_id : c->rooms) {
+      auto rit = std::find_if(rooms.begin(), rooms.end(), [&](const RoomCloud& r) { return r.id == room_id; });
+      if (rit == rooms.end() || rit->points.empty()) continue;
+      RoomCloud& rc = *rit;
+      // Regions whose lengths are the model's (a partial view: no longer than it, its longer side seen).
+      const int close = std::max(1, static_cast<int>(std::round(0.03 / pixel)));
+      std::vector<Region> regions = slice_regions(rc, sig.z0, sig.z1, pixel, close);
+      // Regions whose lengths are the model's (a partial view: no longer than it, its longer
+      // side seen), closest first; the few closest are fitted and the best fit stands (a
+      // curtain has a wardrobe's width, not its box).
+      std::vector<std::pair<double, const Region*>> fitting;
+      for (const Region& r : regions) {
+        double err = std::abs(r.length - sig.length) + std::abs(r.width - sig.width);
+        bool fits = std::abs(r.length - sig.length) <= size_tolerance && std::abs(r.width - sig.width) <= size_tolerance;
+        if (!fits && sig.partial) {
+          fits = r.length <= sig.length + size_tolerance && r.width <= sig.width + size_tolerance && r.length >= sig.length - size_tolerance;
+          err = std::abs(r.length - sig.length) + 0.5 * size_tolerance;
+        }
+        if (fits) fitting.emplace_back(err, &r);
+      }
+      std::sort(fitting.begin(), fitting.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      if (fitting.size() > kMaxRegionsFitted) fitting.resize(kMaxRegionsFitted);
+      spdlog::debug("furniture: {} ({}) in {}: {} regions in slice {:.2f}..{:.2f} m, {} of its size", c->item.fm_id, c->model.name, rc.id,
+                    regions.size(), sig.z0, sig.z1, fitting.size());
+      Fit winner;
+      std::string how;
+      double best_err = 0.0;
+      std::vector<std::size_t> winner_targets;
+      for (const auto& [err, region] : fitting) {
+        const Region& r = *region;
+        std::vector<V3> target;
+        std::vector<std::size_t> target_index;
+        const double reach = 0.5 * std::hypot(sig.length, sig.width) + 0.15;
+        for (std::size_t i = 0; i < rc.points.size(); ++i) {
+          if (rc.alive[i] && (rc.points[i].head<2>() - r.centre).norm() < reach) {
+            target.push_back(rc.points[i]);
+            target_index.push_back(i);
+          }
+        }
+        std::vector<Eigen::Vector3f> tf;
+        for (const auto& p : target) tf.push_back(p.cast<float>());
+        const reg::KdTree tree(std::move(tf));
+        // The region's centre is the footprint's only when the whole of it was seen; a partial
+        // view (a wardrobe's front) puts the box behind what was seen: both sides are tried.
+        std::vector<V2> centres = {r.centre};
+        if (sig.partial && r.width < sig.width - size_tolerance) {
+          const V2 minor(-r.major.y(), r.major.x());
+          const double shift = 0.5 * (sig.width - r.width);
+          centres = {r.centre + shift * minor, r.centre - shift * minor};
+        }
+        const double yaw0 = std::atan2(r.major.y(), r.major.x());
+        const double floor_z = z_on(rc.floor, r.centre);
+        for (const V2& centre : centres) {
+          for (const double yaw : symmetric_starts(c->model, yaw0)) {
+            Fit f = refine(samples, tree, target, rc.stations, pose_xy_yaw(centre, floor_z, yaw), config.fit_inlier_m);
+            // A wardrobe's back stands to a wall: of the two ways round a plain box, the one
+            // whose back (the model's -y face) is nearer a wall.
+            if (c->model.cls == "wardrobe") {
+              const auto back_gap = [&](const Eigen::Isometry3d& T) {
+                const V3 back = T * V3(0, -0.5 * c->model.geometry.width, 0.5 * c->model.geometry.height);
+                double gap = 1e9;
+                for (const auto& w : rc.walls) gap = std::min(gap, std::abs(w.head<3>().dot(back) + w.w()));
+                return gap;
+              };
+              const Eigen::Isometry3d turned = f.T * Eigen::AngleAxisd(M_PI, V3::UnitZ());
+              if (back_gap(turned) < back_gap(f.T)) f = refine(samples, tree, target, rc.stations, turned, config.fit_inlier_m);
+            }
+            spdlog::debug("  start ({:.2f}, {:.2f}) yaw {:.0f}: d {:.2f} cm, P {:.1f} %, {} visible samples", centre.x(), centre.y(),
+                          yaw * 180 / M_PI, 100 * f.d, f.p, f.visible);
+            if (f.d < winner.d) {
+              winner = f;
+              best_err = err;
+              winner_targets = target_index;
+              how = c->model.cls + " from slice " + std::to_string(static_cast<int>(100 * sig.z0)) + ".." + std::to_string(static_cast<int>(100 * sig.z1)) +
+                    " cm, start yaw " + std::to_string(static_cast<int>(std::lround(yaw * 180.0 / M_PI))) + " deg";
+            }
+          }
+        }
+      }
+      if (fitting.empty()) {
+        for (const Region& r : regions) spdlog::debug("  region {:.3f} x {:.3f} at ({:.2f}, {:.2f}), {} points", r.length, r.width, r.centre.x(), r.centre.y(), r.points.size());
+        continue;
+      }
+      if (winner.d > std::max(kMaxFitDistance, 4.0 * model.noise_sigma) || winner.p < kMinFitShare) {
+        result.notes.push_back("item " + c->item.fm_id + " (" + c->model.name + "): regions of its size in room " + rc.id + " fitted poorly (best d " +
+                               std::to_string(winner.d * 100).substr(0, 4) + " cm, P " + std::to_string(winner.p).substr(0, 4) + " %); not placed there");
+        continue;
+      }
+      const std::vector<std::size_t>& target_index = winner_targets;
+      // The points it explains are taken: inside its footprint, up to its height.
+      const Eigen::Isometry3d inv = winner.T.inverse();
+      const double height = c->model.cls == "chair" ? c->model.geometry.back_height : c->model.geometry.height;
+      for (const std::size_t i : target_index) {
+        const V3 q = inv * rc.points[i];
+        if (std::abs(q.x()) <= 0.5 * sig.length + 0.03 && std::abs(q.y()) <= 0.5 * sig.width + 0.03 && q.z() <= height + 0.03) rc.alive[i] = 0;
+      }
+      Placement pl;
+      pl.fm_id = c->item.fm_id;
+      pl.tag = c->item.tag;
+      pl.cls = c->model.cls;
+      pl.model = c->model.name;
+      pl.room = rc.id;
+      pl.T_world_item = winner.T;
+      pl.d_cm = 100.0 * winner.d;
+      pl.p_pct = winner.p;
+      pl.score = best_err;
+      pl.how = how;
+      result.placed.push_back(pl);
+      placed = true;
+      break;
+    }
+    if (!placed) {
+      result.not_found.push_back(c->item.fm_id);
+      result.notes.push_back("item " + c->item.fm_id + " (" + c->model.name + ", tag " + c->item.tag + "): tagged, not found in any room's cloud");
+    }
+  }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace tlsbim::furn

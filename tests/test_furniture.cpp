@@ -1,0 +1,81 @@
+// Issue 13's recognisers on the living room at the default profile (cloud at the true poses,
+// the stage measured alone): every tagged item found and placed, measured against the truth
+// with the paper's d, P, mu and t. Candidates from the FM records the demo would write.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+
+#include "registration_sim.hpp"
+#include "tlsbim/common/log.hpp"
+#include "tlsbim/evaluation/furniture_metrics.hpp"
+#include "tlsbim/furniture/recognise.hpp"
+#include "tlsbim/processing/structure.hpp"
+#include "tlsbim/simulators/scene_mesh.hpp"
+
+namespace tlsbim {
+namespace {
+
+std::string class_name(sim::FurnitureClass c) { return sim::to_string(c); }
+
+fmdb::ModelRecord record_of(const std::string& name, const sim::FurnitureModel& m) {
+  fmdb::ModelRecord r;
+  r.name = name;
+  r.cls = class_name(m.cls);
+  auto& g = r.geometry;
+  switch (m.cls) {
+    case sim::FurnitureClass::table: g.length = m.top.x(); g.width = m.top.y(); g.thickness = m.top.z(); g.height = m.height; g.legs = m.legs; g.leg = m.leg; break;
+    case sim::FurnitureClass::chair: g.pattern = m.continuous ? "continuous" : "discrete"; g.seat_length = m.seat.x(); g.seat_width = m.seat.y();
+      g.seat_height = m.seat_height; g.back_height = m.back_height; g.legs = m.legs; g.arms = m.arms; g.arm_length = m.arm_length; break;
+    case sim::FurnitureClass::wardrobe: g.length = m.size.x(); g.width = m.size.y(); g.height = m.size.z(); break;
+    case sim::FurnitureClass::basket: g.section = m.round_section ? "circle" : "box"; g.radius = m.radius; g.length = m.section.x();
+      g.width = m.section.y(); g.height = m.height; break;
+  }
+  r.mesh = sim::make_furniture_mesh(m);
+  return r;
+}
+
+TEST(FurnitureAccuracy, LivingRoom) {
+  if (std::getenv("TLSBIM_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);  // the recognisers' regions, for a failing case
+  auto session = test::simulate_session(std::string(TLSBIM_SCENE_DIR) + "/living-room.yaml");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  PointCloud cloud_world;
+  std::vector<Eigen::Vector3d> stations;
+  for (std::size_t k = 0; k < session->T_world_scan_true.size(); ++k) {
+    cloud_world.append(transformed(session->scan(k), session->T_world_scan_true[k]));
+    stations.push_back(session->T_world_scan_true[k].translation());
+  }
+  auto model = proc::extract_structure(cloud_world, stations);
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  std::vector<furn::Candidate> candidates;
+  for (const auto& f : session->scene.furniture) {
+    furn::Candidate c;
+    c.item = {f.fm_id, f.tag, class_name(session->scene.catalog.at(f.model).cls), f.model, f.room, "in use"};
+    c.model = record_of(f.model, session->scene.catalog.at(f.model));
+    for (const auto& r : model->rooms) c.rooms.push_back(r.id);
+    candidates.push_back(c);
+  }
+  const furn::FurnitureResult found = furn::recognise_furniture(cloud_world, *model, stations, candidates);
+  std::vector<eval::PlacedItem> placed;
+  for (const auto& p : found.placed) placed.push_back({p.fm_id, p.T_world_item});
+  const eval::FurnitureMetrics m = eval::evaluate_furniture(placed, session->scene);
+  std::printf("living-room furniture: %zu/%zu placed, %zu missed in %.2f s; mean d %.2f cm, P %.1f %%, mu %.2f deg, t %.2f cm "
+              "(paper: 1.45 cm, 87.5 %%, 4.43 deg, 1.56 cm)\n",
+              m.matched, m.gt, m.missed, found.seconds, m.d_cm_mean, m.p_pct_mean, m.mu_deg_mean, m.t_cm_mean);
+  for (const auto& r : m.rows) std::printf("  %-4s %-8s d %.2f cm  P %5.1f %%  mu %6.2f deg  t %.2f cm\n", r.fm_id.c_str(), r.cls.c_str(), r.d_cm, r.p_pct, r.mu_deg, r.t_cm);
+  for (const auto& p : found.placed) std::printf("  placed %-4s fit d %.2f cm P %.1f %%: %s\n", p.fm_id.c_str(), p.d_cm, p.p_pct, p.how.c_str());
+  for (const auto& n : found.notes) std::printf("  note: %s\n", n.c_str());
+  // Issue 13's targets: every tagged item found, 0 false, no flips; mean d <= 0.5 cm, P >= 99 %,
+  // mu <= 0.5 deg, |t| <= 0.5 cm.
+  EXPECT_EQ(m.matched, m.gt);
+  EXPECT_EQ(m.missed, 0u);
+  EXPECT_EQ(m.false_positive, 0u);
+  EXPECT_LE(m.d_cm_mean, 0.5);
+  EXPECT_GE(m.p_pct_mean, 99.0);
+  EXPECT_LE(m.mu_deg_mean, 0.5);
+  EXPECT_LE(m.t_cm_mean, 0.5);
+  for (const auto& r : m.rows) EXPECT_LT(r.mu_deg, 10.0) << r.fm_id << ": flipped";
+}
+
+}  // namespace
+}  // namespace tlsbim
