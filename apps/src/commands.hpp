@@ -11,6 +11,8 @@
 #include "tlsbim/acquisition/station_config.hpp"
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/fmdb/exchange.hpp"
+#include "tlsbim/furniture/recognise.hpp"
+#include <nlohmann/json.hpp>
 #include "tlsbim/simulators/scene.hpp"
 
 namespace tlsbim::app {
@@ -71,6 +73,7 @@ Result<RegistrationSummary> run_registration_stage(const GlobalOptions& global, 
 
 struct ModelOptions {
   std::string dir;    // holds registered.pcd and poses.json
+  std::string fmdb;   // the FM database; default DIR/site.fmdb when there
   std::string scene;  // ground truth for metrics.json; default: the scene of DIR/session/session.json
 };
 
@@ -89,11 +92,19 @@ struct ModelSummary {
   std::size_t gt_openings = 0, matched_openings = 0, missed_openings = 0, false_openings = 0;
   double dc_cm = 0.0, opening_dh_cm = 0.0, opening_dw_cm = 0.0;
   std::vector<std::string> opening_rows;  // per matched opening, for the table beside the paper's
+  std::size_t furniture_tagged = 0, furniture_placed = 0, furniture_not_found = 0, unknown_tags = 0;
+  std::vector<std::string> moved, gone;
+  double furniture_seconds = 0.0;
+  bool furniture_evaluated = false;
+  std::size_t gt_furniture = 0, matched_furniture = 0, missed_furniture = 0, false_furniture = 0;
+  double d_cm = 0.0, p_pct = 0.0, mu_deg = 0.0, t_cm = 0.0;
+  std::vector<std::string> furniture_rows;
 };
 
 // Models DIR/registered.pcd (stations from DIR/poses.json) into DIR/model.json and
 // DIR/model.obj; with a known scene also DIR/metrics.json's structure blocks and DIR/error_maps/.
-Result<ModelSummary> run_model_stage(const GlobalOptions& global, const std::filesystem::path& dir, const std::string& scene);
+Result<ModelSummary> run_model_stage(const GlobalOptions& global, const std::filesystem::path& dir, const std::string& scene,
+                                     const std::string& fm_database = "");
 
 // Prints the wall metrics beside the paper's Table 2 means.
 void print_model_summary(const ModelSummary& summary);
@@ -138,6 +149,21 @@ struct ExportOptions {
   std::string e57;      // directory for registered.e57
   std::string ply;      // directory for station_NNN.ply (world frame) and registered.ply
 };
+
+// The furniture stage's outcome (apps/src/furniture_stage.cpp).
+struct FurnitureStage {
+  furn::FurnitureResult result;
+  std::vector<std::string> unknown_tags, moved, gone, notes;
+  std::int64_t run = 0;
+  nlohmann::json json = nlohmann::json::array();  // model.json "furniture"
+  nlohmann::json report;                          // DIR/inventory.json
+};
+
+// Tag reads of DIR/session, the FM database `fm_file`, the recognisers, the run recorded in
+// the database and DIR/inventory.json. `station_indices`: the session index of each station.
+Result<FurnitureStage> run_furniture(const std::filesystem::path& dir, const std::filesystem::path& fm_file, const PointCloud& cloud_world,
+                                     const proc::BuildingModel& model, const std::vector<Eigen::Vector3d>& stations,
+                                     const std::vector<int>& station_indices, int threads);
 
 struct FmdbOptions {
   std::string action;  // init | import | list | show | export

@@ -161,8 +161,8 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   print_model_summary(structure.value());
   std::printf("  FM database   %s: %zu items of %zu models (tlsbim fmdb list %s)\n", (out / "site.fmdb").c_str(), fm_items, fm_models,
               (out / "site.fmdb").c_str());
-  std::printf("  outputs       model.json, model.obj, metrics.json, error_maps/, opening_images/ in %s\n", out.c_str());
-  std::printf("  not yet       furniture, IFC export: later stages of the pipeline\n");
+  std::printf("  outputs       model.json, model.obj, metrics.json, inventory.json, error_maps/, opening_images/ in %s\n", out.c_str());
+  std::printf("  not yet       IFC export, report.html: later stages of the pipeline\n");
   std::printf("  total         %.1f s\n", total_s);
   return 0;
 }

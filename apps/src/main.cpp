@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
   auto* model_cmd = app.add_subcommand("model", "Model the room structure of DIR/registered.pcd: model.json, model.obj (and metrics.json)");
   model_cmd->add_option("dir", model.dir, "Directory holding registered.pcd and poses.json")->required()->check(CLI::ExistingDirectory);
   model_cmd->add_option("--scene", model.scene, "Scene for the ground truth (default: the one named in DIR/session/session.json)");
+  model_cmd->add_option("--fmdb", model.fmdb, "The site's FM database for the furniture (default: DIR/site.fmdb when there)");
 
   ImportOptions import_options;
   auto* import_cmd = app.add_subcommand("import", "Scan files (PCD, PLY, PTX, XYZ, E57) into a session that register and model take");

@@ -9,6 +9,7 @@
 #include "tlsbim/common/pcd_io.hpp"
 #include "tlsbim/common/pose_json.hpp"
 #include "tlsbim/evaluation/error_maps.hpp"
+#include "tlsbim/evaluation/furniture_metrics.hpp"
 #include "tlsbim/evaluation/metrics_file.hpp"
 #include "tlsbim/evaluation/opening_metrics.hpp"
 #include "tlsbim/evaluation/structure_metrics.hpp"
@@ -23,8 +24,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Scanner positions of the registered stations in DIR/poses.json.
-Result<std::vector<Eigen::Vector3d>> read_stations(const fs::path& path) {
+// Scanner positions of the registered stations in DIR/poses.json; `indices` gets each one's
+// station index in the session.
+Result<std::vector<Eigen::Vector3d>> read_stations(const fs::path& path, std::vector<int>* indices = nullptr) {
   auto doc = read_json(path);
   if (!doc) return std::move(doc).error();
   if (!doc->contains("stations") || !(*doc)["stations"].is_array()) {
@@ -37,6 +39,7 @@ Result<std::vector<Eigen::Vector3d>> read_stations(const fs::path& path) {
     auto T = pose_from_json(list[i], "T_world_scan", path.string() + " stations[" + std::to_string(i) + "]");
     if (!T) return std::move(T).error();
     stations.push_back(T->translation());
+    if (indices != nullptr) indices->push_back(list[i].value("index", static_cast<int>(i)));
   }
   if (stations.empty()) return make_error(Errc::invalid_data, path.string() + ": no registered station");
   return stations;
@@ -78,11 +81,12 @@ Eigen::Isometry3d truth_from_model(const fs::path& dir) {
 
 }  // namespace
 
-Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path& dir, const std::string& scene_name) {
+Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path& dir, const std::string& scene_name, const std::string& fm_database) {
   const auto t0 = std::chrono::steady_clock::now();
   auto cloud = read_pcd(dir / "registered.pcd");
   if (!cloud) return std::move(cloud).error();
-  auto stations = read_stations(dir / "poses.json");
+  std::vector<int> station_indices;
+  auto stations = read_stations(dir / "poses.json", &station_indices);
   if (!stations) return std::move(stations).error();
   proc::StructureConfig config;
   config.threads = global.threads;
@@ -95,7 +99,17 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   const auto t_regularise = std::chrono::steady_clock::now();
   const proc::RegularisationReport regularised = proc::regularise_openings(*model);
   const double openings_seconds = openings.seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_regularise).count();
-  if (Status s = proc::write_model_json(dir / "model.json", *model); !s) return s.error();
+  // Furniture: the session's tag reads and the site's FM database (DIR/site.fmdb, or none).
+  FurnitureStage furniture;
+  const fs::path fm_file = fm_database.empty() ? dir / "site.fmdb" : fs::path(fm_database);
+  if (fs::exists(fm_file)) {
+    auto stage = run_furniture(dir, fm_file, cloud.value(), *model, stations.value(), station_indices, global.threads);
+    if (!stage) return std::move(stage).error();
+    furniture = std::move(stage).value();
+  }
+  nlohmann::json model_doc = proc::to_json(*model);
+  model_doc["furniture"] = furniture.json;
+  if (Status s = write_json(dir / "model.json", model_doc); !s) return s.error();
   if (Status s = proc::write_model_obj(dir / "model.obj", *model); !s) return s.error();
   auto opening_images = eval::write_opening_images(dir / "opening_images", *model, openings.images);
   if (!opening_images) return std::move(opening_images).error();
@@ -114,6 +128,14 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
     summary.passages += o.type == proc::Opening::Type::passage;
   }
   summary.openings_seconds = openings_seconds;
+  summary.furniture_tagged = furniture.result.placed.size() + furniture.result.not_found.size();
+  summary.furniture_placed = furniture.result.placed.size();
+  summary.furniture_not_found = furniture.result.not_found.size();
+  summary.unknown_tags = furniture.unknown_tags.size();
+  summary.moved = furniture.moved;
+  summary.gone = furniture.gone;
+  summary.furniture_seconds = furniture.result.seconds;
+  for (const auto& n : furniture.notes) summary.notes.push_back(n);
   summary.constraints_applied = regularised.applied.size();
   summary.constraints_dropped = regularised.dropped.size();
 
@@ -136,6 +158,27 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
       }
       if (Status s = eval::record_stage_time(metrics, "structure", summary.seconds); !s) return s.error();
       if (Status s = eval::record_stage_time(metrics, "openings", summary.openings_seconds); !s) return s.error();
+      if (!furniture.result.placed.empty() || !furniture.result.not_found.empty()) {
+        std::vector<eval::PlacedItem> placed;
+        for (const auto& p : furniture.result.placed) placed.push_back({p.fm_id, T_truth_model * p.T_world_item});
+        const eval::FurnitureMetrics fm = eval::evaluate_furniture(placed, *scene);
+        if (Status s = eval::update_metrics(metrics, scene->name, "furniture", eval::furniture_block(fm)); !s) return s.error();
+        if (Status s = eval::record_stage_time(metrics, "furniture", summary.furniture_seconds); !s) return s.error();
+        summary.furniture_evaluated = true;
+        summary.gt_furniture = fm.gt;
+        summary.matched_furniture = fm.matched;
+        summary.missed_furniture = fm.missed;
+        summary.false_furniture = fm.false_positive;
+        summary.d_cm = fm.d_cm_mean;
+        summary.p_pct = fm.p_pct_mean;
+        summary.mu_deg = fm.mu_deg_mean;
+        summary.t_cm = fm.t_cm_mean;
+        for (const auto& r : fm.rows) {
+          char line[160];
+          std::snprintf(line, sizeof line, "%-5s %-8s d %5.2f cm  P %5.1f %%  mu %5.2f deg  t %5.2f cm", r.fm_id.c_str(), r.cls.c_str(), r.d_cm, r.p_pct, r.mu_deg, r.t_cm);
+          summary.furniture_rows.emplace_back(line);
+        }
+      }
       summary.gt_openings = om.gt;
       summary.matched_openings = om.matched;
       summary.missed_openings = om.missed;
@@ -180,6 +223,10 @@ void print_model_summary(const ModelSummary& s) {
   for (const auto& n : s.notes) std::printf("                note: %s\n", n.c_str());
   std::printf("  openings      %zu found (%zu doors, %zu windows, %zu passages) in %.2f s; regularised by %zu constraints (%zu dropped)\n",
               s.openings, s.doors, s.windows, s.passages, s.openings_seconds, s.constraints_applied, s.constraints_dropped);
+  if (s.furniture_tagged > 0 || s.unknown_tags > 0) {
+    std::printf("  furniture     %zu of %zu tagged items placed in %.2f s, %zu tags without a record; moved since the last run: %zu, not seen: %zu\n",
+                s.furniture_placed, s.furniture_tagged, s.furniture_seconds, s.unknown_tags, s.moved.size(), s.gone.size());
+  }
   if (!s.evaluated) return;
   std::printf("  vs truth      rooms %zu/%zu, walls %zu/%zu matched (%zu missed, %zu false), columns %zu/%zu (%zu false)\n",
               s.matched_rooms, s.gt_rooms, s.matched_walls, s.gt_walls, s.missed_walls, s.false_walls, s.matched_columns,
@@ -191,10 +238,16 @@ void print_model_summary(const ModelSummary& s) {
   for (const auto& row : s.opening_rows) std::printf("                %s\n", row.c_str());
   std::printf("  opening means d_c %.2f cm   d_h %.2f cm   d_w %.2f cm\n", s.dc_cm, s.opening_dh_cm, s.opening_dw_cm);
   std::printf("  paper Table 3 d_c 14.54 cm  d_h 0.67 cm   d_w 30.00 cm  (doors 0.78 / 1.07 cm, the curtained window 41.76 cm)\n");
+  if (!s.furniture_evaluated) return;
+  std::printf("  vs truth      furniture %zu/%zu matched (%zu missed, %zu false)\n", s.matched_furniture, s.gt_furniture, s.missed_furniture,
+              s.false_furniture);
+  for (const auto& row : s.furniture_rows) std::printf("                %s\n", row.c_str());
+  std::printf("  furniture     d %.2f cm   P %.1f %%   mu %.2f deg   t %.2f cm\n", s.d_cm, s.p_pct, s.mu_deg, s.t_cm);
+  std::printf("  paper Table 4 d 1.45 cm   P 87.5 %%   mu 4.43 deg   t 1.56 cm  (living room, three configurations)\n");
 }
 
 int run_model(const GlobalOptions& global, const ModelOptions& options) {
-  auto summary = run_model_stage(global, options.dir, options.scene);
+  auto summary = run_model_stage(global, options.dir, options.scene, options.fmdb);
   if (!summary) return fail(summary.error());
   std::printf("tlsbim model: %s\n", options.dir.c_str());
   print_model_summary(summary.value());

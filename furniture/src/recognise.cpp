@@ -28,9 +28,9 @@ constexpr int kIcpIterations = 15;
 constexpr std::size_t kIcpSamples = 3000;
 // Regions of a model's size fitted, closest in size first; a fit is an item when its visible
 // surface lies this close to the cloud on average, with this share within fit_inlier_m.
-constexpr std::size_t kMaxRegionsFitted = 4;
+constexpr std::size_t kMaxRegionsFitted = 6;
 constexpr double kSizeShare = 0.20;
-constexpr double kMaxFitDistance = 0.015;  // or 4 sigma of the range noise, when larger
+constexpr double kMaxFitDistance = 0.015;  // or 4 sigma of the range noise or half the spacing, when larger
 constexpr double kMinFitShare = 70.0;
 
 double z_on(const Eigen::Vector4d& plane, const V2& xy) { return -(plane.x() * xy.x() + plane.y() * xy.y() + plane.w()) / plane.z(); }
@@ -383,10 +383,11 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
         // The region's centre is the footprint's only when the whole of it was seen; a partial
         // view (a wardrobe's front) puts the box behind what was seen: both sides are tried.
         std::vector<V2> centres = {r.centre};
-        if (sig.partial && r.width < sig.width - size_tolerance) {
+        if (sig.partial && r.width < sig.width) {
           const V2 minor(-r.major.y(), r.major.x());
           const double shift = 0.5 * (sig.width - r.width);
-          centres = {r.centre + shift * minor, r.centre - shift * minor};
+          centres.push_back(r.centre + shift * minor);
+          centres.push_back(r.centre - shift * minor);
         }
         const double yaw0 = std::atan2(r.major.y(), r.major.x());
         const double floor_z = z_on(rc.floor, r.centre);
@@ -421,7 +422,8 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
         for (const Region& r : regions) spdlog::debug("  region {:.3f} x {:.3f} at ({:.2f}, {:.2f}), {} points", r.length, r.width, r.centre.x(), r.centre.y(), r.points.size());
         continue;
       }
-      if (winner.d > std::max(kMaxFitDistance, 4.0 * model.noise_sigma) || winner.p < kMinFitShare) {
+      // The cloud's own error: its noise, and half its spacing (a merged cloud's voxels).
+      if (winner.d > std::max({kMaxFitDistance, 4.0 * model.noise_sigma, 0.5 * model.point_spacing_p90}) || winner.p < kMinFitShare) {
         result.notes.push_back("item " + c->item.fm_id + " (" + c->model.name + "): regions of its size in room " + rc.id + " fitted poorly (best d " +
                                std::to_string(winner.d * 100).substr(0, 4) + " cm, P " + std::to_string(winner.p).substr(0, 4) + " %); not placed there");
         continue;
