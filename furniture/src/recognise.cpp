@@ -391,30 +391,39 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
         }
         const double yaw0 = std::atan2(r.major.y(), r.major.x());
         const double floor_z = z_on(rc.floor, r.centre);
+        // Every start on its own thread (the tree is read-only); the results in start order, so
+        // that the outcome is the same for any thread count.
+        std::vector<std::pair<V2, double>> starts;
         for (const V2& centre : centres) {
-          for (const double yaw : symmetric_starts(c->model, yaw0)) {
-            Fit f = refine(samples, tree, target, rc.stations, pose_xy_yaw(centre, floor_z, yaw), config.fit_inlier_m);
-            // A wardrobe's back stands to a wall: of the two ways round a plain box, the one
-            // whose back (the model's -y face) is nearer a wall.
-            if (c->model.cls == "wardrobe") {
-              const auto back_gap = [&](const Eigen::Isometry3d& T) {
-                const V3 back = T * V3(0, -0.5 * c->model.geometry.width, 0.5 * c->model.geometry.height);
-                double gap = 1e9;
-                for (const auto& w : rc.walls) gap = std::min(gap, std::abs(w.head<3>().dot(back) + w.w()));
-                return gap;
-              };
-              const Eigen::Isometry3d turned = f.T * Eigen::AngleAxisd(M_PI, V3::UnitZ());
-              if (back_gap(turned) < back_gap(f.T)) f = refine(samples, tree, target, rc.stations, turned, config.fit_inlier_m);
-            }
-            spdlog::debug("  start ({:.2f}, {:.2f}) yaw {:.0f}: d {:.2f} cm, P {:.1f} %, {} visible samples", centre.x(), centre.y(),
-                          yaw * 180 / M_PI, 100 * f.d, f.p, f.visible);
-            if (f.d < winner.d) {
-              winner = f;
-              best_err = err;
-              winner_targets = target_index;
-              how = c->model.cls + " from slice " + std::to_string(static_cast<int>(100 * sig.z0)) + ".." + std::to_string(static_cast<int>(100 * sig.z1)) +
-                    " cm, start yaw " + std::to_string(static_cast<int>(std::lround(yaw * 180.0 / M_PI))) + " deg";
-            }
+          for (const double yaw : symmetric_starts(c->model, yaw0)) starts.emplace_back(centre, yaw);
+        }
+        std::vector<Fit> fits(starts.size());
+        parallel_for_each_index(starts.size(), config.threads, [&](std::size_t k) {
+          Fit f = refine(samples, tree, target, rc.stations, pose_xy_yaw(starts[k].first, floor_z, starts[k].second), config.fit_inlier_m);
+          // A wardrobe's back stands to a wall: of the two ways round a plain box, the one
+          // whose back (the model's -y face) is nearer a wall.
+          if (c->model.cls == "wardrobe") {
+            const auto back_gap = [&](const Eigen::Isometry3d& T) {
+              const V3 back = T * V3(0, -0.5 * c->model.geometry.width, 0.5 * c->model.geometry.height);
+              double gap = 1e9;
+              for (const auto& w : rc.walls) gap = std::min(gap, std::abs(w.head<3>().dot(back) + w.w()));
+              return gap;
+            };
+            const Eigen::Isometry3d turned = f.T * Eigen::AngleAxisd(M_PI, V3::UnitZ());
+            if (back_gap(turned) < back_gap(f.T)) f = refine(samples, tree, target, rc.stations, turned, config.fit_inlier_m);
+          }
+          fits[k] = f;
+        });
+        for (std::size_t k = 0; k < starts.size(); ++k) {
+          const Fit& f = fits[k];
+          spdlog::debug("  start ({:.2f}, {:.2f}) yaw {:.0f}: d {:.2f} cm, P {:.1f} %, {} visible samples", starts[k].first.x(), starts[k].first.y(),
+                        starts[k].second * 180 / M_PI, 100 * f.d, f.p, f.visible);
+          if (f.d < winner.d) {
+            winner = f;
+            best_err = err;
+            winner_targets = target_index;
+            how = c->model.cls + " from slice " + std::to_string(static_cast<int>(100 * sig.z0)) + ".." + std::to_string(static_cast<int>(100 * sig.z1)) +
+                  " cm, start yaw " + std::to_string(static_cast<int>(std::lround(starts[k].second * 180.0 / M_PI))) + " deg";
           }
         }
       }
