@@ -50,6 +50,21 @@ inline Result<SimulatedSession> simulate_session(sim::Scene scene, std::uint64_t
   return s;
 }
 
+// The session's scans merged at their true poses (the structure, openings and furniture
+// stages measured alone), with the scanner positions.
+struct Merged {
+  PointCloud cloud_world;
+  std::vector<Eigen::Vector3d> stations;
+};
+inline Merged merge_at_true_poses(const SimulatedSession& s) {
+  Merged m;
+  for (std::size_t k = 0; k < s.T_world_scan_true.size(); ++k) {
+    m.cloud_world.append(transformed(s.scan(k), s.T_world_scan_true[k]));
+    m.stations.push_back(s.T_world_scan_true[k].translation());
+  }
+  return m;
+}
+
 // Loads a scene by name or path; `profile` (scanner_profiles.hpp) and then step_deg override
 // its scanner; `seed` its seed.
 inline Result<SimulatedSession> simulate_session(const std::string& scene_name, std::optional<double> step_deg = std::nullopt,

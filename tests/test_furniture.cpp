@@ -39,12 +39,7 @@ TEST(FurnitureAccuracy, LivingRoom) {
   if (std::getenv("TLSBIM_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);  // the recognisers' regions, for a failing case
   auto session = test::simulate_session(std::string(TLSBIM_SCENE_DIR) + "/living-room.yaml");
   ASSERT_TRUE(session.ok()) << session.error().message;
-  PointCloud cloud_world;
-  std::vector<Eigen::Vector3d> stations;
-  for (std::size_t k = 0; k < session->T_world_scan_true.size(); ++k) {
-    cloud_world.append(transformed(session->scan(k), session->T_world_scan_true[k]));
-    stations.push_back(session->T_world_scan_true[k].translation());
-  }
+  const auto [cloud_world, stations] = test::merge_at_true_poses(*session);
   auto model = proc::extract_structure(cloud_world, stations);
   ASSERT_TRUE(model.ok()) << model.error().message;
   std::vector<furn::Candidate> candidates;

@@ -39,12 +39,7 @@ Modelled model_of(const std::string& profile, const std::string& scene = kScene)
   EXPECT_TRUE(session.ok()) << session.error().message;
   if (!session) return out;
   out.scene = session->scene;
-  PointCloud cloud_world;
-  std::vector<Eigen::Vector3d> stations;
-  for (std::size_t k = 0; k < session->T_world_scan_true.size(); ++k) {
-    cloud_world.append(transformed(session->scan(k), session->T_world_scan_true[k]));
-    stations.push_back(session->T_world_scan_true[k].translation());
-  }
+  auto [cloud_world, stations] = test::merge_at_true_poses(*session);
   auto model = proc::extract_structure(cloud_world, stations);
   EXPECT_TRUE(model.ok()) << model.error().message;
   if (!model) return out;
@@ -188,42 +183,6 @@ TEST(OpeningsNoisy, SchoolFloor) {
   expect_found_within(m, 3.0);
 }
 
-TEST(OpeningsInput, NoStationOrNoPointsIsANoteNotACrash) {
-  proc::BuildingModel model;
-  proc::Room room;
-  room.id = "r";
-  room.outline = {{0, 0}, {4, 0}, {4, 3}, {0, 3}};
-  room.floor_plane = {0, 0, 1, 0};
-  room.ceiling_plane = {0, 0, -1, 2.5};
-  room.ceiling_z = 2.5;
-  proc::Wall wall;
-  wall.id = "r/w0";
-  wall.room = "r";
-  wall.plane = {0, 1, 0, 0};
-  wall.start = {0, 0};
-  wall.end = {4, 0};
-  wall.width = 4;
-  wall.height = 2.5;
-  model.walls.push_back(wall);
-  room.walls = {0};
-  model.rooms.push_back(room);
-  PointCloud cloud;
-  for (int i = 0; i < 400; ++i) cloud.push_back(Eigen::Vector3f(0.01f * static_cast<float>(i), 0.0f, 1.0f), 0.5f);
-  // No station in the room: nothing can tell an empty region from an occluded one.
-  const proc::OpeningsResult none = proc::find_openings(cloud, {}, model);
-  EXPECT_TRUE(model.openings.empty());
-  ASSERT_EQ(none.images.size(), 1u);
-  ASSERT_FALSE(model.notes.empty());
-  EXPECT_NE(model.notes.back().find("no station stands in front of it"), std::string::npos) << model.notes.back();
-  // No points at all near the wall.
-  model.notes.clear();
-  model.rooms[0].stations = {0};
-  (void)proc::find_openings(PointCloud{}, {Eigen::Vector3d(2, 1.5, 1.5)}, model);
-  EXPECT_TRUE(model.openings.empty());
-  ASSERT_FALSE(model.notes.empty());
-  EXPECT_NE(model.notes.back().find("no points near its plane"), std::string::npos) << model.notes.back();
-}
-
 // A synthetic wall (4 m x 2.5 m, points every 5 mm) with a gap through its whole height,
 // framed by reveals on both sides: an opening there would cut the wall in two, so it is
 // explained in the notes and not modelled; the same gap stopping 0.5 m under the ceiling
@@ -271,6 +230,26 @@ PointCloud wall_with_gap(double gap_top) {
     for (double w = 0.0125; w < 0.15; w += 0.005) cloud.push_back(Eigen::Vector3f(static_cast<float>(u), static_cast<float>(-w), static_cast<float>(gap_top)), 0.5f);
   }
   return cloud;
+}
+
+TEST(OpeningsInput, NoStationOrNoPointsIsANoteNotACrash) {
+  proc::BuildingModel model = one_wall_model();
+  model.rooms[0].stations.clear();
+  PointCloud cloud;
+  for (int i = 0; i < 400; ++i) cloud.push_back(Eigen::Vector3f(0.01f * static_cast<float>(i), 0.0f, 1.0f), 0.5f);
+  // No station in the room: nothing can tell an empty region from an occluded one.
+  const proc::OpeningsResult none = proc::find_openings(cloud, {}, model);
+  EXPECT_TRUE(model.openings.empty());
+  ASSERT_EQ(none.images.size(), 1u);
+  ASSERT_FALSE(model.notes.empty());
+  EXPECT_NE(model.notes.back().find("no station stands in front of it"), std::string::npos) << model.notes.back();
+  // No points at all near the wall.
+  model.notes.clear();
+  model.rooms[0].stations = {0};
+  (void)proc::find_openings(PointCloud{}, {Eigen::Vector3d(2, 1.5, 1.5)}, model);
+  EXPECT_TRUE(model.openings.empty());
+  ASSERT_FALSE(model.notes.empty());
+  EXPECT_NE(model.notes.back().find("no points near its plane"), std::string::npos) << model.notes.back();
 }
 
 TEST(OpeningsInput, AnOpeningThatWouldCutTheWallInTwoIsANote) {

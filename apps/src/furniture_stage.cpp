@@ -2,7 +2,6 @@
 // recorded as an inventory run in the FM database, with the inventory report (docs/furniture.md).
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <map>
 
 #include "commands.hpp"
@@ -21,15 +20,6 @@ namespace fs = std::filesystem;
 // An item moved since the last run when it stands this far from where that run saw it.
 constexpr double kMovedM = 0.05;
 constexpr double kMovedDeg = 5.0;
-
-std::string now_utc() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
 
 double yaw_of(const Eigen::Isometry3d& T) { return std::atan2(T.linear()(1, 0), T.linear()(0, 0)); }
 
@@ -72,11 +62,11 @@ Result<FurnitureStage> run_furniture(const fs::path& dir, const fs::path& fm_fil
     if (!last) return std::move(last).error();
     before = std::move(last).value();
   }
-  auto run = db->start_run({0, now_utc(), session->scene, (dir / "session").string()});
+  auto run = db->start_run({0, acq::utc_now_iso8601(), session->scene, (dir / "session").string()});
   if (!run) return std::move(run).error();
   out.run = *run;
   std::vector<fmdb::Sighting> seen;
-  for (const auto& p : out.result.placed) seen.push_back({*run, p.fm_id, p.room, p.T_world_item, p.d_cm, p.p_pct, p.score, now_utc()});
+  for (const auto& p : out.result.placed) seen.push_back({*run, p.fm_id, p.room, p.T_world_item, p.d_cm, p.p_pct, p.score, acq::utc_now_iso8601()});
   if (Status s = db->add_sightings(seen); !s) return s.error();
 
   // Which FM room each model room is: the one most of its items are recorded in.
