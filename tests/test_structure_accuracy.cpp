@@ -146,6 +146,16 @@ TEST(StructureAccuracy, SchoolFloor) {
   for (const auto& v : model->volumetric_walls) EXPECT_NEAR(v.thickness, 0.15, 0.01) << v.face_a << " | " << v.face_b;
   const eval::OpeningMetrics openings = expect_openings(s, model.value());
   EXPECT_EQ(openings.gt, 20u);  // 5 doors, 15 windows
+  // Each door is seen from the corridor and from its classroom: one opening on both faces of
+  // the volumetric wall, linking the two rooms; the connectivity graph is the corridor's star.
+  std::size_t doors_on_both_faces = 0;
+  for (const auto& o : model->openings) {
+    if (o.type != proc::Opening::Type::door) continue;
+    doors_on_both_faces += o.faces.size() == 2 && o.rooms.size() == 2;
+  }
+  EXPECT_EQ(doors_on_both_faces, 5u);
+  EXPECT_EQ(model->room_links.size(), 5u);
+  std::printf("school-floor: %zu doors on both faces, %zu room links\n", doors_on_both_faces, model->room_links.size());
 
   // Regularisation (issue 12): the 15 facade windows share one sill and one head height, one
   // width and one height (within 1 mm); within each classroom their spacing is equal (2 mm).
