@@ -125,8 +125,6 @@ int run_fmdb(const GlobalOptions&, const FmdbOptions& o) {
       auto model = db->find_model(r.model);
       if (!model) return fail(model.error());
       if (model->has_value()) {
-        fmdb::Exchange one;
-        one.models.push_back(**model);
         std::printf("mesh    %zu vertices, %zu triangles, %.3f m^2\n", (*model)->mesh.vertices.size(), (*model)->mesh.triangles.size(),
                     static_cast<double>(surface_area((*model)->mesh)));
       } else {

@@ -33,19 +33,6 @@ constexpr double kSizeShare = 0.20;
 constexpr double kMaxFitDistance = 0.015;  // or 4 sigma of the range noise or half the spacing, when larger
 constexpr double kMinFitShare = 70.0;
 
-double z_on(const Eigen::Vector4d& plane, const V2& xy) { return -(plane.x() * xy.x() + plane.y() * xy.y() + plane.w()) / plane.z(); }
-
-bool inside(const std::vector<V2>& poly, const V2& p) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    if ((poly[i].y() > p.y()) != (poly[j].y() > p.y()) &&
-        p.x() < (poly[j].x() - poly[i].x()) * (p.y() - poly[i].y()) / (poly[j].y() - poly[i].y()) + poly[i].x()) {
-      in = !in;
-    }
-  }
-  return in;
-}
-
 struct RoomCloud {
   std::string id;
   std::vector<V3> points;    // world
@@ -72,10 +59,10 @@ RoomCloud room_cloud(const PointCloud& cloud, const proc::BuildingModel& model, 
   for (const auto& pf : cloud.points) {
     const V3 p = pf.cast<double>();
     if (p.x() < lo.x() || p.y() < lo.y() || p.x() > hi.x() || p.y() > hi.y()) continue;
-    const double up = p.z() - z_on(room.floor_plane, p.head<2>());
-    const double down = z_on(room.ceiling_plane, p.head<2>()) - p.z();
+    const double up = p.z() - proc::z_on(room.floor_plane, p.head<2>());
+    const double down = proc::z_on(room.ceiling_plane, p.head<2>()) - p.z();
     if (up < kFloorMargin || down < 0.03) continue;
-    if (!inside(room.outline, p.head<2>())) continue;
+    if (!proc::inside_outline(room.outline, p.head<2>())) continue;
     // Near a wall: close to its plane within its extent (a room's outline need not be convex,
     // so a wall's plane may cross the room elsewhere).
     bool near_wall = false;
@@ -390,7 +377,7 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
           centres.push_back(r.centre - shift * minor);
         }
         const double yaw0 = std::atan2(r.major.y(), r.major.x());
-        const double floor_z = z_on(rc.floor, r.centre);
+        const double floor_z = proc::z_on(rc.floor, r.centre);
         // Every start on its own thread (the tree is read-only); the results in start order, so
         // that the outcome is the same for any thread count.
         std::vector<std::pair<V2, double>> starts;

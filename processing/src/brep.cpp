@@ -77,10 +77,6 @@ bool intersect3(const Eigen::Vector4d& a, const Eigen::Vector4d& b, const Eigen:
   return p.allFinite();
 }
 
-double z_on(const Eigen::Vector4d& plane, const Eigen::Vector2d& xy) {
-  return -(plane.x() * xy.x() + plane.y() * xy.y() + plane.w()) / plane.z();
-}
-
 std::vector<Eigen::Vector2d> cross_section(const Column& c) {
   std::vector<Eigen::Vector2d> q;
   if (c.shape == Column::Shape::circle) {

@@ -45,6 +45,20 @@ BuildingModel transformed(const BuildingModel& model, const Eigen::Isometry3d& T
 
 namespace tlsbim::proc {
 
+double z_on(const Eigen::Vector4d& plane, const Eigen::Vector2d& xy) {
+  return -(plane.x() * xy.x() + plane.y() * xy.y() + plane.w()) / plane.z();
+}
+
+bool inside_outline(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
+  bool in = false;
+  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
+    const auto& a = poly[i];
+    const auto& b = poly[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) in = !in;
+  }
+  return in;
+}
+
 const char* to_string(Opening::Type type) {
   switch (type) {
     case Opening::Type::door: return "door";

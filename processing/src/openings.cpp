@@ -65,10 +65,6 @@ struct WallFrame {
   }
 };
 
-double z_on(const Eigen::Vector4d& plane, const Eigen::Vector2d& xy) {
-  return -(plane.x() * xy.x() + plane.y() * xy.y() + plane.w()) / plane.z();
-}
-
 WallFrame frame_of(const BuildingModel& model, const Wall& wall) {
   WallFrame f;
   f.start = wall.start;
@@ -658,16 +654,6 @@ std::string fmt_m(double x) {
   return buf;
 }
 
-bool inside(const std::vector<Eigen::Vector2d>& poly, const Eigen::Vector2d& p) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const auto& a = poly[i];
-    const auto& b = poly[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) in = !in;
-  }
-  return in;
-}
-
 struct WallResult {
   WallImage image;
   std::vector<Opening> openings;
@@ -983,7 +969,7 @@ OpeningsResult find_openings(const PointCloud& cloud, const std::vector<Eigen::V
         for (double behind = 0.1; behind <= config.max_wall_thickness + 0.3 && o.rooms.size() < 2; behind += 0.05) {
           const Eigen::Vector2d p = c.head<2>() - behind * w.plane.head<2>().normalized();
           for (const Room& r : model.rooms) {
-            if (r.id != w.room && inside(r.outline, p)) {
+            if (r.id != w.room && inside_outline(r.outline, p)) {
               o.rooms.push_back(r.id);
               break;
             }

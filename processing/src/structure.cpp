@@ -79,10 +79,6 @@ using detail::Slabs;
 using detail::WallCandidate;
 using detail::WallFit;
 
-double z_on(const Eigen::Vector4d& plane, const Eigen::Vector2d& xy) {
-  return -(plane.x() * xy.x() + plane.y() * xy.y() + plane.w()) / plane.z();
-}
-
 // The floor-plan line of a (near-vertical) wall plane at height z: a x + b y + c = 0.
 Eigen::Vector3d line_at(const Eigen::Vector4d& plane, double z) { return {plane.x(), plane.y(), plane.z() * z + plane.w()}; }
 

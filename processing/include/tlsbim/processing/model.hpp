@@ -118,6 +118,11 @@ struct BuildingModel {
   std::string scale;               // what the cloud measured and the sizes derived from it (StructureScale)
 };
 
+// The height of a (non-vertical) plane n.x + d = 0 above the point xy: floors and ceilings.
+double z_on(const Eigen::Vector4d& plane, const Eigen::Vector2d& xy);
+// Whether xy lies inside a simple polygon (a room's outline; even-odd rule).
+bool inside_outline(const std::vector<Eigen::Vector2d>& outline, const Eigen::Vector2d& xy);
+
 const char* to_string(BRep::FaceKind kind);
 const char* to_string(Opening::Type type);
 const char* to_string(Opening::State state);
