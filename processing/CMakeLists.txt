@@ -4,6 +4,7 @@ tlsbim_library(processing
     src/brep.cpp
     src/columns.cpp
     src/fitting.cpp
+    src/ifc_export.cpp
     src/model.cpp
     src/model_io.cpp
     src/openings.cpp

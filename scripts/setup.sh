@@ -18,6 +18,7 @@ packages=(
   umockdev libumockdev-dev
   python3-open3d pcl-tools
   sqlite3
+  libifcplusplus-dev chromium
 )
 # node runs the independent readers of the tests (web-e57 from the npm registry); a node
 # already on the machine is used as it is.
@@ -40,14 +41,17 @@ else
   echo "setup.sh: all ${#packages[@]} packages present"
 fi
 
-# Independent readers for the tests, from the npm registry, pinned: web-e57 (E57).
+# Independent readers for the tests, from the npm registry, pinned: web-e57 (E57), web-ifc (IFC).
+# --no-save with one package at a time would prune the other: install both in one call when either is missing.
 web_e57_version=1.2.0
-if [[ ! -f "$build_dir/npm/node_modules/web-e57/package.json" ]] ||
-   ! grep -q "\"version\": \"$web_e57_version\"" "$build_dir/npm/node_modules/web-e57/package.json"; then
+web_ifc_version=0.0.81
+if [[ ! -f "$build_dir/npm/node_modules/web-e57/package.json" || ! -f "$build_dir/npm/node_modules/web-ifc/package.json" ]] ||
+   ! grep -q "\"version\": \"$web_e57_version\"" "$build_dir/npm/node_modules/web-e57/package.json" ||
+   ! grep -q "\"version\": \"$web_ifc_version\"" "$build_dir/npm/node_modules/web-ifc/package.json"; then
   mkdir -p "$build_dir/npm"
-  echo "setup.sh: installing web-e57@$web_e57_version into $build_dir/npm"
-  if ! npm install --prefix "$build_dir/npm" --no-audit --no-fund --no-save "web-e57@$web_e57_version" > "$build_dir/npm/install.log" 2>&1; then
-    echo "setup.sh: npm could not install web-e57 (see $build_dir/npm/install.log); the E57 tests will fail until it is installed" >&2
+  echo "setup.sh: installing web-e57@$web_e57_version and web-ifc@$web_ifc_version into $build_dir/npm"
+  if ! npm install --prefix "$build_dir/npm" --no-audit --no-fund --no-save "web-e57@$web_e57_version" "web-ifc@$web_ifc_version" > "$build_dir/npm/install.log" 2>&1; then
+    echo "setup.sh: npm could not install web-e57 and web-ifc (see $build_dir/npm/install.log); the E57 and IFC tests will fail until they are installed" >&2
   fi
 fi
 

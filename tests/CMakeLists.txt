@@ -43,9 +43,14 @@ tlsbim_test(test_fmdb
   SOURCES test_fmdb.cpp
   DEPS tlsbim::fmdb SQLite::SQLite3)
 add_dependencies(test_fmdb tlsbim)
+find_program(TLSBIM_CHROMIUM_EXECUTABLE chromium)
+if(NOT TLSBIM_CHROMIUM_EXECUTABLE)
+  set(TLSBIM_CHROMIUM_EXECUTABLE chromium)
+endif()
 tlsbim_test(test_cli
-  SOURCES test_cli.cpp
-  DEPS tlsbim::acquisition tlsbim::common tlsbim::devices)
+  SOURCES test_cli.cpp export_checks.cpp
+  DEPS tlsbim::acquisition tlsbim::common tlsbim::devices tlsbim::processing opencv_core opencv_imgcodecs)
+target_include_directories(test_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_dependencies(test_cli tlsbim)
 target_compile_definitions(test_cli PRIVATE
   TLSBIM_NODE="${TLSBIM_NODE_EXECUTABLE}"
@@ -107,3 +112,31 @@ target_compile_definitions(test_point_files PRIVATE ${PCL_DEFINITIONS}
   TLSBIM_NODE="${TLSBIM_NODE_EXECUTABLE}"
   TLSBIM_WEB_E57="${CMAKE_BINARY_DIR}/npm/node_modules/web-e57"
   TLSBIM_TEST_TOOLS="${CMAKE_CURRENT_SOURCE_DIR}/tools")
+
+# Issue 14: model.ifc read back by two independent readers. web-ifc (npm, under node;
+# scripts/setup.sh installs it into build/npm) and IFC++ (Debian's libifcplusplus-dev), which
+# tools/ifcpp_read.cpp drives in its own process. The tests fail, not skip, when either is missing.
+find_library(TLSBIM_IFCPP_LIBRARY IfcPlusPlus PATHS /usr/lib /usr/lib/ifcplusplus)
+find_path(TLSBIM_IFCPP_INCLUDE ifcpp/reader/ReaderSTEP.h)
+if(NOT TLSBIM_IFCPP_LIBRARY OR NOT TLSBIM_IFCPP_INCLUDE)
+  message(FATAL_ERROR "IFC++ (libifcplusplus-dev) is missing: run scripts/setup.sh")
+endif()
+add_executable(ifcpp_read tools/ifcpp_read.cpp)
+target_include_directories(ifcpp_read SYSTEM PRIVATE ${TLSBIM_IFCPP_INCLUDE}/ifcpp)
+target_link_libraries(ifcpp_read PRIVATE ${TLSBIM_IFCPP_LIBRARY})
+set_target_properties(ifcpp_read PROPERTIES BUILD_RPATH /usr/lib/ifcplusplus CXX_STANDARD 17)
+function(tlsbim_ifc_readers target)
+  add_dependencies(${target} ifcpp_read)
+  target_compile_definitions(${target} PRIVATE
+    TLSBIM_NODE="${TLSBIM_NODE_EXECUTABLE}"
+    TLSBIM_WEB_IFC="${CMAKE_BINARY_DIR}/npm/node_modules/web-ifc"
+    TLSBIM_IFCPP_READ="$<TARGET_FILE:ifcpp_read>"
+    TLSBIM_TEST_TOOLS="${CMAKE_CURRENT_SOURCE_DIR}/tools")
+endfunction()
+tlsbim_test(test_ifc
+  SOURCES test_ifc.cpp
+  DEPS tlsbim::processing)
+target_compile_definitions(test_cli PRIVATE TLSBIM_CHROMIUM="${TLSBIM_CHROMIUM_EXECUTABLE}")
+foreach(target test_ifc test_structure_accuracy test_furniture test_cli)
+  tlsbim_ifc_readers(${target})
+endforeach()

@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_run.hpp"
+#include "export_checks.hpp"
 #include "tlsbim/acquisition/session.hpp"
 #include "tlsbim/common/file_io.hpp"
 #include "tlsbim/common/pcd_io.hpp"
@@ -45,7 +46,7 @@ const std::string kBoxRoom = std::string(TLSBIM_TEST_DATA) + "/box-room.yaml";
 TEST(Cli, HelpOnEveryCommand) {
   const CliRun top = run("--help");
   EXPECT_EQ(top.exit_code, 0);
-  for (const char* cmd : {"scenes", "check-scene", "simulate-scan", "demo", "register", "model", "sim", "scan", "import", "export"}) {
+  for (const char* cmd : {"scenes", "check-scene", "simulate-scan", "demo", "register", "model", "sim", "scan", "import", "export", "report", "fmdb"}) {
     EXPECT_NE(top.output.find(cmd), std::string::npos) << cmd;
     const CliRun sub = run(std::string(cmd) + " --help");
     EXPECT_EQ(sub.exit_code, 0) << cmd << ": " << sub.output;
@@ -394,6 +395,38 @@ TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
     EXPECT_LT(r.value("trans_err_mm_max", 1e9), 50.0) << name;
     EXPECT_LT(r.value("rot_err_deg_max", 1e9), 0.5) << name;
   }
+
+  // Issue 14: the demo's model.ifc through both readers and its report in Chromium.
+  for (const char* name : {"living", "school"}) {
+    EXPECT_NE((name == std::string("living") ? living : school).output.find("model.ifc"), std::string::npos);
+    test::expect_ifc_of_model_dir(out / name);
+    double seconds = 0.0;
+    test::expect_report_of_model_dir(out / name, &seconds);
+    ::testing::Test::RecordProperty(std::string(name) + "_report_render_s", std::to_string(seconds));
+  }
+  // tlsbim export --ifc writes the same model with the same GlobalIds; tlsbim report regenerates the page.
+  const CliRun exported = run("--quiet export " + (out / "living").string() + " --ifc " + (out / "ifc").string());
+  ASSERT_EQ(exported.exit_code, 0) << exported.output;
+  const auto global_ids = [](const fs::path& file) {
+    std::vector<std::string> ids;
+    std::ifstream in(file);
+    for (std::string line; std::getline(in, line);) {
+      if (line.find("=IFCWALL(") != std::string::npos || line.find("=IFCSPACE(") != std::string::npos || line.find("=IFCFURNITURE(") != std::string::npos) {
+        ids.push_back(line.substr(line.find("('") + 2, 22));
+      }
+    }
+    return ids;
+  };
+  const auto ids = global_ids(out / "living" / "model.ifc");
+  EXPECT_GE(ids.size(), 17u);
+  EXPECT_EQ(global_ids(out / "ifc" / "model.ifc"), ids);
+  fs::remove(out / "living" / "report.html");
+  const CliRun report = run("--quiet report " + (out / "living").string());
+  ASSERT_EQ(report.exit_code, 0) << report.output;
+  EXPECT_TRUE(fs::is_regular_file(out / "living" / "report.html"));
+  const CliRun no_model = run("--quiet report " + (out / "living" / "session").string());
+  EXPECT_NE(no_model.exit_code, 0);
+  EXPECT_NE(no_model.output.find("model.json"), std::string::npos) << no_model.output;
   fs::remove_all(out);
 }
 

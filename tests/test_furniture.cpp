@@ -6,6 +6,10 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include <algorithm>
+#include <filesystem>
+
+#include "ifc_readers.hpp"
 #include "registration_sim.hpp"
 #include "tlsbim/common/log.hpp"
 #include "tlsbim/evaluation/furniture_metrics.hpp"
@@ -70,6 +74,17 @@ TEST(FurnitureAccuracy, LivingRoom) {
   EXPECT_LE(m.mu_deg_mean, 0.5);
   EXPECT_LE(m.t_cm_mean, 0.5);
   for (const auto& r : m.rows) EXPECT_LT(r.mu_deg, 10.0) << r.fm_id << ": flipped";
+
+  // Issue 14: the placed furniture in model.ifc, each item with its model's mesh, read back by
+  // web-ifc and IFC++ with every item's triangles.
+  std::vector<proc::IfcFurnitureItem> items;
+  for (const auto& p : found.placed) {
+    const auto c = std::find_if(candidates.begin(), candidates.end(), [&](const furn::Candidate& k) { return k.item.fm_id == p.fm_id; });
+    items.push_back({p.fm_id, p.tag, p.cls, p.model, p.room, p.T_world_item, c->model.mesh, p.d_cm, p.p_pct, p.score});
+  }
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "tlsbim-test-furniture-ifc";
+  std::filesystem::create_directories(dir);
+  test::expect_ifc_read_back(*model, items, dir / "living-room.ifc");
 }
 
 }  // namespace

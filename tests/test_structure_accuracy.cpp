@@ -17,6 +17,7 @@
 #include "tlsbim/evaluation/opening_metrics.hpp"
 #include "tlsbim/evaluation/structure_metrics.hpp"
 #include "tlsbim/processing/brep.hpp"
+#include "ifc_readers.hpp"
 #include "tlsbim/processing/openings.hpp"
 #include "tlsbim/processing/regularise.hpp"
 #include "tlsbim/processing/structure.hpp"
@@ -45,6 +46,12 @@ Simulated simulate(const std::string& name) {
     s.stations.push_back(T_world_scan.translation());
   }
   return s;
+}
+
+std::filesystem::path ifc_dir() {
+  const auto dir = std::filesystem::temp_directory_path() / "tlsbim-test-structure-ifc";
+  std::filesystem::create_directories(dir);
+  return dir;
 }
 
 void expect_targets(const Simulated& s, const proc::BuildingModel& model) {
@@ -134,6 +141,7 @@ TEST(StructureAccuracy, LivingRoom) {
   EXPECT_TRUE(model->volumetric_walls.empty());
   const eval::OpeningMetrics openings = expect_openings(s, model.value());
   EXPECT_EQ(openings.gt, 3u);
+  test::expect_ifc_read_back(model.value(), {}, ifc_dir() / "living-room.ifc");  // issue 14
 }
 
 TEST(StructureAccuracy, SchoolFloor) {
@@ -217,6 +225,7 @@ TEST(StructureAccuracy, SchoolFloor) {
   std::printf("after regularisation: mean d_c %.3f cm, d_h %.3f cm, d_w %.3f cm\n", regularised.dc_cm_mean, regularised.dh_cm_mean, regularised.dw_cm_mean);
   EXPECT_EQ(regularised.matched, 20u);
   for (const auto& room : model->rooms) EXPECT_TRUE(proc::check_topology(room.brep, static_cast<int>(room.columns.size())).ok()) << room.id;
+  test::expect_ifc_read_back(model.value(), {}, ifc_dir() / "school-floor.ifc");  // issue 14
 }
 
 }  // namespace

@@ -12,6 +12,8 @@
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/fmdb/exchange.hpp"
 #include "tlsbim/furniture/recognise.hpp"
+#include "tlsbim/evaluation/report.hpp"
+#include "tlsbim/processing/ifc_export.hpp"
 #include <nlohmann/json.hpp>
 #include "tlsbim/simulators/scene.hpp"
 
@@ -99,6 +101,10 @@ struct ModelSummary {
   std::size_t gt_furniture = 0, matched_furniture = 0, missed_furniture = 0, false_furniture = 0;
   double d_cm = 0.0, p_pct = 0.0, mu_deg = 0.0, t_cm = 0.0;
   std::vector<std::string> furniture_rows;
+  std::filesystem::path ifc_file, report_file;
+  proc::IfcExport ifc;  // its step text is dropped once written
+  double export_seconds = 0.0;
+  eval::Report report;  // its html is dropped once written
 };
 
 // Models DIR/registered.pcd (stations from DIR/poses.json) into DIR/model.json and
@@ -144,8 +150,10 @@ struct ImportOptions {
 };
 
 struct ExportOptions {
-  std::string dir;      // holds poses.json (tlsbim register's output)
+  std::string dir;      // holds poses.json (tlsbim register's output) or model.json (tlsbim model's)
   std::string session;  // default: DIR/session
+  std::string ifc;      // directory for model.ifc
+  std::string fmdb;     // the FM database with the furniture meshes; default DIR/site.fmdb
   std::string e57;      // directory for registered.e57
   std::string ply;      // directory for station_NNN.ply (world frame) and registered.ply
 };
@@ -175,6 +183,23 @@ struct FmdbOptions {
 int run_fmdb(const GlobalOptions& global, const FmdbOptions& options);
 // The FM records a simulated site's scene implies: its catalog's models in use, its furniture.
 fmdb::Exchange fm_records_of(const sim::Scene& scene);
+
+// DIR/model.json (and the furniture models' meshes from the FM database, default
+// DIR/site.fmdb) as IFC4 into out_file (apps/src/ifc_stage.cpp, docs/ifc.md).
+Result<proc::IfcExport> write_model_ifc(const std::filesystem::path& dir, const std::filesystem::path& out_file,
+                                        const std::string& fm_database = "");
+// The furniture of DIR/model.json with the meshes of its FM models.
+Result<std::vector<proc::IfcFurnitureItem>> placed_furniture(const std::filesystem::path& dir, const std::string& fm_database = "");
+// DIR/report.html from DIR's files (evaluation/report.hpp); `notes` join the model's.
+Result<eval::Report> write_model_report(const std::filesystem::path& dir, const std::string& fm_database, std::vector<std::string> notes);
+void print_report_summary(const std::filesystem::path& file, const eval::Report& report);
+struct ReportOptions {
+  std::string dir;   // holds model.json (tlsbim model's output)
+  std::string fmdb;  // default DIR/site.fmdb
+};
+int run_report(const GlobalOptions& global, const ReportOptions& options);
+// "  IFC  <file>: n walls, ..." and the export's warnings.
+void print_ifc_summary(const std::filesystem::path& file, const proc::IfcExport& ifc);
 
 int run_import(const GlobalOptions& global, const ImportOptions& options);
 int run_export(const GlobalOptions& global, const ExportOptions& options);

@@ -54,7 +54,7 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
     std::error_code ec;
     fs::remove_all(session_dir, ec);
     fs::remove_all(truth_dir, ec);
-    for (const char* stale : {"registered.pcd", "poses.json", "model.json", "model.obj", "metrics.json"}) fs::remove(out / stale, ec);
+    for (const char* stale : {"registered.pcd", "poses.json", "model.json", "model.obj", "model.ifc", "report.html", "metrics.json"}) fs::remove(out / stale, ec);
     fs::remove_all(out / "error_maps", ec);
     if (ec) return fail(session_dir.string() + ": cannot remove the old session: " + ec.message());
   }
@@ -161,8 +161,7 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   print_model_summary(structure.value());
   std::printf("  FM database   %s: %zu items of %zu models (tlsbim fmdb list %s)\n", (out / "site.fmdb").c_str(), fm_items, fm_models,
               (out / "site.fmdb").c_str());
-  std::printf("  outputs       model.json, model.obj, metrics.json, inventory.json, error_maps/, opening_images/ in %s\n", out.c_str());
-  std::printf("  not yet       IFC export, report.html: later stages of the pipeline\n");
+  std::printf("  outputs       model.ifc, report.html, model.json, model.obj, metrics.json, inventory.json, error_maps/, opening_images/ in %s\n", out.c_str());
   std::printf("  total         %.1f s\n", total_s);
   return 0;
 }

@@ -74,8 +74,19 @@ int run_import(const GlobalOptions& global, const ImportOptions& options) {
 
 int run_export(const GlobalOptions& global, const ExportOptions& options) {
   (void)global;
-  if (options.e57.empty() && options.ply.empty()) return fail("tlsbim export: nothing to export; give --e57 DIR and/or --ply DIR");
+  if (options.e57.empty() && options.ply.empty() && options.ifc.empty()) {
+    return fail("tlsbim export: nothing to export; give --ifc DIR, --e57 DIR and/or --ply DIR");
+  }
   const fs::path dir = options.dir;
+  if (!options.ifc.empty()) {
+    if (Status st = ensure_directory(options.ifc); !st) return fail(st.error());
+    const fs::path out = fs::path(options.ifc) / "model.ifc";
+    auto ifc = write_model_ifc(dir, out, options.fmdb);
+    if (!ifc) return fail(ifc.error());
+    std::printf("tlsbim export: %s\n", out.c_str());
+    print_ifc_summary(out, *ifc);
+  }
+  if (options.e57.empty() && options.ply.empty()) return 0;
   const fs::path session_dir = options.session.empty() ? dir / "session" : fs::path(options.session);
   auto stations = registered_stations(dir / "poses.json");
   if (!stations) return fail(stations.error());

@@ -72,11 +72,18 @@ int main(int argc, char** argv) {
   import_cmd->add_option("--prior", import_options.prior, "Station priors: file (the file's pose where it has one) or identity")->capture_default_str();
 
   ExportOptions export_options;
-  auto* export_cmd = app.add_subcommand("export", "The registered scans as E57 (pose per scan) and PLY (world frame)");
-  export_cmd->add_option("dir", export_options.dir, "Directory holding poses.json (tlsbim register's output)")->required()->check(CLI::ExistingDirectory);
+  auto* export_cmd = app.add_subcommand("export", "The model as IFC4; the registered scans as E57 (pose per scan) and PLY (world frame)");
+  export_cmd->add_option("dir", export_options.dir, "Directory holding model.json (tlsbim model's output) and/or poses.json (tlsbim register's)")->required()->check(CLI::ExistingDirectory);
+  export_cmd->add_option("--ifc", export_options.ifc, "Write model.ifc (IFC4) here, from DIR/model.json");
+  export_cmd->add_option("--fmdb", export_options.fmdb, "FM database with the furniture models' meshes (default: DIR/site.fmdb)");
   export_cmd->add_option("--session", export_options.session, "Session directory (default: DIR/session)");
   export_cmd->add_option("--e57", export_options.e57, "Write DIR/registered.e57 here");
   export_cmd->add_option("--ply", export_options.ply, "Write station_NNN.ply and registered.ply here");
+
+  ReportOptions report_options;
+  auto* report_cmd = app.add_subcommand("report", "Regenerate DIR/report.html from DIR's model.json, metrics.json, poses.json, session and images");
+  report_cmd->add_option("dir", report_options.dir, "Directory holding model.json (tlsbim model's output)")->required()->check(CLI::ExistingDirectory);
+  report_cmd->add_option("--fmdb", report_options.fmdb, "FM database with the furniture models (default: DIR/site.fmdb)");
 
   FmdbOptions fmdb_options;
   auto* fmdb_cmd = app.add_subcommand("fmdb", "The FM database: init, import (CSV or JSON), list, show, export");
@@ -129,6 +136,7 @@ int main(int argc, char** argv) {
     if (*sim_cmd) return run_sim(global, sim_options);
     if (*import_cmd) return run_import(global, import_options);
     if (*export_cmd) return run_export(global, export_options);
+    if (*report_cmd) return run_report(global, report_options);
     if (*fmdb_cmd) return run_fmdb(global, fmdb_options);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tlsbim: error: %s\n", e.what());

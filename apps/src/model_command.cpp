@@ -111,6 +111,10 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   model_doc["furniture"] = furniture.json;
   if (Status s = write_json(dir / "model.json", model_doc); !s) return s.error();
   if (Status s = proc::write_model_obj(dir / "model.obj", *model); !s) return s.error();
+  const auto t_export = std::chrono::steady_clock::now();
+  auto ifc = write_model_ifc(dir, dir / "model.ifc", fm_database);
+  if (!ifc) return std::move(ifc).error();
+  const double export_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_export).count();
   auto opening_images = eval::write_opening_images(dir / "opening_images", *model, openings.images);
   if (!opening_images) return std::move(opening_images).error();
   ModelSummary summary;
@@ -138,6 +142,10 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   for (const auto& n : furniture.notes) summary.notes.push_back(n);
   summary.constraints_applied = regularised.applied.size();
   summary.constraints_dropped = regularised.dropped.size();
+  summary.ifc_file = dir / "model.ifc";
+  summary.ifc = std::move(ifc).value();
+  summary.ifc.step.clear();
+  summary.export_seconds = export_seconds;
 
   const std::string name = scene_of(dir, scene_name);
   if (!name.empty()) {
@@ -158,6 +166,7 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
       }
       if (Status s = eval::record_stage_time(metrics, "structure", summary.seconds); !s) return s.error();
       if (Status s = eval::record_stage_time(metrics, "openings", summary.openings_seconds); !s) return s.error();
+      if (Status s = eval::record_stage_time(metrics, "export", summary.export_seconds); !s) return s.error();
       if (!furniture.result.placed.empty() || !furniture.result.not_found.empty()) {
         std::vector<eval::PlacedItem> placed;
         for (const auto& p : furniture.result.placed) placed.push_back({p.fm_id, T_truth_model * p.T_world_item});
@@ -214,6 +223,12 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
       summary.dw_cm = m.dw_cm_mean;
     }
   }
+  // Last, as it shows what every stage wrote.
+  auto report = write_model_report(dir, fm_database, summary.ifc.warnings);
+  if (!report) return std::move(report).error();
+  summary.report_file = dir / "report.html";
+  summary.report = std::move(report).value();
+  summary.report.html.clear();
   return summary;
 }
 
@@ -227,6 +242,8 @@ void print_model_summary(const ModelSummary& s) {
     std::printf("  furniture     %zu of %zu tagged items placed in %.2f s, %zu tags without a record; moved since the last run: %zu, not seen: %zu\n",
                 s.furniture_placed, s.furniture_tagged, s.furniture_seconds, s.unknown_tags, s.moved.size(), s.gone.size());
   }
+  if (!s.ifc_file.empty()) print_ifc_summary(s.ifc_file, s.ifc);
+  if (!s.report_file.empty()) print_report_summary(s.report_file, s.report);
   if (!s.evaluated) return;
   std::printf("  vs truth      rooms %zu/%zu, walls %zu/%zu matched (%zu missed, %zu false), columns %zu/%zu (%zu false)\n",
               s.matched_rooms, s.gt_rooms, s.matched_walls, s.gt_walls, s.missed_walls, s.false_walls, s.matched_columns,

@@ -203,6 +203,126 @@ Status write_model_json(const std::filesystem::path& path, const BuildingModel& 
   return write_json(path, to_json(model));
 }
 
+namespace {
+
+Eigen::Vector2d vec2(const json& j) { return {j.at(0).get<double>(), j.at(1).get<double>()}; }
+Eigen::Vector4d vec4(const json& j) { return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>(), j.at(3).get<double>()}; }
+
+template <class Enum>
+Enum enum_of(const json& j, std::initializer_list<Enum> values) {
+  const std::string name = j.get<std::string>();
+  for (const Enum v : values) if (name == to_string(v)) return v;
+  throw std::invalid_argument("unknown value \"" + printable(name) + "\"");
+}
+
+BuildingModel model_of(const json& j) {
+  BuildingModel m;
+  if (j.at("format").get<std::string>() != "tlsbim-model/1") throw std::invalid_argument("format is not tlsbim-model/1");
+  m.voxel_size = j.value("voxel_size", 0.0);
+  m.noise_sigma = j.value("noise_sigma", 0.0);
+  for (const auto& w : j.at("walls")) {
+    Wall wall;
+    wall.id = w.at("id").get<std::string>();
+    wall.room = w.at("room").get<std::string>();
+    wall.plane = vec4(w.at("plane"));
+    wall.start = vec2(w.at("start"));
+    wall.end = vec2(w.at("end"));
+    wall.width = w.at("width").get<double>();
+    wall.height = w.at("height").get<double>();
+    wall.inliers = w.value("inliers", std::size_t{0});
+    wall.delta = w.value("delta", 0.0);
+    wall.rms = w.value("rms", 0.0);
+    wall.previous = w.value("previous", "");
+    wall.next = w.value("next", "");
+    m.walls.push_back(wall);
+  }
+  for (const auto& c : j.at("columns")) {
+    Column col;
+    col.id = c.at("id").get<std::string>();
+    col.room = c.at("room").get<std::string>();
+    col.center = vec2(c.at("center"));
+    col.z0 = c.at("z0").get<double>();
+    col.z1 = c.at("z1").get<double>();
+    col.fit_rms = c.value("fit_rms", 0.0);
+    col.points = c.value("points", std::size_t{0});
+    if (c.at("shape").get<std::string>() == "circle") {
+      col.shape = Column::Shape::circle;
+      col.radius = c.at("radius").get<double>();
+    } else {
+      col.shape = Column::Shape::box;
+      col.size = vec2(c.at("size"));
+      col.yaw = c.at("yaw_deg").get<double>() * M_PI / 180.0;
+    }
+    m.columns.push_back(col);
+  }
+  for (const auto& v : j.at("volumetric_walls")) {
+    m.volumetric_walls.push_back({v.at("id").get<std::string>(), v.at("faces").at(0).get<std::string>(), v.at("faces").at(1).get<std::string>(),
+                                  v.at("thickness").get<double>(), v.value("overlap", 0.0)});
+  }
+  using O = Opening;
+  for (const auto& o : j.value("openings", json::array())) {
+    Opening op;
+    op.id = o.at("id").get<std::string>();
+    op.wall = o.at("wall").get<std::string>();
+    op.faces = o.value("faces", std::vector<std::string>{op.wall});
+    op.type = enum_of(o.at("type"), {O::Type::door, O::Type::window, O::Type::passage});
+    const json& r = o.at("rectangle");
+    op.u0 = r.at("u").get<double>();
+    op.v0 = r.at("v").get<double>();
+    op.u1 = op.u0 + r.at("width").get<double>();
+    op.v1 = op.v0 + r.at("height").get<double>();
+    if (o.contains("sides")) {
+      const json& s = o.at("sides");
+      const std::initializer_list<O::Side> sides = {O::Side::none, O::Side::molding, O::Side::recess};
+      op.left = enum_of(s.at("left"), sides), op.right = enum_of(s.at("right"), sides);
+      op.bottom = enum_of(s.at("bottom"), sides), op.top = enum_of(s.at("top"), sides);
+    }
+    op.molding = o.value("framed_by", "recess") == "molding";
+    if (o.contains("state")) op.state = enum_of(o.at("state"), {O::State::none, O::State::open, O::State::closed});
+    op.leaf_depth = o.value("leaf_depth", 0.0);
+    op.empty_share = o.value("empty_share", 0.0);
+    op.occluded_share = o.value("occluded_share", 0.0);
+    op.rooms = o.value("rooms", std::vector<std::string>{});
+    op.constraints = o.value("constraints", std::vector<std::string>{});
+    m.openings.push_back(op);
+  }
+  for (const auto& l : j.value("room_links", json::array())) m.room_links.emplace_back(l.at(0).get<std::string>(), l.at(1).get<std::string>());
+  auto index_of = [](const auto& list, const std::string& id) {
+    for (std::size_t i = 0; i < list.size(); ++i) if (list[i].id == id) return static_cast<int>(i);
+    throw std::invalid_argument("\"" + printable(id) + "\" is listed by a room but not defined");
+  };
+  for (const auto& level : j.at("levels")) {
+    for (const auto& r : level.at("rooms")) {
+      Room room;
+      room.id = r.at("id").get<std::string>();
+      room.floor_plane = vec4(r.at("floor_plane"));
+      room.ceiling_plane = vec4(r.at("ceiling_plane"));
+      room.floor_z = r.at("floor_z").get<double>();
+      room.ceiling_z = r.at("ceiling_z").get<double>();
+      room.area = r.value("area_m2", 0.0);
+      for (const auto& p : r.at("outline")) room.outline.push_back(vec2(p));
+      for (const auto& id : r.at("walls")) room.walls.push_back(index_of(m.walls, id.get<std::string>()));
+      for (const auto& id : r.at("columns")) room.columns.push_back(index_of(m.columns, id.get<std::string>()));
+      room.stations = r.value("stations", std::vector<int>{});
+      m.rooms.push_back(room);
+    }
+  }
+  m.notes = j.value("notes", std::vector<std::string>{});
+  return m;
+}
+
+}  // namespace
+
+Result<BuildingModel> read_model_json(const std::filesystem::path& path) {
+  auto j = read_json(path);
+  if (!j) return j.error();
+  try {
+    return model_of(*j);
+  } catch (const std::exception& e) {
+    return make_error(Errc::invalid_data, path.string() + ": not a tlsbim-model/1 building model: " + e.what());
+  }
+}
+
 TriangleMesh model_mesh(const BuildingModel& model) {
   TriangleMesh mesh;
   for (const auto& room : model.rooms) {
