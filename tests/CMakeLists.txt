@@ -39,6 +39,9 @@ tlsbim_test(test_openings
 tlsbim_test(test_furniture
   SOURCES test_furniture.cpp
   DEPS tlsbim::furniture tlsbim::evaluation tlsbim::simulators tlsbim::registration)
+tlsbim_test(test_leg_patterns
+  SOURCES test_leg_patterns.cpp
+  DEPS tlsbim::furniture)
 tlsbim_test(test_fmdb
   SOURCES test_fmdb.cpp
   DEPS tlsbim::fmdb SQLite::SQLite3)

@@ -3,11 +3,13 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
+#include <unordered_set>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
 #include "tlsbim/common/log.hpp"
 #include "tlsbim/common/parallel.hpp"
+#include "tlsbim/furniture/leg_patterns.hpp"
 #include "tlsbim/registration/kdtree.hpp"
 
 namespace tlsbim::furn {
@@ -248,13 +250,67 @@ Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& tar
   return fit;
 }
 
+// The fit's scores over the surface the stations could see: a sample facing a station counts
+// only when nothing of the room (placed items included) stands between them — a chair behind
+// a desk shows its upper half, and its hidden legs are no evidence against it.
+Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, const reg::KdTree& occluders, const std::vector<V3>& stations,
+                  double inlier_m, double step) {
+  constexpr double kReach = 1.2;  // occluders this far along the ray toward the station
+  constexpr std::size_t kSamples = 3000;
+  const float hit2 = static_cast<float>(std::pow(std::max(0.015, 0.75 * step), 2));
+  std::vector<std::size_t> facing;
+  for (std::size_t i = 0; i < s.p.size(); ++i) {
+    const V3 nw = fit.T.linear() * s.n[i];
+    if (nw.z() >= -0.5) facing.push_back(i);
+  }
+  const std::size_t stride = std::max<std::size_t>(1, facing.size() / kSamples);
+  double sum = 0.0;
+  int within = 0, counted = 0;
+  for (std::size_t k = 0; k < facing.size(); k += stride) {
+    const std::size_t i = facing[k];
+    const V3 pw = fit.T * s.p[i], nw = fit.T.linear() * s.n[i];
+    bool seen = false;
+    for (const V3& st : stations) {
+      const V3 ray = st - pw;
+      const double length = ray.norm();
+      if (seen || nw.dot(ray) <= 0.0 || length < 1e-6) continue;
+      const V3 dir = ray / length;
+      bool blocked = false;
+      for (double t = 0.04; t < std::min(length, kReach) && !blocked; t += step) {
+        std::uint32_t idx = 0;
+        float d2 = 0;
+        blocked = occluders.nearest((pw + t * dir).cast<float>(), hit2, idx, d2);
+      }
+      seen = !blocked;
+    }
+    if (!seen) continue;
+    std::uint32_t idx = 0;
+    float d2 = 0;
+    const double cap = 0.05;
+    const double d = cloud.nearest(pw.cast<float>(), static_cast<float>(cap * cap), idx, d2) ? std::sqrt(d2) : cap;
+    sum += d;
+    within += d <= inlier_m;
+    ++counted;
+  }
+  Fit out = fit;
+  if (counted < 20) return out;  // too little seen to say more than the fit did
+  out.d = sum / counted;
+  out.p = 100.0 * within / counted;
+  out.visible = static_cast<std::size_t>(counted) * stride;
+  return out;
+}
+
 // The yaws the model's shape cannot tell apart: 2 for a rectangle, 4 for a square footprint.
 std::vector<double> symmetric_starts(const fmdb::ModelRecord& m, double yaw) {
   const auto& g = m.geometry;
-  // A chair's seat is square: its principal axis says little, so every 45 degrees.
+  // A chair's leg pattern repeats n times around (n legs): n starts. A star's partial view
+  // correlates nearly as well half a period off (its arms where the gaps were, the seat and
+  // back unchanged), so a star gets 2n starts, 360/(2n) degrees apart.
   if (m.cls == "chair") {
+    const bool star = g.pattern == "continuous";
+    const int n = std::max(1, star ? 2 * g.arms : g.legs);
     std::vector<double> starts;
-    for (int k = 0; k < 8; ++k) starts.push_back(yaw + k * M_PI_4);
+    for (int k = 0; k < n; ++k) starts.push_back(yaw + 2.0 * M_PI * k / n);
     return starts;
   }
   if (m.cls == "basket" && g.section == "circle") return {0.0};
@@ -284,6 +340,178 @@ Signature signature_of(const fmdb::ModelRecord& m) {
     s = {g.section == "circle" ? d : g.length, g.section == "circle" ? d : g.width, 0.5 * g.height, g.height - 0.01, true};
   }
   return s;
+}
+
+// Where to fit a model, and from which poses: a recogniser's answer.
+struct Proposal {
+  V2 centre{0, 0};
+  std::vector<std::pair<V2, double>> starts;  // (centre, yaw) for ICP
+  double err = 0.0;                           // the recogniser's criterion
+  std::string how;
+};
+
+// Tables, wardrobes, baskets: regions of the model's slice whose two main lengths are the
+// model's (a partial view: no longer than it, its longer side seen), closest first.
+std::vector<Proposal> region_proposals(const RoomCloud& rc, const fmdb::ModelRecord& model, const Signature& sig, double pixel, int close,
+                                       double size_tolerance) {
+  std::vector<Proposal> out;
+  for (const Region& r : slice_regions(rc, sig.z0, sig.z1, pixel, close)) {
+    double err = std::abs(r.length - sig.length) + std::abs(r.width - sig.width);
+    bool fits = std::abs(r.length - sig.length) <= size_tolerance && std::abs(r.width - sig.width) <= size_tolerance;
+    if (!fits && sig.partial) {
+      fits = r.length <= sig.length + size_tolerance && r.width <= sig.width + size_tolerance && r.length >= sig.length - size_tolerance;
+      err = std::abs(r.length - sig.length) + 0.5 * size_tolerance;
+    }
+    if (!fits) continue;
+    Proposal p;
+    p.centre = r.centre;
+    p.err = err;
+    p.how = model.cls + " from slice " + std::to_string(static_cast<int>(100 * sig.z0)) + ".." + std::to_string(static_cast<int>(100 * sig.z1)) + " cm";
+    // The region's centre is the footprint's only when the whole of it was seen; a partial
+    // view (a wardrobe's front) puts the box behind what was seen: both sides are tried.
+    std::vector<V2> centres = {r.centre};
+    if (sig.partial && r.width < sig.width) {
+      const V2 minor(-r.major.y(), r.major.x());
+      const double shift = 0.5 * (sig.width - r.width);
+      centres.push_back(r.centre + shift * minor);
+      centres.push_back(r.centre - shift * minor);
+    }
+    const double yaw0 = std::atan2(r.major.y(), r.major.x());
+    for (const V2& centre : centres) {
+      for (const double yaw : symmetric_starts(model, yaw0)) p.starts.emplace_back(centre, yaw);
+    }
+    out.push_back(std::move(p));
+  }
+  std::sort(out.begin(), out.end(), [](const Proposal& a, const Proposal& b) { return a.err < b.err; });
+  if (out.size() > kMaxRegionsFitted) out.resize(kMaxRegionsFitted);
+  return out;
+}
+
+// The alive points of a room between two heights above its floor, as occupied 2 cm voxels.
+struct VoxelSet {
+  static constexpr double kVoxel = 0.02;
+  std::unordered_set<std::int64_t> cells;
+  static std::int64_t key(const V3& p) {
+    const auto c = [](double v) { return static_cast<std::int64_t>(std::floor(v / kVoxel)) & 0x1FFFFF; };
+    return (c(p.x()) << 42) | (c(p.y()) << 21) | c(p.z());
+  }
+  // The share of `points` (item frame, every one lifted to the floor at z_floor) with an
+  // occupied voxel within one voxel of it.
+  double support(const std::vector<V3>& points, const Eigen::Isometry3d& T_world_item, double z_floor) const {
+    if (points.empty()) return 0.0;
+    std::size_t hit = 0;
+    for (const V3& p : points) {
+      const V3 w = T_world_item * p + V3(0, 0, z_floor);
+      bool found = false;
+      for (int dx = -1; dx <= 1 && !found; ++dx) {
+        for (int dy = -1; dy <= 1 && !found; ++dy) {
+          for (int dz = -1; dz <= 1 && !found; ++dz) found = cells.count(key(w + kVoxel * V3(dx, dy, dz))) > 0;
+        }
+      }
+      hit += found;
+    }
+    return static_cast<double>(hit) / static_cast<double>(points.size());
+  }
+};
+
+VoxelSet occupancy(const RoomCloud& rc, double z0, double z1) {
+  VoxelSet set;
+  for (std::size_t i = 0; i < rc.points.size(); ++i) {
+    if (rc.alive[i] && rc.up[i] >= z0 && rc.up[i] <= z1) set.cells.insert(VoxelSet::key(rc.points[i]));
+  }
+  return set;
+}
+
+// Up to 400 of the model's surface samples at or above `z` (item frame), facing up or sideways.
+std::vector<V3> upper_body(const Samples& s, double z) {
+  std::vector<V3> all;
+  for (std::size_t i = 0; i < s.p.size(); ++i) {
+    if (s.p[i].z() >= z && s.n[i].z() > -0.5) all.push_back(s.p[i]);
+  }
+  std::vector<V3> out;
+  const std::size_t stride = std::max<std::size_t>(1, all.size() / 400);
+  for (std::size_t k = 0; k < all.size(); k += stride) out.push_back(all[k]);
+  return out;
+}
+
+// Chairs by their leg pattern (leg_patterns.hpp): the slice at the legs' height, below the seat.
+// Discrete legs: the pairwise distances of the leg spots; a star: the cross-correlation of its
+// image turned in 2 degree steps.
+std::vector<Proposal> chair_proposals(const RoomCloud& rc, const fmdb::ModelRecord& model, const Samples& samples, double pixel,
+                                      double model_spacing) {
+  const auto& g = model.geometry;
+  const bool star = g.pattern == "continuous";
+  const double z0 = star ? 0.02 : 0.25 * g.seat_height, z1 = star ? 0.25 * g.seat_height : 0.6 * g.seat_height;
+  std::vector<V2> model_slice, cloud_slice;
+  for (const V3& p : samples.p) {
+    if (p.z() >= z0 && p.z() <= z1) model_slice.push_back(p.head<2>());
+  }
+  for (std::size_t i = 0; i < rc.points.size(); ++i) {
+    if (rc.alive[i] && rc.up[i] >= z0 && rc.up[i] <= z1) cloud_slice.push_back(rc.points[i].head<2>());
+  }
+  std::vector<Proposal> out;
+  if (model_slice.empty() || cloud_slice.empty()) return out;
+  const std::string slice = std::to_string(static_cast<int>(100 * z0)) + ".." + std::to_string(static_cast<int>(100 * z1)) + " cm";
+  if (!star) {
+    // The model's slice is clean: every blob in it smaller than a quarter metre is a leg.
+    const std::vector<Spot> legs = find_spots(model_slice, pixel, 0.25);
+    std::vector<V2> model_legs;
+    double leg = g.leg;
+    for (const Spot& s : legs) model_legs.push_back(s.centre);
+    if (!(leg > 0.0)) {
+      leg = 0.0;
+      for (const Spot& s : legs) leg += s.extent / static_cast<double>(legs.size());
+    }
+    // A leg's spot: no larger than the leg and its mixed pixels, with a share of the points a
+    // leg's face shows at the cloud's spacing (single stray points are no leg).
+    const double spacing = std::max(model_spacing, 0.005);
+    const auto min_points = static_cast<std::size_t>(std::max(3.0, 0.1 * (z1 - z0) * leg / (spacing * spacing)));
+    std::vector<Spot> spots;
+    for (const Spot& s : find_spots(cloud_slice, pixel, std::max(2.0 * leg, leg + 3.0 * pixel))) {
+      if (s.points >= min_points) spots.push_back(s);
+    }
+    const int n = static_cast<int>(model_legs.size());
+    const double tolerance = std::max(0.02, 2.0 * pixel);
+    spdlog::debug("  legs: the model shows {} in slice {}, the room {} spots of a leg's size (at least {} points)", n, slice, spots.size(), min_points);
+    // Two legs seen are enough to propose (a chair by a wall or a table shows its outer legs).
+    // Two legs leave the chair on either side of them, and stray spots make pairs too: each
+    // pose is ranked by the legs it matched and by the support of its upper body (seat and
+    // back) in the cloud, the part a scanner above sees best; the fit decides among the best.
+    const std::vector<V3> body = upper_body(samples, g.seat_height - 0.05);
+    const VoxelSet occupied = occupancy(rc, g.seat_height - 0.1, std::max(g.back_height, g.seat_height) + 0.05);
+    for (const PatternPose& pose : match_leg_pattern(model_legs, spots, tolerance, 2)) {
+      Proposal p;
+      p.centre = pose.centre;
+      const double support = occupied.support(body, pose_xy_yaw(pose.centre, 0.0, pose.yaw), proc::z_on(rc.floor, pose.centre));
+      p.err = (1.0 - support) + pose.score + 0.05 * (n - pose.matched);
+      p.how = "chair from its " + std::to_string(pose.matched) + " of " + std::to_string(n) + " leg spots in slice " + slice;
+      for (const double yaw : symmetric_starts(model, pose.yaw)) p.starts.emplace_back(pose.centre, yaw);
+      out.push_back(std::move(p));
+    }
+    std::sort(out.begin(), out.end(), [](const Proposal& a, const Proposal& b) { return a.err < b.err; });
+    if (out.size() > kMaxRegionsFitted) out.resize(kMaxRegionsFitted);
+    return out;
+  }
+  // A star: regions of the slice no wider than it, each searched by cross-correlation.
+  const double span = 2.0 * std::max(g.arm_length, 0.1);
+  const int close = std::max(1, static_cast<int>(std::round(0.03 / pixel)));
+  for (const Region& r : slice_regions(rc, z0, z1, pixel, close)) {
+    if (r.length > span + 0.1 || r.length < 0.3 * span) continue;
+    std::vector<V2> near;
+    for (const V2& q : cloud_slice) {
+      if ((q - r.centre).norm() < span) near.push_back(q);
+    }
+    const PatternPose pose = match_star_pattern(model_slice, near, r.centre, 0.15, pixel, std::max(1, g.arms));
+    Proposal p;
+    p.centre = pose.centre;
+    p.err = pose.score;
+    p.how = "chair from its star (correlation " + std::to_string(1.0 - pose.score).substr(0, 4) + ") in slice " + slice;
+    for (const double yaw : symmetric_starts(model, pose.yaw)) p.starts.emplace_back(pose.centre, yaw);
+    out.push_back(std::move(p));
+  }
+  std::sort(out.begin(), out.end(), [](const Proposal& a, const Proposal& b) { return a.err < b.err; });
+  if (out.size() > kMaxRegionsFitted) out.resize(kMaxRegionsFitted);
+  return out;
 }
 
 // The paper's order: tables, chairs, wardrobe-like furniture, baskets.
@@ -324,42 +552,30 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
     }
     // The slice's extents carry the sampling and the edges' mixed pixels: a share of the size.
     const double size_tolerance = std::max(tolerance, kSizeShare * std::max(sig.length, sig.width));
+    // The model's box (item frame): the points inside it are the item's once it is placed.
+    V3 model_lo = V3::Constant(1e30), model_hi = V3::Constant(-1e30);
+    for (const V3& p : samples.p) model_lo = model_lo.cwiseMin(p), model_hi = model_hi.cwiseMax(p);
+    const V2 extent = (model_hi - model_lo).head<2>();
     bool placed = false;
     for (const std::string& room_id : c->rooms) {
       auto rit = std::find_if(rooms.begin(), rooms.end(), [&](const RoomCloud& r) { return r.id == room_id; });
       if (rit == rooms.end() || rit->points.empty()) continue;
       RoomCloud& rc = *rit;
-      // Regions whose lengths are the model's (a partial view: no longer than it, its longer side seen).
       const int close = std::max(1, static_cast<int>(std::round(0.03 / pixel)));
-      std::vector<Region> regions = slice_regions(rc, sig.z0, sig.z1, pixel, close);
-      // Regions whose lengths are the model's (a partial view: no longer than it, its longer
-      // side seen), closest first; the few closest are fitted and the best fit stands (a
-      // curtain has a wardrobe's width, not its box).
-      std::vector<std::pair<double, const Region*>> fitting;
-      for (const Region& r : regions) {
-        double err = std::abs(r.length - sig.length) + std::abs(r.width - sig.width);
-        bool fits = std::abs(r.length - sig.length) <= size_tolerance && std::abs(r.width - sig.width) <= size_tolerance;
-        if (!fits && sig.partial) {
-          fits = r.length <= sig.length + size_tolerance && r.width <= sig.width + size_tolerance && r.length >= sig.length - size_tolerance;
-          err = std::abs(r.length - sig.length) + 0.5 * size_tolerance;
-        }
-        if (fits) fitting.emplace_back(err, &r);
-      }
-      std::sort(fitting.begin(), fitting.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-      if (fitting.size() > kMaxRegionsFitted) fitting.resize(kMaxRegionsFitted);
-      spdlog::debug("furniture: {} ({}) in {}: {} regions in slice {:.2f}..{:.2f} m, {} of its size", c->item.fm_id, c->model.name, rc.id,
-                    regions.size(), sig.z0, sig.z1, fitting.size());
+      const std::vector<Proposal> proposals = c->model.cls == "chair" ? chair_proposals(rc, c->model, samples, pixel, model.point_spacing_p90)
+                                                                      : region_proposals(rc, c->model, sig, pixel, close, size_tolerance);
+      spdlog::debug("furniture: {} ({}) in {}: {} proposals", c->item.fm_id, c->model.name, rc.id, proposals.size());
       Fit winner;
       std::string how;
       double best_err = 0.0;
       std::vector<std::size_t> winner_targets;
-      for (const auto& [err, region] : fitting) {
-        const Region& r = *region;
+      for (const Proposal& proposal : proposals) {
+        const double err = proposal.err;
         std::vector<V3> target;
         std::vector<std::size_t> target_index;
-        const double reach = 0.5 * std::hypot(sig.length, sig.width) + 0.15;
+        const double reach = 0.5 * std::hypot(extent.x(), extent.y()) + 0.15;
         for (std::size_t i = 0; i < rc.points.size(); ++i) {
-          if (rc.alive[i] && (rc.points[i].head<2>() - r.centre).norm() < reach) {
+          if (rc.alive[i] && (rc.points[i].head<2>() - proposal.centre).norm() < reach) {
             target.push_back(rc.points[i]);
             target_index.push_back(i);
           }
@@ -367,23 +583,8 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
         std::vector<Eigen::Vector3f> tf;
         for (const auto& p : target) tf.push_back(p.cast<float>());
         const reg::KdTree tree(std::move(tf));
-        // The region's centre is the footprint's only when the whole of it was seen; a partial
-        // view (a wardrobe's front) puts the box behind what was seen: both sides are tried.
-        std::vector<V2> centres = {r.centre};
-        if (sig.partial && r.width < sig.width) {
-          const V2 minor(-r.major.y(), r.major.x());
-          const double shift = 0.5 * (sig.width - r.width);
-          centres.push_back(r.centre + shift * minor);
-          centres.push_back(r.centre - shift * minor);
-        }
-        const double yaw0 = std::atan2(r.major.y(), r.major.x());
-        const double floor_z = proc::z_on(rc.floor, r.centre);
-        // Every start on its own thread (the tree is read-only); the results in start order, so
-        // that the outcome is the same for any thread count.
-        std::vector<std::pair<V2, double>> starts;
-        for (const V2& centre : centres) {
-          for (const double yaw : symmetric_starts(c->model, yaw0)) starts.emplace_back(centre, yaw);
-        }
+        const double floor_z = proc::z_on(rc.floor, proposal.centre);
+        const std::vector<std::pair<V2, double>>& starts = proposal.starts;
         std::vector<Fit> fits(starts.size());
         parallel_for_each_index(starts.size(), config.threads, [&](std::size_t k) {
           Fit f = refine(samples, tree, target, rc.stations, pose_xy_yaw(starts[k].first, floor_z, starts[k].second), config.fit_inlier_m);
@@ -409,14 +610,32 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
             winner = f;
             best_err = err;
             winner_targets = target_index;
-            how = c->model.cls + " from slice " + std::to_string(static_cast<int>(100 * sig.z0)) + ".." + std::to_string(static_cast<int>(100 * sig.z1)) +
-                  " cm, start yaw " + std::to_string(static_cast<int>(std::lround(starts[k].second * 180.0 / M_PI))) + " deg";
+            const double yaw_deg = std::remainder(starts[k].second, 2.0 * M_PI) * 180.0 / M_PI;
+            how = proposal.how + ", start yaw " + std::to_string(static_cast<int>(std::lround(yaw_deg))) + " deg";
           }
         }
       }
-      if (fitting.empty()) {
-        for (const Region& r : regions) spdlog::debug("  region {:.3f} x {:.3f} at ({:.2f}, {:.2f}), {} points", r.length, r.width, r.centre.x(), r.centre.y(), r.points.size());
-        continue;
+      if (proposals.empty()) continue;
+      if (winner.d < 1e8) {
+        // Everything of the room near it, taken or not, may hide a part of it from a station.
+        std::vector<Eigen::Vector3f> near, alive_near;
+        const V2 at = winner.T.translation().head<2>();
+        const double reach = 0.5 * std::hypot(extent.x(), extent.y()) + 1.2;
+        const Eigen::Isometry3d item_world = winner.T.inverse();
+        for (std::size_t i = 0; i < rc.points.size(); ++i) {
+          if ((rc.points[i].head<2>() - at).norm() >= reach) continue;
+          if (rc.alive[i]) alive_near.push_back(rc.points[i].cast<float>());
+          // Occluders are the room's other things: a ray leaving a tabletop at a grazing angle
+          // runs along the top's own points for a while.
+          const V3 q = item_world * rc.points[i];
+          if ((q.array() >= model_lo.array() - 0.02).all() && (q.array() <= model_hi.array() + 0.02).all()) continue;
+          near.push_back(rc.points[i].cast<float>());
+        }
+        const reg::KdTree occluders(std::move(near)), cloud_near(std::move(alive_near));
+        const Fit scored = visible_score(samples, winner, cloud_near, occluders, rc.stations, config.fit_inlier_m, pixel);
+        spdlog::debug("  {}: fit d {:.2f} cm P {:.1f} % on its facing surface, d {:.2f} cm P {:.1f} % on what the stations saw", c->item.fm_id,
+                      100 * winner.d, winner.p, 100 * scored.d, scored.p);
+        winner = scored;
       }
       // The cloud's own error: its noise, and half its spacing (a merged cloud's voxels).
       if (winner.d > std::max({kMaxFitDistance, 4.0 * model.noise_sigma, 0.5 * model.point_spacing_p90}) || winner.p < kMinFitShare) {
@@ -427,10 +646,19 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
       const std::vector<std::size_t>& target_index = winner_targets;
       // The points it explains are taken: inside its footprint, up to its height.
       const Eigen::Isometry3d inv = winner.T.inverse();
-      const double height = c->model.cls == "chair" ? c->model.geometry.back_height : c->model.geometry.height;
+      // The points it explains: near its placed surface (not all of its box: a chair pushed
+      // under a table keeps its own points for the chairs after the tables).
+      std::vector<Eigen::Vector3f> surface;
+      surface.reserve(samples.p.size());
+      for (const V3& p : samples.p) surface.push_back((winner.T * p).cast<float>());
+      const reg::KdTree placed_surface(std::move(surface));
+      const double explained = std::max({0.025, 3.0 * model.noise_sigma, model.point_spacing_p90});
       for (const std::size_t i : target_index) {
         const V3 q = inv * rc.points[i];
-        if (std::abs(q.x()) <= 0.5 * sig.length + 0.03 && std::abs(q.y()) <= 0.5 * sig.width + 0.03 && q.z() <= height + 0.03) rc.alive[i] = 0;
+        if (!((q.array() >= model_lo.array() - 0.03).all() && (q.array() <= model_hi.array() + 0.03).all())) continue;
+        std::uint32_t k = 0;
+        float d2 = 0;
+        if (placed_surface.nearest(rc.points[i].cast<float>(), static_cast<float>(explained * explained), k, d2)) rc.alive[i] = 0;
       }
       Placement pl;
       pl.fm_id = c->item.fm_id;
