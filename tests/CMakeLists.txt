@@ -32,7 +32,7 @@ tlsbim_test(test_structure
   DEPS tlsbim::processing)
 tlsbim_test(test_structure_accuracy
   SOURCES test_structure_accuracy.cpp
-  DEPS tlsbim::processing tlsbim::evaluation tlsbim::simulators tlsbim::registration)
+  DEPS tlsbim::processing tlsbim::evaluation tlsbim::simulators tlsbim::registration tlsbim::furniture)
 tlsbim_test(test_openings
   SOURCES test_openings.cpp
   DEPS tlsbim::processing tlsbim::evaluation tlsbim::simulators tlsbim::registration)

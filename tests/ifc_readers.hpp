@@ -135,9 +135,12 @@ inline ExpectedIfc expected_ifc(const proc::BuildingModel& m, const std::vector<
     doors += o.type == proc::Opening::Type::door;
     windows += o.type == proc::Opening::Type::window;
   }
-  int ceilings = 0;
+  int ceilings = 0, spaces = 0;
   for (const auto& r : m.rooms) {
     const double area = outline_area(r.outline);
+    // A room without a polygon outline (no walls found around it) is left out with a warning.
+    if (r.outline.size() < 3 || !(area > 1e-6) || !std::isfinite(r.floor_z)) continue;
+    ++spaces;
     e.volumes[r.id + " floor"] = area * config.slab_thickness;
     if (r.ceiling_z > r.floor_z) {
       ++ceilings;
@@ -151,7 +154,7 @@ inline ExpectedIfc expected_ifc(const proc::BuildingModel& m, const std::vector<
   }
   for (const auto& f : furniture) e.triangles[f.fm_id] = static_cast<int>(f.mesh.triangle_count());
   e.counts = {{"IfcWall", static_cast<int>(walls.size())}, {"IfcOpeningElement", static_cast<int>(m.openings.size())}, {"IfcDoor", doors},
-              {"IfcWindow", windows}, {"IfcSpace", static_cast<int>(m.rooms.size())}, {"IfcSlab", static_cast<int>(m.rooms.size()) + ceilings},
+              {"IfcWindow", windows}, {"IfcSpace", spaces}, {"IfcSlab", spaces + ceilings},
               {"IfcColumn", static_cast<int>(m.columns.size())}, {"IfcFurniture", static_cast<int>(furniture.size())}};
   return e;
 }

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "furniture_candidates.hpp"
 #include "ifc_readers.hpp"
 #include "registration_sim.hpp"
 #include "tlsbim/common/log.hpp"
@@ -20,25 +21,6 @@
 namespace tlsbim {
 namespace {
 
-std::string class_name(sim::FurnitureClass c) { return sim::to_string(c); }
-
-fmdb::ModelRecord record_of(const std::string& name, const sim::FurnitureModel& m) {
-  fmdb::ModelRecord r;
-  r.name = name;
-  r.cls = class_name(m.cls);
-  auto& g = r.geometry;
-  switch (m.cls) {
-    case sim::FurnitureClass::table: g.length = m.top.x(); g.width = m.top.y(); g.thickness = m.top.z(); g.height = m.height; g.legs = m.legs; g.leg = m.leg; break;
-    case sim::FurnitureClass::chair: g.pattern = m.continuous ? "continuous" : "discrete"; g.seat_length = m.seat.x(); g.seat_width = m.seat.y();
-      g.seat_height = m.seat_height; g.back_height = m.back_height; g.legs = m.legs; g.arms = m.arms; g.arm_length = m.arm_length; break;
-    case sim::FurnitureClass::wardrobe: g.length = m.size.x(); g.width = m.size.y(); g.height = m.size.z(); break;
-    case sim::FurnitureClass::basket: g.section = m.round_section ? "circle" : "box"; g.radius = m.radius; g.length = m.section.x();
-      g.width = m.section.y(); g.height = m.height; break;
-  }
-  r.mesh = sim::make_furniture_mesh(m);
-  return r;
-}
-
 TEST(FurnitureAccuracy, LivingRoom) {
   if (std::getenv("TLSBIM_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);  // the recognisers' regions, for a failing case
   auto session = test::simulate_session(std::string(TLSBIM_SCENE_DIR) + "/living-room.yaml");
@@ -46,14 +28,7 @@ TEST(FurnitureAccuracy, LivingRoom) {
   const auto [cloud_world, stations] = test::merge_at_true_poses(*session);
   auto model = proc::extract_structure(cloud_world, stations);
   ASSERT_TRUE(model.ok()) << model.error().message;
-  std::vector<furn::Candidate> candidates;
-  for (const auto& f : session->scene.furniture) {
-    furn::Candidate c;
-    c.item = {f.fm_id, f.tag, class_name(session->scene.catalog.at(f.model).cls), f.model, f.room, "in use"};
-    c.model = record_of(f.model, session->scene.catalog.at(f.model));
-    for (const auto& r : model->rooms) c.rooms.push_back(r.id);
-    candidates.push_back(c);
-  }
+  const std::vector<furn::Candidate> candidates = test::candidates_of(session->scene, *model);
   const furn::FurnitureResult found = furn::recognise_furniture(cloud_world, *model, stations, candidates);
   std::vector<eval::PlacedItem> placed;
   for (const auto& p : found.placed) placed.push_back({p.fm_id, p.T_world_item});

@@ -17,7 +17,10 @@
 #include "tlsbim/evaluation/opening_metrics.hpp"
 #include "tlsbim/evaluation/structure_metrics.hpp"
 #include "tlsbim/processing/brep.hpp"
+#include "furniture_candidates.hpp"
 #include "ifc_readers.hpp"
+#include "tlsbim/evaluation/furniture_metrics.hpp"
+#include "tlsbim/furniture/recognise.hpp"
 #include "tlsbim/processing/openings.hpp"
 #include "tlsbim/processing/regularise.hpp"
 #include "tlsbim/processing/structure.hpp"
@@ -226,6 +229,28 @@ TEST(StructureAccuracy, SchoolFloor) {
   EXPECT_EQ(regularised.matched, 20u);
   for (const auto& room : model->rooms) EXPECT_TRUE(proc::check_topology(room.brep, static_cast<int>(room.columns.size())).ok()) << room.id;
   test::expect_ifc_read_back(model.value(), {}, ifc_dir() / "school-floor.ifc");  // issue 14
+
+  // Issue 13 on the same cloud: the 54 tagged items. The issue's target is all 54; what is
+  // asserted here is what the recognisers reach today (the star chairs, the corner wardrobes
+  // and the square baskets are still missed, docs/furniture.md), so that it cannot slip back.
+  const furn::FurnitureResult found = furn::recognise_furniture(s.cloud_world, *model, s.stations, test::candidates_of(s.scene, *model));
+  std::vector<eval::PlacedItem> placed;
+  for (const auto& p : found.placed) placed.push_back({p.fm_id, p.T_world_item});
+  const eval::FurnitureMetrics fm = eval::evaluate_furniture(placed, s.scene);
+  std::string missed;
+  for (const auto& id : fm.missed_ids) missed += " " + id;
+  std::printf("school-floor furniture: %zu/%zu matched, %zu false in %.1f s; mean d %.2f cm, P %.1f %%, mu %.2f deg, t %.2f cm; missed%s\n", fm.matched, fm.gt,
+              fm.false_positive, found.seconds, fm.d_cm_mean, fm.p_pct_mean, fm.mu_deg_mean, fm.t_cm_mean, missed.c_str());
+  for (const auto& r : fm.rows) {
+    if (r.t_cm > 1.0 || r.mu_deg > 1.0) std::printf("  %-4s %-8s d %.2f cm  P %5.1f %%  mu %6.2f deg  t %.2f cm\n", r.fm_id.c_str(), r.cls.c_str(), r.d_cm, r.p_pct, r.mu_deg, r.t_cm);
+  }
+  EXPECT_EQ(fm.gt, 54u);
+  EXPECT_GE(fm.matched, 45u);
+  EXPECT_EQ(fm.false_positive, 0u);
+  EXPECT_LE(fm.d_cm_mean, 0.5);
+  EXPECT_LE(fm.mu_deg_mean, 0.5);
+  EXPECT_LE(fm.t_cm_mean, 0.5);
+  for (const auto& r : fm.rows) EXPECT_LT(r.mu_deg, 10.0) << r.fm_id << ": flipped";
 }
 
 }  // namespace

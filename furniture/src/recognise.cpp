@@ -18,8 +18,8 @@ namespace {
 using V2 = Eigen::Vector2d;
 using V3 = Eigen::Vector3d;
 
-// Points of a room's furniture: inside its outline, this far from its walls and its floor
-// and ceiling (the slabs' noise is not furniture).
+// Points of a room's furniture: inside its outline, this far from its walls, its columns and
+// its floor and ceiling (the slabs' noise is not furniture).
 constexpr double kWallMargin = 0.04;
 constexpr double kFloorMargin = 0.015;
 // Surface samples of a model, per square metre: about one per cm^2 (the clouds' spacing).
@@ -76,6 +76,19 @@ RoomCloud room_cloud(const PointCloud& cloud, const proc::BuildingModel& model, 
       near_wall = near_wall || (dist < kWallMargin && u > -kWallMargin && u < (w.end - w.start).norm() + kWallMargin);
     }
     if (near_wall) continue;
+    // A column is structure, not furniture (a round basket has a column's cross-section).
+    bool on_column = false;
+    for (const int ci : room.columns) {
+      const proc::Column& col = model.columns[static_cast<std::size_t>(ci)];
+      const V2 d = p.head<2>() - col.center;
+      if (col.shape == proc::Column::Shape::circle) {
+        on_column = on_column || d.norm() < col.radius + kWallMargin;
+      } else {
+        const V2 local = Eigen::Rotation2Dd(-col.yaw) * d;
+        on_column = on_column || (std::abs(local.x()) < 0.5 * col.size.x() + kWallMargin && std::abs(local.y()) < 0.5 * col.size.y() + kWallMargin);
+      }
+    }
+    if (on_column) continue;
     rc.points.push_back(p);
     rc.up.push_back(up);
   }

@@ -1,6 +1,8 @@
 // Furniture recognition and pose refinement (seed 002, "Modeling of furniture"), in the
 // paper's order, each recogniser removing the points it explains: tables (the tabletop's
-// slice, compact regions, scatter-matrix directions and lengths), wardrobe-like furniture (the
+// slice, compact regions, scatter-matrix directions and lengths), chairs (their leg patterns:
+// discrete leg spots by their pairwise distances, a star by cross-correlation; leg_patterns.hpp),
+// wardrobe-like furniture (the
 // subtraction image of slices below and above its top), baskets (the cross-section in a slice
 // from the floor to its height); then ICP of the model's surface against the cloud from every
 // pose the model's symmetry allows, the front of a wardrobe by evidence (its back to a wall).
