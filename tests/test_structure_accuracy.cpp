@@ -245,7 +245,7 @@ TEST(StructureAccuracy, SchoolFloor) {
     if (r.t_cm > 1.0 || r.mu_deg > 1.0) std::printf("  %-4s %-8s d %.2f cm  P %5.1f %%  mu %6.2f deg  t %.2f cm\n", r.fm_id.c_str(), r.cls.c_str(), r.d_cm, r.p_pct, r.mu_deg, r.t_cm);
   }
   EXPECT_EQ(fm.gt, 54u);
-  EXPECT_GE(fm.matched, 45u);
+  EXPECT_GE(fm.matched, 52u);
   EXPECT_EQ(fm.false_positive, 0u);
   EXPECT_LE(fm.d_cm_mean, 0.5);
   EXPECT_LE(fm.mu_deg_mean, 0.5);

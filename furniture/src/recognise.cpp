@@ -365,35 +365,74 @@ struct Proposal {
 
 // Tables, wardrobes, baskets: regions of the model's slice whose two main lengths are the
 // model's (a partial view: no longer than it, its longer side seen), closest first.
+// The region measured along `dir` instead of its scatter axis: extents (2nd..98th percentile)
+// and their centre, the longer side as its major axis.
+Region along(const RoomCloud& rc, const Region& r, V2 dir) {
+  Region out = r;
+  dir.normalize();
+  const V2 normal(-dir.y(), dir.x());
+  std::vector<double> a, b;
+  for (const auto i : r.points) {
+    a.push_back(rc.points[i].head<2>().dot(dir));
+    b.push_back(rc.points[i].head<2>().dot(normal));
+  }
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  const auto q = [](const std::vector<double>& v, double f) { return v[static_cast<std::size_t>(f * static_cast<double>(v.size() - 1))]; };
+  const double la = q(a, 0.98) - q(a, 0.02), lb = q(b, 0.98) - q(b, 0.02);
+  out.centre = 0.5 * (q(a, 0.98) + q(a, 0.02)) * dir + 0.5 * (q(b, 0.98) + q(b, 0.02)) * normal;
+  out.major = la >= lb ? dir : normal;
+  out.length = std::max(la, lb);
+  out.width = std::min(la, lb);
+  return out;
+}
+
+// Tables, wardrobes, baskets: regions of the model's slice whose two main lengths are the
+// model's (a partial view: no longer than it, its longer side seen), closest first.
 std::vector<Proposal> region_proposals(const RoomCloud& rc, const fmdb::ModelRecord& model, const Signature& sig, double pixel, int close,
                                        double size_tolerance) {
   std::vector<Proposal> out;
-  for (const Region& r : slice_regions(rc, sig.z0, sig.z1, pixel, close)) {
-    double err = std::abs(r.length - sig.length) + std::abs(r.width - sig.width);
-    bool fits = std::abs(r.length - sig.length) <= size_tolerance && std::abs(r.width - sig.width) <= size_tolerance;
-    if (!fits && sig.partial) {
-      fits = r.length <= sig.length + size_tolerance && r.width <= sig.width + size_tolerance && r.length >= sig.length - size_tolerance;
-      err = std::abs(r.length - sig.length) + 0.5 * size_tolerance;
+  for (const Region& found : slice_regions(rc, sig.z0, sig.z1, pixel, close)) {
+    // Its scatter axes; and for a box that may stand in a corner (a wardrobe, a basket), the
+    // nearest wall's axes: two faces seen in a corner make an L whose scatter axis is its diagonal.
+    std::vector<Region> frames = {found};
+    if (sig.partial) {
+      double nearest = 1e9;
+      V2 wall_dir(1, 0);
+      for (const auto& w : rc.walls) {
+        const double gap = std::abs(w.head<2>().dot(found.centre) + w.w());
+        if (gap < nearest) nearest = gap, wall_dir = V2(-w.y(), w.x());
+      }
+      if (nearest < 1e8) frames.push_back(along(rc, found, wall_dir));
     }
-    if (!fits) continue;
-    Proposal p;
-    p.centre = r.centre;
-    p.err = err;
-    p.how = model.cls + " from slice " + std::to_string(static_cast<int>(100 * sig.z0)) + ".." + std::to_string(static_cast<int>(100 * sig.z1)) + " cm";
-    // The region's centre is the footprint's only when the whole of it was seen; a partial
-    // view (a wardrobe's front) puts the box behind what was seen: both sides are tried.
-    std::vector<V2> centres = {r.centre};
-    if (sig.partial && r.width < sig.width) {
-      const V2 minor(-r.major.y(), r.major.x());
-      const double shift = 0.5 * (sig.width - r.width);
-      centres.push_back(r.centre + shift * minor);
-      centres.push_back(r.centre - shift * minor);
+    for (const Region& r : frames) {
+      double err = std::abs(r.length - sig.length) + std::abs(r.width - sig.width);
+      bool fits = std::abs(r.length - sig.length) <= size_tolerance && std::abs(r.width - sig.width) <= size_tolerance;
+      if (!fits && sig.partial) {
+        fits = r.length <= sig.length + size_tolerance && r.width <= sig.width + size_tolerance && r.length >= sig.length - size_tolerance;
+        err = std::abs(r.length - sig.length) + 0.5 * size_tolerance;
+      }
+      if (!fits) continue;
+      Proposal p;
+      p.centre = r.centre;
+      p.err = err;
+      p.how = model.cls + " from slice " + std::to_string(static_cast<int>(100 * sig.z0)) + ".." + std::to_string(static_cast<int>(100 * sig.z1)) + " cm" +
+              (&r == &frames.front() ? "" : ", along its wall");
+      // The region's centre is the footprint's only when the whole of it was seen; a partial
+      // view (a wardrobe's front) puts the box behind what was seen: both sides are tried.
+      std::vector<V2> centres = {r.centre};
+      if (sig.partial && r.width < sig.width) {
+        const V2 minor(-r.major.y(), r.major.x());
+        const double shift = 0.5 * (sig.width - r.width);
+        centres.push_back(r.centre + shift * minor);
+        centres.push_back(r.centre - shift * minor);
+      }
+      const double yaw0 = std::atan2(r.major.y(), r.major.x());
+      for (const V2& centre : centres) {
+        for (const double yaw : symmetric_starts(model, yaw0)) p.starts.emplace_back(centre, yaw);
+      }
+      out.push_back(std::move(p));  // both frames: the fit tells them apart
     }
-    const double yaw0 = std::atan2(r.major.y(), r.major.x());
-    for (const V2& centre : centres) {
-      for (const double yaw : symmetric_starts(model, yaw0)) p.starts.emplace_back(centre, yaw);
-    }
-    out.push_back(std::move(p));
   }
   std::sort(out.begin(), out.end(), [](const Proposal& a, const Proposal& b) { return a.err < b.err; });
   if (out.size() > kMaxRegionsFitted) out.resize(kMaxRegionsFitted);
