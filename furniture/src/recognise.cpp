@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
+#include <numeric>
 #include <unordered_set>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -28,6 +29,10 @@ constexpr double kSamplesPerM2 = 10000.0;
 constexpr double kIcpReach[] = {0.08, 0.04, 0.02};
 constexpr int kIcpIterations = 15;
 constexpr std::size_t kIcpSamples = 3000;
+// Every start is first aligned coarsely (the widest stage, this many samples); the best few
+// are refined fully: symmetric starts that the coarse stage already tells apart cost no more.
+constexpr std::size_t kCoarseSamples = 600;
+constexpr std::size_t kStartsRefined = 3;
 // Regions of a model's size fitted, closest in size first; a fit is an item when its visible
 // surface lies this close to the cloud on average, with this share within fit_inlier_m.
 constexpr std::size_t kMaxRegionsFitted = 6;
@@ -201,8 +206,10 @@ struct Fit {
 
 // Point-to-plane ICP of the model's visible samples against the room's points, in yaw and
 // translation (furniture stands upright on the floor); the model's normals carry the planes.
+// coarse: only the widest stage on a small subset, scored on that subset — to rank the starts
+// before the full refinement of the best few.
 Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& target, const std::vector<V3>& stations,
-           Eigen::Isometry3d T, double inlier_m) {
+           Eigen::Isometry3d T, double inlier_m, bool coarse = false) {
   // Visible samples: facing a station of the room, not the underside.
   std::vector<std::size_t> visible;
   for (std::size_t i = 0; i < s.p.size(); ++i) {
@@ -217,9 +224,10 @@ Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& tar
   if (visible.size() < 20) return fit;
   // The iterations run on a strided subset; the score on every visible sample.
   std::vector<std::size_t> subset;
-  const std::size_t stride = std::max<std::size_t>(1, visible.size() / kIcpSamples);
+  const std::size_t stride = std::max<std::size_t>(1, visible.size() / (coarse ? kCoarseSamples : kIcpSamples));
   for (std::size_t k = 0; k < visible.size(); k += stride) subset.push_back(visible[k]);
   for (const double reach : kIcpReach) {
+    if (coarse && reach != kIcpReach[0]) break;
     for (int it = 0; it < kIcpIterations; ++it) {
       Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
       Eigen::Vector4d b = Eigen::Vector4d::Zero();
@@ -249,7 +257,8 @@ Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& tar
   }
   double sum = 0.0;
   int within = 0;
-  for (const std::size_t i : visible) {
+  const std::vector<std::size_t>& scored = coarse ? subset : visible;
+  for (const std::size_t i : scored) {
     std::uint32_t k = 0;
     float d2 = 0;
     const double cap = 0.05;
@@ -258,8 +267,8 @@ Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& tar
     within += d <= inlier_m;
   }
   fit.T = T;
-  fit.d = sum / static_cast<double>(visible.size());
-  fit.p = 100.0 * within / static_cast<double>(visible.size());
+  fit.d = sum / static_cast<double>(scored.size());
+  fit.p = 100.0 * within / static_cast<double>(scored.size());
   return fit;
 }
 
@@ -614,9 +623,12 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
       if (rit == rooms.end() || rit->points.empty()) continue;
       RoomCloud& rc = *rit;
       const int close = std::max(1, static_cast<int>(std::round(0.03 / pixel)));
+      auto tp = std::chrono::steady_clock::now();
       const std::vector<Proposal> proposals = c->model.cls == "chair" ? chair_proposals(rc, c->model, samples, pixel, model.point_spacing_p90)
                                                                       : region_proposals(rc, c->model, sig, pixel, close, size_tolerance);
-      spdlog::debug("furniture: {} ({}) in {}: {} proposals", c->item.fm_id, c->model.name, rc.id, proposals.size());
+      spdlog::debug("furniture: {} ({}) in {}: {} proposals in {:.3f} s", c->item.fm_id, c->model.name, rc.id, proposals.size(),
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
+      tp = std::chrono::steady_clock::now();
       Fit winner;
       std::string how;
       double best_err = 0.0;
@@ -637,9 +649,23 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
         const reg::KdTree tree(std::move(tf));
         const double floor_z = proc::z_on(rc.floor, proposal.centre);
         const std::vector<std::pair<V2, double>>& starts = proposal.starts;
+        std::vector<Fit> coarse(starts.size());
+        parallel_for_each_index(starts.size(), config.threads, [&](std::size_t k) {
+          coarse[k] = refine(samples, tree, target, rc.stations, pose_xy_yaw(starts[k].first, floor_z, starts[k].second), config.fit_inlier_m, true);
+        });
+        std::vector<std::size_t> ranked(starts.size());
+        std::iota(ranked.begin(), ranked.end(), std::size_t{0});
+        std::stable_sort(ranked.begin(), ranked.end(), [&](std::size_t a, std::size_t b) { return coarse[a].d < coarse[b].d; });
+        std::vector<char> refined(starts.size(), 0);
+        for (std::size_t k = 0; k < std::min(kStartsRefined, ranked.size()); ++k) refined[ranked[k]] = 1;
         std::vector<Fit> fits(starts.size());
         parallel_for_each_index(starts.size(), config.threads, [&](std::size_t k) {
-          Fit f = refine(samples, tree, target, rc.stations, pose_xy_yaw(starts[k].first, floor_z, starts[k].second), config.fit_inlier_m);
+          if (!refined[k]) {
+            fits[k] = coarse[k];
+            fits[k].d = 1e9;  // not among the best after the coarse stage
+            return;
+          }
+          Fit f = refine(samples, tree, target, rc.stations, coarse[k].T, config.fit_inlier_m);
           // A wardrobe's back stands to a wall: of the two ways round a plain box, the one
           // whose back (the model's -y face) is nearer a wall.
           if (c->model.cls == "wardrobe") {
@@ -656,8 +682,8 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
         });
         for (std::size_t k = 0; k < starts.size(); ++k) {
           const Fit& f = fits[k];
-          spdlog::debug("  start ({:.2f}, {:.2f}) yaw {:.0f}: d {:.2f} cm, P {:.1f} %, {} visible samples", starts[k].first.x(), starts[k].first.y(),
-                        starts[k].second * 180 / M_PI, 100 * f.d, f.p, f.visible);
+          spdlog::debug("  start ({:.2f}, {:.2f}) yaw {:.0f}: coarse d {:.2f} cm, {}", starts[k].first.x(), starts[k].first.y(), starts[k].second * 180 / M_PI,
+                        100 * coarse[k].d, refined[k] ? "refined: d " + std::to_string(100 * f.d).substr(0, 4) + " cm, P " + std::to_string(f.p).substr(0, 4) + " %" : "pruned");
           if (f.d < winner.d) {
             winner = f;
             best_err = err;
@@ -667,6 +693,8 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
           }
         }
       }
+      spdlog::debug("  fits in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
+      tp = std::chrono::steady_clock::now();
       if (proposals.empty()) continue;
       if (winner.d < 1e8) {
         // Everything of the room near it, taken or not, may hide a part of it from a station.
@@ -688,6 +716,7 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
         spdlog::debug("  {}: fit d {:.2f} cm P {:.1f} % on its facing surface, d {:.2f} cm P {:.1f} % on what the stations saw", c->item.fm_id,
                       100 * winner.d, winner.p, 100 * scored.d, scored.p);
         winner = scored;
+        spdlog::debug("  scored in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
       }
       // The cloud's own error: its noise, and half its spacing (a merged cloud's voxels).
       if (winner.d > std::max({kMaxFitDistance, 4.0 * model.noise_sigma, 0.5 * model.point_spacing_p90}) || winner.p < kMinFitShare) {
