@@ -17,6 +17,9 @@
 #include "tlsbim/furniture/recognise.hpp"
 #include "tlsbim/processing/structure.hpp"
 #include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/fmdb/database.hpp"
+#include "tlsbim/furniture/candidates.hpp"
+#include "tlsbim/simulators/rfid/rfid_field.hpp"
 
 namespace tlsbim {
 namespace {
@@ -60,6 +63,78 @@ TEST(FurnitureAccuracy, LivingRoom) {
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "tlsbim-test-furniture-ifc";
   std::filesystem::create_directories(dir);
   test::expect_ifc_read_back(*model, items, dir / "living-room.ifc");
+}
+
+}  // namespace
+}  // namespace tlsbim
+
+namespace tlsbim {
+namespace {
+
+// Issue 13's own scene (tests/data/furniture-room.yaml) through the whole furniture path: the
+// tag reads the RFID field gives at each station, the FM database, the candidates ranked by
+// RSSI, the recognisers. A chair drawn up to a table, twin tables 2 cm apart, a wardrobe in a
+// corner, a basket against a column, a basket in the next room read through the wall, and a
+// record whose tag is read but whose item is not there (it must not be placed anywhere).
+TEST(FurnitureAccuracy, OwnSceneFromTagReads) {
+  if (std::getenv("TLSBIM_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);
+  auto session = test::simulate_session(std::string(TLSBIM_TEST_DATA) + "/furniture-room.yaml");
+  ASSERT_TRUE(session.ok()) << session.error().message;
+  const auto [cloud_world, stations] = test::merge_at_true_poses(*session);
+  auto model = proc::extract_structure(cloud_world, stations);
+  ASSERT_TRUE(model.ok()) << model.error().message;
+  ASSERT_EQ(model->rooms.size(), 2u);
+
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "tlsbim-test-furniture-own";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  auto db = fmdb::Database::open(dir / "site.fmdb", fmdb::OpenMode::create);
+  ASSERT_TRUE(db.ok()) << db.error().message;
+  std::vector<fmdb::ModelRecord> models;
+  std::vector<fmdb::ItemRecord> items;
+  for (const auto& [name, m] : session->scene.catalog) models.push_back(test::record_of(name, m));
+  for (const auto& f : session->scene.furniture) items.push_back({f.fm_id, f.tag, sim::to_string(session->scene.catalog.at(f.model).cls), f.model, f.room});
+  const std::string absent_tag = "E2801170000002C1000000FF";
+  items.push_back({"C9", absent_tag, "chair", "chair-4leg", "office"});
+  ASSERT_TRUE(db->put(models, items).ok());
+
+  // The reads at each station (the antenna over the base under the scanner), strongest per tag.
+  const sim::RfidField field(session->scene);
+  std::vector<furn::TagObservation> reads;
+  for (std::size_t k = 0; k < session->T_world_scan_true.size(); ++k) {
+    Eigen::Isometry3d T_world_base = Eigen::Isometry3d::Identity();
+    T_world_base.translation() = session->T_world_scan_true[k].translation();
+    T_world_base.translation().z() = 0.0;
+    for (const auto& o : field.read(T_world_base, k)) reads.push_back({o.tag, o.rssi_dbm, static_cast<int>(k)});
+  }
+  // The absent item's tag, read faintly from the first station (a tag in a drawer, its chair gone).
+  reads.push_back({absent_tag, -68.0, 0});
+  auto list = furn::tags_to_candidates(reads, *model, *db);
+  ASSERT_TRUE(list.ok()) << list.error().message;
+  ASSERT_EQ(list->candidates.size(), session->scene.furniture.size() + 1);
+
+  const furn::FurnitureResult found = furn::recognise_furniture(cloud_world, *model, stations, list->candidates);
+  std::vector<eval::PlacedItem> placed;
+  for (const auto& p : found.placed) placed.push_back({p.fm_id, p.T_world_item});
+  const eval::FurnitureMetrics m = eval::evaluate_furniture(placed, session->scene);
+  std::printf("furniture-room: %zu/%zu placed, %zu missed, %zu false in %.2f s; mean d %.2f cm, P %.1f %%, mu %.2f deg, t %.2f cm\n", m.matched, m.gt,
+              m.missed, m.false_positive, found.seconds, m.d_cm_mean, m.p_pct_mean, m.mu_deg_mean, m.t_cm_mean);
+  for (const auto& r : m.rows) std::printf("  %-4s %-8s d %.2f cm  P %5.1f %%  mu %6.2f deg  t %.2f cm\n", r.fm_id.c_str(), r.cls.c_str(), r.d_cm, r.p_pct, r.mu_deg, r.t_cm);
+  for (const auto& p : found.placed) std::printf("  placed %-4s in %s: %s\n", p.fm_id.c_str(), p.room.c_str(), p.how.c_str());
+  EXPECT_EQ(m.matched, m.gt);
+  EXPECT_EQ(m.false_positive, 0u);
+  EXPECT_LE(m.d_cm_mean, 0.5);
+  EXPECT_LE(m.mu_deg_mean, 0.5);
+  EXPECT_LE(m.t_cm_mean, 0.5);
+  for (const auto& r : m.rows) EXPECT_LT(r.mu_deg, 10.0) << r.fm_id << ": flipped";
+  // The absent chair is not placed: not at another chair's place, not in the other room.
+  EXPECT_NE(std::find(found.not_found.begin(), found.not_found.end(), "C9"), found.not_found.end());
+  // The store's basket, read from the office through the wall, is placed in the store.
+  const auto b2 = std::find_if(found.placed.begin(), found.placed.end(), [](const furn::Placement& p) { return p.fm_id == "B2"; });
+  ASSERT_NE(b2, found.placed.end());
+  const auto store = std::find_if(model->rooms.begin(), model->rooms.end(), [](const proc::Room& r) { return proc::inside_outline(r.outline, {7.0, 3.8}); });
+  ASSERT_NE(store, model->rooms.end());
+  EXPECT_EQ(b2->room, store->id);
 }
 
 }  // namespace

@@ -414,6 +414,30 @@ std::vector<Proposal> region_proposals(const RoomCloud& rc, const fmdb::ModelRec
       }
       if (nearest < 1e8) frames.push_back(along(rc, found, wall_dir));
     }
+    // Identical items side by side (twin tables a few centimetres apart) close into one region
+    // whose length or width is a multiple of the model's: one region per item along that axis.
+    if (!sig.partial) {
+      const V2 minor(-found.major.y(), found.major.x());
+      for (int k = 2; k <= 3; ++k) {
+        for (const bool stacked_on_major : {true, false}) {      // the region's axis the items line up on
+          for (const bool stacked_by_width : {true, false}) {    // the model's side that repeats
+            const double l = stacked_on_major ? found.length : found.width, w = stacked_on_major ? found.width : found.length;
+            const double unit = stacked_by_width ? sig.width : sig.length, other = stacked_by_width ? sig.length : sig.width;
+            if (std::abs(l - k * unit) > size_tolerance || std::abs(w - other) > size_tolerance) continue;
+            const V2 axis = stacked_on_major ? found.major : minor;
+            for (int i = 0; i < k; ++i) {
+              Region part = found;
+              part.centre = found.centre + (i - 0.5 * (k - 1)) * (l / k) * axis;
+              // The part's major axis is along the model's length.
+              part.major = stacked_by_width ? V2(-axis.y(), axis.x()) : axis;
+              part.length = stacked_by_width ? w : l / k;
+              part.width = stacked_by_width ? l / k : w;
+              frames.push_back(part);
+            }
+          }
+        }
+      }
+    }
     for (const Region& r : frames) {
       double err = std::abs(r.length - sig.length) + std::abs(r.width - sig.width);
       bool fits = std::abs(r.length - sig.length) <= size_tolerance && std::abs(r.width - sig.width) <= size_tolerance;
@@ -426,7 +450,7 @@ std::vector<Proposal> region_proposals(const RoomCloud& rc, const fmdb::ModelRec
       p.centre = r.centre;
       p.err = err;
       p.how = model.cls + " from slice " + std::to_string(static_cast<int>(100 * sig.z0)) + ".." + std::to_string(static_cast<int>(100 * sig.z1)) + " cm" +
-              (&r == &frames.front() ? "" : ", along its wall");
+              (&r == &frames.front() ? "" : sig.partial ? ", along its wall" : ", one of identical items side by side");
       // The region's centre is the footprint's only when the whole of it was seen; a partial
       // view (a wardrobe's front) puts the box behind what was seen: both sides are tried.
       std::vector<V2> centres = {r.centre};
@@ -441,6 +465,12 @@ std::vector<Proposal> region_proposals(const RoomCloud& rc, const fmdb::ModelRec
         for (const double yaw : symmetric_starts(model, yaw0)) p.starts.emplace_back(centre, yaw);
       }
       out.push_back(std::move(p));  // both frames: the fit tells them apart
+    }
+  }
+  if (out.empty()) {
+    for (const Region& r : slice_regions(rc, sig.z0, sig.z1, pixel, close)) {
+      spdlog::debug("  region {:.3f} x {:.3f} at ({:.2f}, {:.2f}), {} points; the model's {:.3f} x {:.3f} (tolerance {:.3f})", r.length, r.width,
+                    r.centre.x(), r.centre.y(), r.points.size(), sig.length, sig.width, size_tolerance);
     }
   }
   std::sort(out.begin(), out.end(), [](const Proposal& a, const Proposal& b) { return a.err < b.err; });
