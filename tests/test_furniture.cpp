@@ -20,6 +20,7 @@
 #include "tlsbim/fmdb/database.hpp"
 #include "tlsbim/furniture/candidates.hpp"
 #include "tlsbim/simulators/rfid/rfid_field.hpp"
+#include "tlsbim/simulators/scene_loader.hpp"
 
 namespace tlsbim {
 namespace {
@@ -135,6 +136,31 @@ TEST(FurnitureAccuracy, OwnSceneFromTagReads) {
   const auto store = std::find_if(model->rooms.begin(), model->rooms.end(), [](const proc::Room& r) { return proc::inside_outline(r.outline, {7.0, 3.8}); });
   ASSERT_NE(store, model->rooms.end());
   EXPECT_EQ(b2->room, store->id);
+}
+
+}  // namespace
+}  // namespace tlsbim
+
+namespace tlsbim {
+namespace {
+
+// The metrics match a placement to a true item of its model only on that item's footprint:
+// the basket placed 5 m off is a false placement and a missed item, not a 5 m error.
+TEST(FurnitureMetrics, APlacementOffTheItemsFootprintIsFalse) {
+  auto scene = sim::load_scene(std::string(TLSBIM_SCENE_DIR) + "/living-room.yaml");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  const auto b1 = std::find_if(scene->furniture.begin(), scene->furniture.end(), [](const sim::FurnitureItem& f) { return f.fm_id == "B1"; });
+  ASSERT_NE(b1, scene->furniture.end());
+  Eigen::Isometry3d on = Eigen::Isometry3d::Identity(), off = Eigen::Isometry3d::Identity();
+  on.translation() = Eigen::Vector3d(b1->x + 0.01, b1->y, 0.0);
+  off.translation() = Eigen::Vector3d(b1->x - 5.0, b1->y, 0.0);
+  const eval::FurnitureMetrics near = eval::evaluate_furniture({{"B1", on}}, *scene);
+  EXPECT_EQ(near.matched, 1u);
+  EXPECT_NEAR(near.t_cm_mean, 1.0, 1e-6);
+  const eval::FurnitureMetrics far = eval::evaluate_furniture({{"B1", off}}, *scene);
+  EXPECT_EQ(far.matched, 0u);
+  EXPECT_EQ(far.false_positive, 1u);
+  EXPECT_EQ(far.missed, scene->furniture.size());
 }
 
 }  // namespace

@@ -80,8 +80,8 @@ FurnitureMetrics evaluate_furniture(const std::vector<PlacedItem>& placed, const
     return best;
   };
   // Items of one model look alike: a placed one is matched to the true instance of its model
-  // it lies nearest (one to one, nearest pairs first); which tag is which comes from the RFID
-  // reads, not from the shape.
+  // it lies nearest (one to one, nearest pairs first, within the instance's footprint); which
+  // tag is which comes from the RFID reads, not from the shape.
   std::vector<bool> used(placed.size(), false);
   std::vector<bool> done(scene.furniture.size(), false);
   struct Pair {
@@ -96,6 +96,11 @@ FurnitureMetrics evaluate_furniture(const std::vector<PlacedItem>& placed, const
     for (std::size_t k = 0; k < placed.size(); ++k) {
       const auto at = model_of.find(placed[k].fm_id);
       if (at == model_of.end() || at->second != item.model) continue;
+      // A placement describes an item only where it stands on it: its origin within the true
+      // footprint's reach (half its larger side, or its radius); farther it is a false one.
+      const sim::Footprint fp = sim::furniture_footprint(scene.catalog.at(item.model), item.x, item.y, item.yaw_deg * M_PI / 180.0);
+      const double reach = std::max(fp.radius, fp.half_size.maxCoeff());
+      if ((placed[k].T_world_item.translation().head<2>() - Eigen::Vector2d(item.x, item.y)).norm() > reach) continue;
       FurnitureRow row = error(item, placed[k].T_world_item);
       pairs.push_back({row.d_cm, t, k, row});
     }

@@ -1,14 +1,12 @@
 #include "tlsbim/processing/ifc_export.hpp"
 
 #include <algorithm>
-#include <array>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
 #include <numeric>
 #include <set>
-#include <string_view>
 #include <unordered_map>
 
 namespace tlsbim::proc {
