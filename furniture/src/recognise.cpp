@@ -28,7 +28,7 @@ constexpr double kSamplesPerM2 = 10000.0;
 // ICP: correspondences within this distance, shrinking to the last, iterations per stage.
 constexpr double kIcpReach[] = {0.08, 0.04, 0.02};
 constexpr int kIcpIterations = 15;
-constexpr std::size_t kIcpSamples = 3000;
+constexpr std::size_t kIcpSamples = 2000;
 // Every start is first aligned coarsely (the widest stage, this many samples); the best few
 // are refined fully: symmetric starts that the coarse stage already tells apart cost no more.
 constexpr std::size_t kCoarseSamples = 600;
