@@ -188,10 +188,15 @@ fmdb::Exchange fm_records_of(const sim::Scene& scene);
 // DIR/site.fmdb) as IFC4 into out_file (apps/src/ifc_stage.cpp, docs/ifc.md).
 Result<proc::IfcExport> write_model_ifc(const std::filesystem::path& dir, const std::filesystem::path& out_file,
                                         const std::string& fm_database = "");
+// The same with the furniture already gathered (placed_furniture), so a stage reads it once.
+Result<proc::IfcExport> write_model_ifc(const std::filesystem::path& dir, const std::filesystem::path& out_file,
+                                        const std::vector<proc::IfcFurnitureItem>& furniture);
 // The furniture of DIR/model.json with the meshes of its FM models.
 Result<std::vector<proc::IfcFurnitureItem>> placed_furniture(const std::filesystem::path& dir, const std::string& fm_database = "");
-// DIR/report.html from DIR's files (evaluation/report.hpp); `notes` join the model's.
-Result<eval::Report> write_model_report(const std::filesystem::path& dir, const std::string& fm_database, std::vector<std::string> notes);
+// DIR/report.html from DIR's files (evaluation/report.hpp) and the placed furniture (for its
+// footprints); `notes` join the model's.
+Result<eval::Report> write_model_report(const std::filesystem::path& dir, const std::vector<proc::IfcFurnitureItem>& furniture,
+                                        std::vector<std::string> notes);
 void print_report_summary(const std::filesystem::path& file, const eval::Report& report);
 struct ReportOptions {
   std::string dir;   // holds model.json (tlsbim model's output)

@@ -55,24 +55,26 @@ Result<std::vector<proc::IfcFurnitureItem>> placed_furniture(const fs::path& dir
 }
 
 Result<proc::IfcExport> write_model_ifc(const fs::path& dir, const fs::path& out_file, const std::string& fm_database) {
-  auto model = proc::read_model_json(dir / "model.json");
-  if (!model) return std::move(model).error();
   auto furniture = placed_furniture(dir, fm_database);
   if (!furniture) return std::move(furniture).error();
+  return write_model_ifc(dir, out_file, *furniture);
+}
+
+Result<proc::IfcExport> write_model_ifc(const fs::path& dir, const fs::path& out_file, const std::vector<proc::IfcFurnitureItem>& furniture) {
+  auto model = proc::read_model_json(dir / "model.json");
+  if (!model) return std::move(model).error();
   proc::IfcExportConfig config;
   auto session = read_json(dir / "session" / "session.json");
   config.site = session ? session->value("scene", dir.filename().string()) : dir.filename().string();
   if (config.site.empty()) config.site = "site";
   config.timestamp = acq::utc_now_iso8601();
-  return proc::write_ifc(out_file, *model, *furniture, config);
+  return proc::write_ifc(out_file, *model, furniture, config);
 }
 
-Result<eval::Report> write_model_report(const fs::path& dir, const std::string& fm_database, std::vector<std::string> notes) {
-  auto furniture = placed_furniture(dir, fm_database);
-  if (!furniture) return std::move(furniture).error();
+Result<eval::Report> write_model_report(const fs::path& dir, const std::vector<proc::IfcFurnitureItem>& furniture, std::vector<std::string> notes) {
   // Footprints: the model mesh's extent in its item frame, placed.
   std::map<std::string, std::vector<Eigen::Vector2d>> footprints;
-  for (const auto& item : *furniture) {
+  for (const auto& item : furniture) {
     if (item.mesh.vertices.empty()) continue;
     Eigen::Vector2f lo = item.mesh.vertices.front().head<2>(), hi = lo;
     for (const auto& v : item.mesh.vertices) lo = lo.cwiseMin(v.head<2>()), hi = hi.cwiseMax(v.head<2>());
@@ -86,7 +88,9 @@ Result<eval::Report> write_model_report(const fs::path& dir, const std::string& 
 
 int run_report(const GlobalOptions& global, const ReportOptions& options) {
   (void)global;
-  auto report = write_model_report(options.dir, options.fmdb, {});
+  auto furniture = placed_furniture(options.dir, options.fmdb);
+  if (!furniture) return fail(furniture.error());
+  auto report = write_model_report(options.dir, *furniture, {});
   if (!report) return fail(report.error());
   print_report_summary(fs::path(options.dir) / "report.html", *report);
   return 0;

@@ -112,7 +112,10 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   if (Status s = write_json(dir / "model.json", model_doc); !s) return s.error();
   if (Status s = proc::write_model_obj(dir / "model.obj", *model); !s) return s.error();
   const auto t_export = std::chrono::steady_clock::now();
-  auto ifc = write_model_ifc(dir, dir / "model.ifc", fm_database);
+  // The placed furniture with its models' meshes, read once for the IFC and the report.
+  auto placed_meshes = placed_furniture(dir, fm_database);
+  if (!placed_meshes) return std::move(placed_meshes).error();
+  auto ifc = write_model_ifc(dir, dir / "model.ifc", *placed_meshes);
   if (!ifc) return std::move(ifc).error();
   const double export_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_export).count();
   auto opening_images = eval::write_opening_images(dir / "opening_images", *model, openings.images);
@@ -224,7 +227,7 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
     }
   }
   // Last, as it shows what every stage wrote.
-  auto report = write_model_report(dir, fm_database, summary.ifc.warnings);
+  auto report = write_model_report(dir, *placed_meshes, summary.ifc.warnings);
   if (!report) return std::move(report).error();
   summary.report_file = dir / "report.html";
   summary.report = std::move(report).value();

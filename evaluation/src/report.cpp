@@ -211,6 +211,14 @@ std::string cell(const json& block, const char* key, const std::string& path, in
   return "<td data-metric=\"" + path + "." + key + "\">" + num(get(block, key), decimals) + "</td>";
 }
 
+// "<p>m of n true walls matched, k missed, f false.</p>"
+std::string counts(const json& block, const char* what) {
+  std::ostringstream s;
+  s << "<p>" << block.value("matched", 0) << " of " << block.value("gt", 0) << " " << what << " matched, " << block.value("missed", 0) << " missed, "
+    << block.value("false", 0) << " false.</p>\n";
+  return s.str();
+}
+
 std::string tables(const ReportInputs& in) {
   std::ostringstream s;
   const json& mt = in.metrics;
@@ -220,8 +228,7 @@ std::string tables(const ReportInputs& in) {
   }
   if (mt.contains("walls")) {
     const json& w = mt["walls"];
-    s << "<h2>Walls (paper Table 2)</h2>\n<p>" << w.value("matched", 0) << " of " << w.value("gt", 0) << " true walls matched, " << w.value("missed", 0)
-      << " missed, " << w.value("false", 0) << " false.</p>\n<table id=\"walls\"><tr><th></th><th>δ cm</th><th>α °</th><th>d<sub>h</sub> cm</th><th>d<sub>w</sub> cm</th></tr>\n";
+    s << "<h2>Walls (paper Table 2)</h2>\n" << counts(w, "true walls") << "<table id=\"walls\"><tr><th></th><th>δ cm</th><th>α °</th><th>d<sub>h</sub> cm</th><th>d<sub>w</sub> cm</th></tr>\n";
     for (const auto& r : w.value("per_wall", json::array())) {
       s << "<tr><td>" << escape(text_of(r, "gt")) << " = " << escape(text_of(r, "model")) << "</td><td>" << num(get(r, "delta_cm")) << "</td><td>"
         << num(get(r, "alpha_deg")) << "</td><td>" << num(get(r, "dh_cm")) << "</td><td>" << num(get(r, "dw_cm")) << "</td></tr>\n";
@@ -231,8 +238,7 @@ std::string tables(const ReportInputs& in) {
   }
   if (mt.contains("openings")) {
     const json& o = mt["openings"];
-    s << "<h2>Openings (paper Table 3)</h2>\n<p>" << o.value("matched", 0) << " of " << o.value("gt", 0) << " true openings matched, " << o.value("missed", 0)
-      << " missed, " << o.value("false", 0) << " false.</p>\n<table id=\"openings\"><tr><th></th><th>type</th><th>d<sub>c</sub> cm</th><th>d<sub>h</sub> cm</th><th>d<sub>w</sub> cm</th></tr>\n";
+    s << "<h2>Openings (paper Table 3)</h2>\n" << counts(o, "true openings") << "<table id=\"openings\"><tr><th></th><th>type</th><th>d<sub>c</sub> cm</th><th>d<sub>h</sub> cm</th><th>d<sub>w</sub> cm</th></tr>\n";
     for (const auto& r : o.value("per_opening", json::array())) {
       s << "<tr><td>" << escape(text_of(r, "gt")) << " = " << escape(text_of(r, "model")) << "</td><td>" << escape(text_of(r, "type")) << " " << escape(text_of(r, "state"))
         << "</td><td>" << num(get(r, "dc_cm")) << "</td><td>" << num(get(r, "dh_cm")) << "</td><td>" << num(get(r, "dw_cm")) << "</td></tr>\n";
@@ -242,8 +248,7 @@ std::string tables(const ReportInputs& in) {
   }
   if (mt.contains("furniture")) {
     const json& fu = mt["furniture"];
-    s << "<h2>Furniture (paper Table 4)</h2>\n<p>" << fu.value("matched", 0) << " of " << fu.value("gt", 0) << " items matched, " << fu.value("missed", 0)
-      << " missed, " << fu.value("false", 0) << " false.</p>\n<table id=\"furniture\"><tr><th>FM id</th><th>class</th><th>d cm</th><th>P %</th><th>μ °</th><th>t cm</th></tr>\n";
+    s << "<h2>Furniture (paper Table 4)</h2>\n" << counts(fu, "items") << "<table id=\"furniture\"><tr><th>FM id</th><th>class</th><th>d cm</th><th>P %</th><th>μ °</th><th>t cm</th></tr>\n";
     for (const auto& r : fu.value("per_item", json::array())) {
       s << "<tr><td>" << escape(text_of(r, "fm_id")) << "</td><td>" << escape(text_of(r, "class")) << "</td><td>" << num(get(r, "d_cm")) << "</td><td>"
         << num(get(r, "P_pct"), 1) << "</td><td>" << num(get(r, "mu_deg")) << "</td><td>" << num(get(r, "t_cm")) << "</td></tr>\n";
@@ -273,24 +278,26 @@ std::string tables(const ReportInputs& in) {
   return s.str();
 }
 
+// "a, b, c" of a list of FM ids or of items with an fm_id.
+std::string ids_of(const json& list) {
+  std::string out;
+  for (const auto& item : list) out += (out.empty() ? "" : ", ") + (item.is_string() ? item.get<std::string>() : text_of(item, "fm_id"));
+  return out;
+}
+
 std::string inventory(const ReportInputs& in) {
   if (!in.inventory.is_object()) return "";
   std::ostringstream s;
   s << "<h2>Inventory</h2>\n<table id=\"inventory\"><tr><th>room</th><th>FM room</th><th>seen</th><th>moved</th><th>in records elsewhere</th></tr>\n";
   const json rooms = in.inventory.value("rooms", json::object());
   for (const auto& [room, r] : rooms.items()) {
-    std::string seen;
-    for (const auto& item : r.value("seen", json::array())) seen += (seen.empty() ? "" : ", ") + text_of(item, "fm_id");
-    std::string moved;
-    for (const auto& item : r.value("moved", json::array())) moved += (moved.empty() ? "" : ", ") + (item.is_string() ? item.get<std::string>() : text_of(item, "fm_id"));
-    std::string elsewhere;
-    for (const auto& item : r.value("elsewhere_in_records", json::array())) elsewhere += (elsewhere.empty() ? "" : ", ") + (item.is_string() ? item.get<std::string>() : text_of(item, "fm_id"));
+    const std::string seen = ids_of(r.value("seen", json::array())), moved = ids_of(r.value("moved", json::array())),
+                      elsewhere = ids_of(r.value("elsewhere_in_records", json::array()));
     s << "<tr><td>" << escape(room) << "</td><td>" << escape(text_of(r, "fm_room")) << "</td><td>" << escape(seen) << "</td><td>" << escape(moved) << "</td><td>"
       << escape(elsewhere) << "</td></tr>\n";
   }
   s << "</table>\n";
-  std::string gone;
-  for (const auto& item : in.inventory.value("not_seen_since_last_run", json::array())) gone += (gone.empty() ? "" : ", ") + (item.is_string() ? item.get<std::string>() : item.dump());
+  const std::string gone = ids_of(in.inventory.value("not_seen_since_last_run", json::array()));
   if (!gone.empty()) s << "<p>Not seen since the last run: " << escape(gone) << ".</p>\n";
   return s.str();
 }
@@ -382,11 +389,7 @@ Result<Report> write_report(const fs::path& dir, std::map<std::string, std::vect
     return make_error(Errc::invalid_data, dir.string() + ": cannot lay out the report from its files: " + e.what());
   }
   if (!report) return report;
-  const fs::path out = dir / "report.html";
-  std::ofstream file(out, std::ios::binary);
-  file << report->html;
-  file.close();
-  if (!file) return make_error(Errc::io_error, out.string() + ": cannot write the report");
+  if (Status st = write_file_atomically(dir / "report.html", report->html); !st) return st.error();
   return report;
 }
 

@@ -1,10 +1,11 @@
 #include "tlsbim/processing/ifc_export.hpp"
 
+#include "tlsbim/common/file_io.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
-#include <fstream>
 #include <numeric>
 #include <set>
 #include <unordered_map>
@@ -592,10 +593,7 @@ Result<IfcExport> write_ifc(const std::filesystem::path& path, const BuildingMod
                             const IfcExportConfig& config) {
   auto ifc = to_ifc(model, furniture, config);
   if (!ifc) return ifc.error();
-  std::ofstream out(path, std::ios::binary);
-  out << ifc->step;
-  out.close();
-  if (!out) return make_error(Errc::io_error, path.string() + ": cannot write the IFC file");
+  if (Status st = write_file_atomically(path, ifc->step); !st) return st.error();
   return ifc;
 }
 
