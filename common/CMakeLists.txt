@@ -6,6 +6,7 @@ tlsbim_library(common
     src/error.cpp
     src/file_io.cpp
     src/inclination.cpp
+    src/json_fields.cpp
     src/log.cpp
     src/mesh.cpp
     src/pcd_io.cpp

@@ -90,6 +90,31 @@ TEST(Journal, ABrokenLineInTheMiddleIsAnErrorNamingTheLine) {
   fs::remove_all(dir);
 }
 
+// Lines a fuzzer found: each is an error naming the line and the field, never a throw or a cast.
+TEST(Journal, LinesOfTheWrongShapeAreErrorsNamingLineAndField) {
+  const fs::path dir = fresh_dir("shapes");
+  const fs::path file = dir / "journal.jsonl";
+  const std::pair<const char*, const char*> cases[] = {
+      {"1", "journal.jsonl:1: expected an object, found an integer"},
+      {"[]", "journal.jsonl:1: expected an object, found array"},
+      {"{\"step\":7}", "journal.jsonl:1: step: expected a string, found an integer"},
+      {"{\"step\":\"drive_done\",\"station\":\"x\"}", "journal.jsonl:1: station: expected an integer in [-1, 99999], found string"},
+      {"{\"step\":\"drive_done\",\"station\":1e300}", "journal.jsonl:1: station: expected an integer in [-1, 99999], found a number"},
+      {"{\"step\":\"drive_done\",\"station\":100000}", "journal.jsonl:1: station: 100000 is not in [-1, 99999]"},
+      {"{\"step\":\"scan_done\",\"station\":1,\"count\":-3}", "journal.jsonl:1: count: -3 is not in [0, "},
+      {"{\"step\":\"scan_done\",\"time_s\":\"now\"}", "journal.jsonl:1: time_s: expected a number, found string"},
+      {"{\"step\":\"station_failed\",\"detail\":{}}", "journal.jsonl:1: detail: expected a string, found object"},
+      {"{\"step\":\"localised\",\"inclination_x_deg\":1}", "journal.jsonl:1: inclination_y_deg: missing"},
+  };
+  for (const auto& [line, expected] : cases) {
+    std::ofstream(file) << line << "\n";
+    auto j = Journal::open(file);
+    ASSERT_FALSE(j) << line;
+    EXPECT_NE(j.error().message.find(expected), std::string::npos) << line << " -> " << j.error().message;
+  }
+  fs::remove_all(dir);
+}
+
 TEST(SessionLock, ASecondHolderIsRefusedUntilTheFirstLetsGo) {
   const fs::path dir = fresh_dir("lock");
   {
@@ -261,6 +286,13 @@ TEST(OdometryAnchor, TheFileHoldsTheLastRecordWhole) {
   EXPECT_NEAR(yaw_of(a->T_world_base), -0.5, 1e-12);
   EXPECT_EQ(a->odometer.left_mm, 7);
   EXPECT_EQ(a->odometer.right_mm, 8);
+  // A counter outside int32 (or not an integer) makes the file unreadable, not a wrapped cast.
+  for (const char* bad : {"1e300", "2147483648", "\"7\"", "7.5"}) {
+    std::ofstream(dir / "robot_pose.json") << R"({"T_world_base":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1],"left_mm":)" << bad << R"(,"right_mm":0})";
+    EXPECT_FALSE(AnchorFile(dir / "robot_pose.json").read()) << bad;
+  }
+  std::ofstream(dir / "robot_pose.json") << "[1]";
+  EXPECT_FALSE(AnchorFile(dir / "robot_pose.json").read());
   std::filesystem::remove_all(dir);
 }
 

@@ -1,6 +1,7 @@
 // tlsbim import (issue 11): scan files into a session that read_session (and so register and
 // model) takes; the session directory appears only complete; units, empty scans, duplicate
 // indices and wrong point counts are refused with the file and the reason.
+#include <functional>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -154,6 +155,26 @@ TEST(SessionManifest, PointsAreVerifiedAndDuplicateIndicesRefused) {
   no_scene.erase("scene");
   ASSERT_TRUE(write_json(dir / "s" / "session.json", no_scene).ok());
   EXPECT_FALSE(acq::read_session(dir / "s").ok());
+  // Wrong types are errors naming the key, never a json exception (found by a fuzzer).
+  const auto refused = [&](const std::function<void(nlohmann::json&)>& edit, const std::string& expected) {
+    nlohmann::json j = *doc;
+    edit(j);
+    ASSERT_TRUE(write_json(dir / "s" / "session.json", j).ok());
+    auto r = acq::read_session(dir / "s");
+    ASSERT_FALSE(r.ok()) << j.dump();
+    EXPECT_NE(r.error().message.find(expected), std::string::npos) << r.error().message;
+    EXPECT_EQ(r.error().message.find("json.exception"), std::string::npos) << r.error().message;
+  };
+  refused([](nlohmann::json& j) { j["stations"][0]["index"] = 1e300; }, "stations[0].index: expected an integer in [0, 99999], found a number");
+  refused([](nlohmann::json& j) { j["stations"][0]["failure"] = 3; }, "stations[0].failure: expected a string, found an integer");
+  refused([](nlohmann::json& j) { j["stations"][0]["attempts"] = "two"; }, "stations[0].attempts: expected an integer");
+  refused([](nlohmann::json& j) { j["stations"][1] = 7; }, "stations[1]: expected an object, found an integer");
+  refused([](nlohmann::json& j) { j["stations"][0]["tag_reads"] = {{{"tag", "E200"}}}; }, "stations[0].tag_reads[0].rssi_dbm: missing");
+  refused([](nlohmann::json& j) { j["stations"][0]["tag_reads"] = {5}; }, "stations[0].tag_reads[0]: expected an object");
+  refused([](nlohmann::json& j) { j["plan"] = {{1.0, "north"}}; }, "session.json.plan[0]: expected [x, y] or [x, y, z]");
+  refused([](nlohmann::json& j) { j["seed"] = -1; }, "session.json.seed: expected an unsigned 64-bit integer");
+  refused([](nlohmann::json& j) { j["scene"] = nullptr; }, "session.json.scene: missing (expected a string)");
+  refused([](nlohmann::json& j) { j = nlohmann::json::array(); }, "session.json: expected an object, found array");
 }
 
 }  // namespace

@@ -241,7 +241,9 @@ TEST_F(RobotOverCan, GarbageOnTheBusDoesNotCrashTheDriver) {
         f.len = 8;
         break;
     }
-    ASSERT_TRUE(other_node_->send_raw(&f, size, 200ms).ok());
+    // Sent from `bytes` (40 long), so a datagram longer than one can_frame reads no further than the buffer.
+    std::memcpy(bytes, &f, sizeof(f));
+    ASSERT_TRUE(other_node_->send_raw(bytes, size, 200ms).ok());
     if (i % 40 == 39) {  // pace the flood: a node's socket holds ~200 datagrams, the hub drops beyond
       ASSERT_TRUE(base_->wait_for_state(
           [&](const RobotBaseState& s) { return s.bad_frames >= static_cast<std::uint64_t>(malformed); }, 5s));

@@ -9,7 +9,9 @@
 #include <nlohmann/json.hpp>
 
 #include "tlsbim/common/file_io.hpp"
+#include "tlsbim/common/json_fields.hpp"
 #include "tlsbim/common/pose_json.hpp"
+#include "tlsbim/acquisition/session.hpp"
 
 namespace tlsbim::acq {
 namespace {
@@ -39,6 +41,41 @@ Status write_all(int fd, const std::string& bytes, const std::filesystem::path& 
     done += static_cast<std::size_t>(n);
   }
   return {};
+}
+
+// One journal line, every field checked: a wrong type is an error naming the line, never a throw.
+Result<JournalEntry> entry_of(const JsonFields& f) {
+  auto step_text = f.string("step");
+  if (!step_text) return std::move(step_text).error();
+  const auto step = step_of(*step_text);
+  if (!step) return make_error(Errc::invalid_data, f.name("step") + ": unknown '" + printable(*step_text) + "'");
+  auto station = f.integer_or("station", -1, -1, kMaxStationIndex);
+  auto time_s = f.number_or("time_s", 0.0);
+  auto count = f.integer_or("count", 0, 0, std::numeric_limits<long long>::max());
+  auto detail = f.string_or("detail", "");
+  if (!station) return std::move(station).error();
+  if (!time_s) return std::move(time_s).error();
+  if (!count) return std::move(count).error();
+  if (!detail) return std::move(detail).error();
+  JournalEntry e;
+  e.step = *step;
+  e.station = static_cast<int>(*station);
+  e.time_s = *time_s;
+  e.count = static_cast<std::size_t>(*count);
+  e.detail = std::move(detail).value();
+  if (f.has("T_world_base")) {
+    auto T = pose_from_json(f.doc(), "T_world_base", f.where());
+    if (!T) return std::move(T).error();
+    e.T_world_base = T.value();
+  }
+  if (f.has("inclination_x_deg") || f.has("inclination_y_deg")) {
+    auto x = f.number("inclination_x_deg");
+    auto y = f.number("inclination_y_deg");
+    if (!x) return std::move(x).error();
+    if (!y) return std::move(y).error();
+    e.inclination = Inclination{deg_to_rad(*x), deg_to_rad(*y)};
+  }
+  return e;
 }
 
 }  // namespace
@@ -79,27 +116,11 @@ Result<Journal> Journal::open(const std::filesystem::path& file) {
       } catch (const json::exception& e) {
         return make_error(Errc::parse_error, where + ": broken journal line (" + e.what() + ")");
       }
-      JournalEntry e;
-      const auto step = step_of(j.value("step", ""));
-      if (!step) return make_error(Errc::invalid_data, where + ": step: unknown '" + j.value("step", "") + "'");
-      e.step = *step;
-      e.station = j.value("station", -1);
-      e.time_s = j.value("time_s", 0.0);
-      e.count = j.value("count", std::size_t{0});
-      e.detail = j.value("detail", "");
-      if (j.contains("T_world_base")) {
-        auto T = pose_from_json(j, "T_world_base", where);
-        if (!T) return std::move(T).error();
-        e.T_world_base = T.value();
-      }
-      if (j.contains("inclination_x_deg") && j.contains("inclination_y_deg")) {
-        try {
-          e.inclination = Inclination{deg_to_rad(j.at("inclination_x_deg").get<double>()), deg_to_rad(j.at("inclination_y_deg").get<double>())};
-        } catch (const json::exception&) {
-          return make_error(Errc::invalid_data, where + ": inclination_x_deg/inclination_y_deg: expected numbers");
-        }
-      }
-      entries.push_back(std::move(e));
+      auto fields = JsonFields::of(j, where, ": ");
+      if (!fields) return std::move(fields).error();
+      auto entry = entry_of(*fields);
+      if (!entry) return std::move(entry).error();
+      entries.push_back(std::move(entry).value());
       at = end + 1;
       good_bytes = at;
     }

@@ -6,9 +6,11 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "tlsbim/common/file_io.hpp"
+#include "tlsbim/common/json_fields.hpp"
 #include "tlsbim/common/pose_json.hpp"
 
 namespace tlsbim::acq {
@@ -41,10 +43,16 @@ std::optional<OdometryAnchor> AnchorFile::read() const {
     const auto j = nlohmann::json::parse(text.value());
     auto T = pose_from_json(j, "T_world_base", path_.string());
     if (!T) return std::nullopt;
+    auto f = JsonFields::of(j, path_.string());
+    if (!f) return std::nullopt;
+    // Range-checked: a value outside int32 is a corrupt file, not a cast (1e300 would be UB).
+    auto left = f->integer("left_mm", std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max());
+    auto right = f->integer("right_mm", std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max());
+    if (!left || !right) return std::nullopt;
     OdometryAnchor a;
     a.T_world_base = T.value();
-    a.odometer.left_mm = j.at("left_mm").get<std::int32_t>();
-    a.odometer.right_mm = j.at("right_mm").get<std::int32_t>();
+    a.odometer.left_mm = static_cast<std::int32_t>(*left);
+    a.odometer.right_mm = static_cast<std::int32_t>(*right);
     return a;
   } catch (const nlohmann::json::exception&) {
     return std::nullopt;

@@ -7,6 +7,7 @@
 
 #include "tlsbim/common/file_io.hpp"
 #include "tlsbim/common/pcd_io.hpp"
+#include "tlsbim/common/json_fields.hpp"
 #include "tlsbim/common/pose_json.hpp"
 
 namespace tlsbim::acq {
@@ -64,15 +65,110 @@ json to_json(const SessionManifest& m) {
   return doc;
 }
 
-// Reads a typed value, naming file and key when it is missing or of the wrong type.
-template <class T>
-Result<T> get(const json& j, const std::string& key, const std::string& where) {
-  if (!j.is_object() || !j.contains(key)) return make_error(Errc::invalid_data, where + ": missing '" + key + "'");
-  try {
-    return j.at(key).get<T>();
-  } catch (const json::exception&) {
-    return make_error(Errc::invalid_data, where + "." + key + ": wrong type");
+// One tag read from session.json or tags/NNN.json; the RSSI is required (a missing one is not 0 dBm).
+Result<TagRead> tag_read_of(const json& j, const std::string& where) {
+  auto f = JsonFields::of(j, where);
+  if (!f) return std::move(f).error();
+  auto tag = f->string("tag");
+  auto rssi = f->number("rssi_dbm");
+  auto antenna = f->integer_or("antenna", 1, 1, 64);
+  auto time_s = f->number_or("time_s", 0.0);
+  if (!tag) return std::move(tag).error();
+  if (!rssi) return std::move(rssi).error();
+  if (!antenna) return std::move(antenna).error();
+  if (!time_s) return std::move(time_s).error();
+  return TagRead{std::move(tag).value(), *rssi, static_cast<int>(*antenna), *time_s};
+}
+
+Result<std::vector<TagRead>> tag_reads_of(const json& list, const std::string& where) {
+  if (!list.is_array()) return make_error(Errc::invalid_data, where + ": expected a list of tag reads");
+  std::vector<TagRead> reads;
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    auto read = tag_read_of(list[k], where + "[" + std::to_string(k) + "]");
+    if (!read) return std::move(read).error();
+    reads.push_back(std::move(read).value());
   }
+  return reads;
+}
+
+Result<ScannerProgram> scanner_of(const json& j, const std::string& where) {
+  auto f = JsonFields::of(j, where);
+  if (!f) return std::move(f).error();
+  auto h = f->number("horizontal_step_deg");
+  auto v = f->number("vertical_step_deg");
+  if (!h) return std::move(h).error();
+  if (!v) return std::move(v).error();
+  ScannerProgram p;
+  p.horizontal_step_deg = *h;
+  p.vertical_step_deg = *v;
+  if (f->has("vertical_fov_deg")) {
+    const json& fov = j["vertical_fov_deg"];
+    if (!fov.is_array() || fov.size() != 2 || !fov[0].is_number() || !fov[1].is_number()) {
+      return make_error(Errc::invalid_data, f->name("vertical_fov_deg") + ": expected [min, max] in degrees");
+    }
+    p.vertical_fov_min_deg = fov[0].get<double>();
+    p.vertical_fov_max_deg = fov[1].get<double>();
+  }
+  auto range = f->number_or("max_range", p.max_range);
+  if (!range) return std::move(range).error();
+  p.max_range = *range;
+  return p;
+}
+
+Result<StationRecord> station_of(const json& j, const std::string& where, const std::filesystem::path& dir) {
+  auto f = JsonFields::of(j, where);
+  if (!f) return std::move(f).error();
+  auto index = f->integer("index", 0, kMaxStationIndex);
+  auto scan = f->string("scan");
+  auto points = f->integer("points", 0);
+  auto T = pose_from_json(j, "T_world_scan_odometry", where);
+  auto status = f->string_or("status", "done");
+  auto failure = f->string_or("failure", "");
+  auto attempts = f->integer_or("attempts", 1, 0, 1000000);
+  auto source = f->string_or("source", "");
+  for (const Error* e : {index ? nullptr : &index.error(), scan ? nullptr : &scan.error(), points ? nullptr : &points.error(),
+                         T ? nullptr : &T.error(), status ? nullptr : &status.error(), failure ? nullptr : &failure.error(),
+                         attempts ? nullptr : &attempts.error(), source ? nullptr : &source.error()}) {
+    if (e) return *e;
+  }
+  StationRecord r;
+  r.index = static_cast<int>(*index);
+  r.scan_file = *scan;
+  r.points = static_cast<std::size_t>(*points);
+  r.T_world_scan_odometry = *T;
+  r.status = *status;
+  r.failure = *failure;
+  r.attempts = static_cast<int>(*attempts);
+  r.source = *source;
+  if (f->has("inclination")) {
+    auto inc = JsonFields::of(j["inclination"], where + ".inclination");
+    if (!inc) return std::move(inc).error();
+    auto x = inc->number("x_deg");
+    auto y = inc->number("y_deg");
+    if (!x) return std::move(x).error();
+    if (!y) return std::move(y).error();
+    if (std::abs(*x) > 45.0 || std::abs(*y) > 45.0) return make_error(Errc::invalid_data, where + ".inclination: angles must be within 45 degrees");
+    r.inclination = Inclination{deg_to_rad(*x), deg_to_rad(*y)};
+  }
+  if (r.status != "done" && r.status != "failed") return make_error(Errc::invalid_data, where + ".status: '" + printable(r.status) + "' is neither done nor failed");
+  if (r.status == "done") {
+    if (r.scan_file.empty()) return make_error(Errc::invalid_data, where + ".scan: empty for a finished station");
+    if (!std::filesystem::is_regular_file(dir / r.scan_file)) {
+      return make_error(Errc::not_found, where + ": scan file " + (dir / r.scan_file).string() + " is missing");
+    }
+    auto count = pcd_point_count(dir / r.scan_file);
+    if (!count) return make_error(Errc::invalid_data, where + ": " + count.error().message);
+    if (*count != r.points) {
+      return make_error(Errc::invalid_data, where + ".points: the manifest says " + std::to_string(r.points) + ", " + (dir / r.scan_file).string() +
+                                                " holds " + std::to_string(*count));
+    }
+  }
+  if (f->has("tag_reads")) {
+    auto reads = tag_reads_of(j["tag_reads"], where + ".tag_reads");
+    if (!reads) return std::move(reads).error();
+    r.tag_reads = std::move(reads).value();
+  }
+  return r;
 }
 
 }  // namespace
@@ -138,12 +234,10 @@ Result<std::vector<TagRead>> SessionWriter::read_tags(int index) const {
   const auto path = dir_ / tag_file_name(index);
   auto doc = read_json(path);
   if (!doc) return std::move(doc).error();
-  if (!doc->contains("tag_reads") || !(*doc)["tag_reads"].is_array()) return make_error(Errc::invalid_data, path.string() + ": missing 'tag_reads'");
-  std::vector<TagRead> reads;
-  for (const auto& t : (*doc)["tag_reads"]) {
-    reads.push_back({t.value("tag", ""), t.value("rssi_dbm", 0.0), t.value("antenna", 1), t.value("time_s", 0.0)});
-  }
-  return reads;
+  auto f = JsonFields::of(*doc, path.string());
+  if (!f) return std::move(f).error();
+  if (!f->has("tag_reads")) return make_error(Errc::invalid_data, f->name("tag_reads") + ": missing");
+  return tag_reads_of((*doc)["tag_reads"], f->name("tag_reads"));
 }
 
 Status SessionWriter::put_station(StationRecord record) {
@@ -166,109 +260,64 @@ Result<SessionManifest> read_session(const std::filesystem::path& dir) {
   auto doc = read_json(path);
   if (!doc) return std::move(doc).error();
   const json& j = doc.value();
-  const std::string where = path.string();
+  auto f = JsonFields::of(j, path.string());
+  if (!f) return std::move(f).error();
+  const std::string& where = f->where();
   SessionManifest m;
-  auto format = get<std::string>(j, "format", where);
+  auto format = f->string("format");
   if (!format) return std::move(format).error();
-  if (format.value() != "tlsbim-session/1") return make_error(Errc::invalid_data, where + ".format: unsupported '" + format.value() + "'");
-  auto scene = get<std::string>(j, "scene", where);
-  if (!scene) return std::move(scene).error();
-  m.scene = scene.value();
-  if (auto seed = get<std::uint64_t>(j, "seed", where)) m.seed = seed.value();
-  if (auto file = get<std::string>(j, "scene_file", where)) m.scene_file = file.value();
-  if (auto created = get<std::string>(j, "created_utc", where)) m.created_utc = created.value();
-  if (auto acquisition = get<std::string>(j, "acquisition", where)) m.acquisition = acquisition.value();
-  if (j.contains("scanner")) {
-    const json& s = j["scanner"];
-    const std::string ws = where + ".scanner";
-    auto h = get<double>(s, "horizontal_step_deg", ws);
-    auto v = get<double>(s, "vertical_step_deg", ws);
-    if (!h) return std::move(h).error();
-    if (!v) return std::move(v).error();
-    m.scanner = ScannerProgram{};
-    m.scanner->horizontal_step_deg = h.value();
-    m.scanner->vertical_step_deg = v.value();
-    if (auto fov = get<std::vector<double>>(s, "vertical_fov_deg", ws); fov && fov->size() == 2) {
-      m.scanner->vertical_fov_min_deg = (*fov)[0];
-      m.scanner->vertical_fov_max_deg = (*fov)[1];
-    }
-    if (auto r = get<double>(s, "max_range", ws)) m.scanner->max_range = r.value();
+  if (*format != "tlsbim-session/1") return make_error(Errc::invalid_data, f->name("format") + ": unsupported '" + printable(*format) + "'");
+  auto scene = f->string("scene");
+  // A seed is any 64-bit unsigned number (integer() stops at 2^63 - 1).
+  const bool seed_ok = !f->has("seed") || j["seed"].is_number_unsigned();
+  Result<std::uint64_t> seed = seed_ok ? Result<std::uint64_t>(j.value("seed", std::uint64_t{0}))
+                                       : Result<std::uint64_t>(make_error(Errc::invalid_data, f->name("seed") + ": expected an unsigned 64-bit integer"));
+  auto scene_file = f->string_or("scene_file", "");
+  auto created = f->string_or("created_utc", "");
+  auto acquisition = f->string_or("acquisition", m.acquisition);
+  for (const Error* e : {scene ? nullptr : &scene.error(), seed ? nullptr : &seed.error(), scene_file ? nullptr : &scene_file.error(),
+                         created ? nullptr : &created.error(), acquisition ? nullptr : &acquisition.error()}) {
+    if (e) return *e;
   }
-  if (j.contains("T_base_scanner")) {
+  m.scene = *scene;
+  m.seed = *seed;
+  m.scene_file = *scene_file;
+  m.created_utc = *created;
+  m.acquisition = *acquisition;
+  if (f->has("scanner")) {
+    auto scanner = scanner_of(j["scanner"], where + ".scanner");
+    if (!scanner) return std::move(scanner).error();
+    m.scanner = *scanner;
+  }
+  if (f->has("T_base_scanner")) {
     auto T = pose_from_json(j, "T_base_scanner", where);
     if (!T) return std::move(T).error();
     m.T_base_scanner = T.value();
   }
-  auto stations = get<json>(j, "stations", where);
-  if (!stations) return std::move(stations).error();
-  if (!stations->is_array()) return make_error(Errc::invalid_data, where + ".stations: expected a list");
-  for (std::size_t i = 0; i < stations->size(); ++i) {
-    const json& s = (*stations)[i];
+  if (!f->has("stations")) return make_error(Errc::invalid_data, f->name("stations") + ": missing");
+  const json& stations = j["stations"];
+  if (!stations.is_array()) return make_error(Errc::invalid_data, f->name("stations") + ": expected a list");
+  for (std::size_t i = 0; i < stations.size(); ++i) {
     const std::string ws = where + ".stations[" + std::to_string(i) + "]";
-    StationRecord r;
-    auto index = get<int>(s, "index", ws);
-    auto scan = get<std::string>(s, "scan", ws);
-    auto points = get<std::size_t>(s, "points", ws);
-    auto T = pose_from_json(s, "T_world_scan_odometry", ws);
-    if (!index) return std::move(index).error();
-    if (!scan) return std::move(scan).error();
-    if (!points) return std::move(points).error();
-    if (!T) return std::move(T).error();
-    r.index = index.value();
-    r.scan_file = scan.value();
-    r.points = points.value();
-    r.T_world_scan_odometry = T.value();
-    if (auto status = get<std::string>(s, "status", ws)) r.status = status.value();
-    r.failure = s.value("failure", "");
-    r.attempts = s.value("attempts", 1);
-    if (s.contains("inclination")) {
-      const json& inc = s["inclination"];
-      auto x = get<double>(inc, "x_deg", ws + ".inclination");
-      auto y = get<double>(inc, "y_deg", ws + ".inclination");
-      if (!x) return std::move(x).error();
-      if (!y) return std::move(y).error();
-      if (!std::isfinite(x.value()) || !std::isfinite(y.value()) || std::abs(x.value()) > 45.0 || std::abs(y.value()) > 45.0) {
-        return make_error(Errc::invalid_data, ws + ".inclination: angles must be finite and within 45 degrees");
-      }
-      r.inclination = Inclination{deg_to_rad(x.value()), deg_to_rad(y.value())};
+    auto r = station_of(stations[i], ws, dir);
+    if (!r) return std::move(r).error();
+    if (std::any_of(m.stations.begin(), m.stations.end(), [&](const StationRecord& o) { return o.index == r->index; })) {
+      return make_error(Errc::invalid_data, ws + ": station index " + std::to_string(r->index) + " appears twice");
     }
-    r.source = s.value("source", "");
-    if (std::any_of(m.stations.begin(), m.stations.end(), [&](const StationRecord& o) { return o.index == r.index; })) {
-      return make_error(Errc::invalid_data, ws + ": station index " + std::to_string(r.index) + " appears twice");
-    }
-    if (r.status != "done" && r.status != "failed") return make_error(Errc::invalid_data, ws + ".status: '" + r.status + "' is neither done nor failed");
-    if (r.status == "done") {
-      if (r.scan_file.empty()) return make_error(Errc::invalid_data, ws + ".scan: empty for a finished station");
-      if (!std::filesystem::is_regular_file(dir / r.scan_file)) {
-        return make_error(Errc::not_found, ws + ": scan file " + (dir / r.scan_file).string() + " is missing");
-      }
-      auto count = pcd_point_count(dir / r.scan_file);
-      if (!count) return make_error(Errc::invalid_data, ws + ": " + count.error().message);
-      if (*count != r.points) {
-        return make_error(Errc::invalid_data, ws + ".points: the manifest says " + std::to_string(r.points) + ", " + (dir / r.scan_file).string() +
-                                                  " holds " + std::to_string(*count));
-      }
-    }
-    if (s.contains("tag_reads") && s["tag_reads"].is_array()) {
-      for (const auto& t : s["tag_reads"]) {
-        TagRead read;
-        read.tag = t.value("tag", "");
-        read.rssi_dbm = t.value("rssi_dbm", 0.0);
-        read.antenna = t.value("antenna", 1);
-        read.time_s = t.value("time_s", 0.0);
-        r.tag_reads.push_back(read);
-      }
-    }
-    m.stations.push_back(std::move(r));
+    m.stations.push_back(std::move(r).value());
   }
-  if (j.contains("devices") && j["devices"].is_object()) {
+  if (f->has("devices")) {
+    if (!j["devices"].is_object()) return make_error(Errc::invalid_data, f->name("devices") + ": expected an object");
     for (const auto& [name, what] : j["devices"].items()) m.devices.emplace_back(name, what.is_string() ? what.get<std::string>() : what.dump());
   }
-  if (j.contains("plan") && j["plan"].is_array()) {
-    for (const auto& p : j["plan"]) {
-      if (p.is_array() && p.size() >= 2) {
-        m.plan.emplace_back(p[0].get<double>(), p[1].get<double>(), p.size() > 2 ? p[2].get<double>() : std::nan(""));
-      }
+  if (f->has("plan")) {
+    const json& plan = j["plan"];
+    if (!plan.is_array()) return make_error(Errc::invalid_data, f->name("plan") + ": expected a list of [x, y] or [x, y, z]");
+    for (std::size_t k = 0; k < plan.size(); ++k) {
+      const json& p = plan[k];
+      const bool ok = p.is_array() && (p.size() == 2 || p.size() == 3) && std::all_of(p.begin(), p.end(), [](const json& c) { return c.is_number(); });
+      if (!ok) return make_error(Errc::invalid_data, f->name("plan") + "[" + std::to_string(k) + "]: expected [x, y] or [x, y, z] in metres");
+      m.plan.emplace_back(p[0].get<double>(), p[1].get<double>(), p.size() > 2 ? p[2].get<double>() : std::nan(""));
     }
   }
   return m;

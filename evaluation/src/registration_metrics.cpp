@@ -4,6 +4,7 @@
 #include <string>
 
 #include "tlsbim/common/file_io.hpp"
+#include "tlsbim/common/json_fields.hpp"
 #include "tlsbim/common/pose_json.hpp"
 
 namespace tlsbim::eval {
@@ -11,27 +12,26 @@ namespace tlsbim::eval {
 Result<std::vector<std::optional<Pose>>> read_station_poses(const std::filesystem::path& path) {
   auto doc = read_json(path);
   if (!doc) return std::move(doc).error();
-  const std::string where = path.string();
-  if (!doc->is_object() || doc->value("format", "") != "tlsbim-poses/1") {
+  auto f = JsonFields::of(*doc, path.string());
+  if (!f) return std::move(f).error();
+  const std::string& where = f->where();
+  if (auto format = f->string("format"); !format || *format != "tlsbim-poses/1") {
     return make_error(Errc::invalid_data, where + ": not a tlsbim-poses/1 file");
   }
-  const auto stations = doc->find("stations");
-  if (stations == doc->end() || !stations->is_array()) return make_error(Errc::invalid_data, where + ": no 'stations' array");
-  std::vector<std::optional<Pose>> poses(stations->size());
-  for (std::size_t k = 0; k < stations->size(); ++k) {
-    const nlohmann::json& s = (*stations)[k];
-    const std::string element = where + ": stations[" + std::to_string(k) + "]";
-    if (!s.is_object() || !s.contains("index") || !s["index"].is_number_integer()) {
-      return make_error(Errc::invalid_data, element + ": no integer 'index'");
-    }
-    const auto index = s["index"].get<long long>();
-    if (index < 0 || static_cast<std::size_t>(index) >= poses.size()) {
-      return make_error(Errc::invalid_data, element + ": index " + std::to_string(index) + " out of range");
-    }
+  if (!f->has("stations") || !(*doc)["stations"].is_array()) return make_error(Errc::invalid_data, where + ": no 'stations' array");
+  const nlohmann::json& stations = (*doc)["stations"];
+  std::vector<std::optional<Pose>> poses(stations.size());
+  for (std::size_t k = 0; k < stations.size(); ++k) {
+    const nlohmann::json& s = stations[k];
+    auto station = JsonFields::of(s, where + ": stations[" + std::to_string(k) + "]");
+    if (!station) return std::move(station).error();
+    auto index = station->integer("index", 0, static_cast<long long>(poses.size()) - 1);
+    if (!index) return std::move(index).error();
+    const std::string& element = station->where();
     if (s.contains("registered") && s["registered"].is_boolean() && !s["registered"].get<bool>()) continue;
     auto T = pose_from_json(s, "T_world_scan", element);
     if (!T) return std::move(T).error();
-    poses[static_cast<std::size_t>(index)] = *T;
+    poses[static_cast<std::size_t>(*index)] = *T;
   }
   return poses;
 }

@@ -18,6 +18,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
+// 20 M points (~400 MB of cloud) is more than a full-dome scan at 0.05 deg; beyond that the
+// cloud grows block by block as the stream delivers.
+constexpr std::size_t kMaxPointsReservedAhead = 20000000;
 
 const char* exception_name(int code) {
   switch (code) {
@@ -243,7 +246,9 @@ Result<PointCloud> ModbusTlsUnit::download(std::uint32_t scan_id) {
   if (!st) return st.error();
   if (st->data_port == 0) return device_error(DeviceErrc::not_available, where() + ": the unit reports no data port");
   PointCloud cloud;
-  if (st->scan_id == scan_id && st->state != TlsState::scanning) cloud.reserve(st->point_count);
+  // The unit's count is a hint, not a promise: reserve at most kMaxPointsReservedAhead and let the
+  // cloud grow with what the stream delivers (a corrupt 2^32 - 1 would otherwise ask for ~68 GB).
+  if (st->scan_id == scan_id && st->state != TlsState::scanning) cloud.reserve(std::min<std::size_t>(st->point_count, kMaxPointsReservedAhead));
   const std::string stream = "TLS data stream " + host_ + ":" + std::to_string(st->data_port);
   TcpSocket socket;
   std::uint32_t next = 0;

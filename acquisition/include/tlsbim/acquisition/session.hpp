@@ -25,6 +25,9 @@ struct ScannerProgram {
   double max_range = 40.0;
 };
 
+// Station indices read from files are refused above this (a session is a few hundred stations).
+inline constexpr int kMaxStationIndex = 99999;
+
 struct TagRead {
   std::string tag;  // EPC or UID, hexadecimal
   double rssi_dbm = 0.0;
