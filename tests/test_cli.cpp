@@ -87,6 +87,20 @@ TEST(Cli, ScenesListsTheBuiltInOnes) {
   EXPECT_EQ(r.output.find("INVALID"), std::string::npos) << r.output;
 }
 
+// Global flags are taken before or after the subcommand (issue 15): `tlsbim demo --quiet`.
+TEST(Cli, GlobalFlagsGoBeforeOrAfterTheSubcommand) {
+  for (const char* args : {"-q scenes", "scenes --quiet", "scenes -j 2 -v", "check-scene living-room --threads 1 -q"}) {
+    const CliRun r = run(args);
+    EXPECT_EQ(r.exit_code, 0) << args << ": " << r.output;
+    EXPECT_EQ(r.output.find("not expected"), std::string::npos) << args << ": " << r.output;
+  }
+  const CliRun late = run("demo --quiet --scene no-such-scene --out /nonexistent/x");
+  EXPECT_NE(late.exit_code, 0);
+  EXPECT_NE(late.output.find("no scene named 'no-such-scene'"), std::string::npos) << late.output;
+  const CliRun bad_threads = run("scenes -j -3");
+  EXPECT_NE(bad_threads.exit_code, 0);
+}
+
 TEST(Cli, BadSceneGivesOneLineAndNonZeroExit) {
   const fs::path dir = fresh_dir("bad");
   std::ofstream(dir / "bad.yaml") << "scene: bad\nrooms:\n  - {id: r, floor: 0, ceiling: 2, outline: [[0,0],[1,0]]}\nstations: [[0.5, 0.5]]\n";

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   using namespace tlsbim::app;
   CLI::App app{"tlsbim: laser scanning + RFID to a semantic building model (Valero, Adan & Bosche)"};
   app.require_subcommand(1);
+  app.fallthrough();  // global flags also after the subcommand: `tlsbim demo --quiet`
   GlobalOptions global;
   app.add_flag("-q,--quiet", global.quiet, "Only warnings and errors; no progress bar");
   app.add_flag("-v,--verbose", global.verbose, "Debug messages");
