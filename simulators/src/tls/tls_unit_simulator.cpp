@@ -5,16 +5,19 @@
 #include <sys/socket.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cerrno>
 #include <condition_variable>
 #include <mutex>
 #include <optional>
 #include <set>
+#include <span>
 #include <thread>
 #include <vector>
 
 #include "tlsbim/devices/device_error.hpp"
+#include "tlsbim/devices/tls/modbus_request.hpp"
 #include "tlsbim/devices/tls/register_map.hpp"
 #include "tlsbim/devices/tls/stream_codec.hpp"
 #include "tlsbim/devices/tls/tcp_socket.hpp"
@@ -27,6 +30,7 @@ namespace tlsbim::sim {
 namespace {
 
 namespace reg = dev::tls::reg;
+namespace modbus = dev::tls::modbus;
 using dev::tls::TcpSocket;
 using dev::tls::TlsErrorCode;
 using dev::tls::TlsState;
@@ -77,7 +81,8 @@ class TlsUnitSimulatorImpl final : public TlsUnitSimulator {
   void spawn(F&& body);
   void accept_loop(const TcpSocket& listener, bool modbus);
   void serve_modbus(TcpSocket socket);
-  bool handle_modbus(modbus_t* ctx, const std::uint8_t* query, int length);
+  bool handle_modbus(modbus_t* ctx, const TcpSocket& socket, const dev::tls::modbus::Mbap& header, std::span<const std::uint8_t> adu);
+  bool reply_exception(const TcpSocket& socket, const dev::tls::modbus::Mbap& request, std::uint8_t function, std::uint8_t code);
   std::uint8_t start_scan_locked();
   void abort_locked();
   void run_scan(std::uint32_t generation, ScannerModel model, Eigen::Isometry3d T_world_scanner, std::uint64_t seed);
@@ -221,67 +226,72 @@ void TlsUnitSimulatorImpl::publish_locked() {
 
 // ---------------------------------------------------------------------------- Modbus
 
+// Frames each request by its MBAP length (libmodbus's modbus_receive frames by the function
+// code and ignores the length, so one request of an unknown function desynchronised the stream),
+// answers what the register map does not serve with its exception (modbus_request.hpp), and
+// hands the rest to libmodbus's modbus_reply over the mapping.
 void TlsUnitSimulatorImpl::serve_modbus(TcpSocket socket) {
   modbus_t* ctx = modbus_new_tcp(config_.host.c_str(), modbus_port_);
   if (ctx != nullptr && modbus_set_socket(ctx, socket.fd()) == 0) {
-    modbus_set_indication_timeout(ctx, 1, 0);
-    std::uint8_t query[MODBUS_TCP_MAX_ADU_LENGTH];
+    std::array<std::uint8_t, modbus::kMbapSize + modbus::kMaxPduSize> query{};
     while (!stopping_) {
       pollfd p{socket.fd(), POLLIN, 0};
       const int ready = ::poll(&p, 1, kPollMs);
       if (ready < 0 && errno == EINTR) continue;
       if (ready < 0) break;
       if (ready == 0) continue;
-      const int n = modbus_receive(ctx, query);
-      if (n < 0) break;
-      if (n == 0) continue;
-      if (!handle_modbus(ctx, query, n)) break;
+      if (!socket.read_exact(std::span(query.data(), modbus::kMbapSize), kRequestTimeout)) break;
+      const modbus::Mbap header = modbus::decode_mbap(std::span<const std::uint8_t, modbus::kMbapSize>(query.data(), modbus::kMbapSize));
+      const modbus::MbapVerdict verdict = modbus::check_mbap(header);
+      if (verdict == modbus::MbapVerdict::bad_length) break;
+      if (!socket.read_exact(std::span(query.data() + modbus::kMbapSize, header.pdu_size()), kRequestTimeout)) break;
+      if (verdict == modbus::MbapVerdict::not_modbus) continue;
+      if (!handle_modbus(ctx, socket, header, std::span<const std::uint8_t>(query.data(), modbus::kMbapSize + header.pdu_size()))) break;
     }
   }
   if (ctx != nullptr) modbus_free(ctx);  // the socket is ours: modbus_free does not close it
   track(socket.fd(), false);
 }
 
-bool TlsUnitSimulatorImpl::handle_modbus(modbus_t* ctx, const std::uint8_t* query, int length) {
-  const int hl = modbus_get_header_length(ctx);
-  if (length < hl + 5) return true;
-  const auto be16 = [&](int at) { return static_cast<int>((query[hl + at] << 8) | query[hl + at + 1]); };
-  const int fc = query[hl];
-  const int address = be16(1);
-  const bool ranged = fc == MODBUS_FC_READ_COILS || fc == MODBUS_FC_READ_HOLDING_REGISTERS ||
-                      fc == MODBUS_FC_READ_INPUT_REGISTERS || fc == MODBUS_FC_WRITE_MULTIPLE_REGISTERS;
-  const int count = ranged ? be16(3) : 1;
-  const auto covers = [&](int r) { return r >= address && r < address + count; };
+bool TlsUnitSimulatorImpl::reply_exception(const TcpSocket& socket, const modbus::Mbap& request, std::uint8_t function, std::uint8_t code) {
+  const auto pdu = modbus::exception_pdu(function, code);
+  const std::array<std::uint8_t, modbus::kMbapSize + 2> adu{static_cast<std::uint8_t>(request.transaction >> 8),
+                                                            static_cast<std::uint8_t>(request.transaction & 0xFF), 0, 0, 0, 3, request.unit,
+                                                            pdu[0], pdu[1]};
+  return socket.write_all(adu, kSendTimeout).ok();
+}
 
+bool TlsUnitSimulatorImpl::handle_modbus(modbus_t* ctx, const TcpSocket& socket, const modbus::Mbap& header, std::span<const std::uint8_t> adu) {
+  const std::span<const std::uint8_t> pdu = adu.subspan(modbus::kMbapSize);
+  const int fc = pdu[0];
   std::lock_guard lock(mutex_);
   if (faults_.drop_modbus_at_request > 0 && !dropped_ && ++requests_seen_ >= faults_.drop_modbus_at_request) {
     dropped_ = true;
     return false;
   }
+  if (const auto code = modbus::request_exception(pdu)) return reply_exception(socket, header, pdu[0], *code);
+  const auto be16 = [&](std::size_t at) { return static_cast<int>((pdu[at] << 8) | pdu[at + 1]); };
+  const int address = be16(1);
+  const bool ranged = fc == MODBUS_FC_READ_COILS || fc == MODBUS_FC_READ_HOLDING_REGISTERS ||
+                      fc == MODBUS_FC_READ_INPUT_REGISTERS || fc == MODBUS_FC_WRITE_MULTIPLE_REGISTERS;
+  const int count = ranged ? be16(3) : 1;
+  const auto covers = [&](int r) { return r >= address && r < address + count; };
   const bool holding = fc == MODBUS_FC_READ_HOLDING_REGISTERS || fc == MODBUS_FC_WRITE_SINGLE_REGISTER ||
                        fc == MODBUS_FC_WRITE_MULTIPLE_REGISTERS;
   if ((fc == MODBUS_FC_READ_INPUT_REGISTERS && covers(faults_.exception_input_register)) ||
       (holding && covers(faults_.exception_holding_register))) {
-    modbus_reply_exception(ctx, query, faults_.exception_code);
-    return true;
-  }
-  if (fc == MODBUS_FC_WRITE_MULTIPLE_COILS) {
-    modbus_reply_exception(ctx, query, MODBUS_EXCEPTION_ILLEGAL_FUNCTION);  // coils: function 05 only
-    return true;
+    return reply_exception(socket, header, pdu[0], faults_.exception_code);
   }
   if (fc == MODBUS_FC_WRITE_SINGLE_COIL && be16(3) == 0xFF00) {
     if (address == reg::kStartCoil) {
-      if (const std::uint8_t code = start_scan_locked(); code != 0) {
-        modbus_reply_exception(ctx, query, code);
-        return true;
-      }
+      if (const std::uint8_t code = start_scan_locked(); code != 0) return reply_exception(socket, header, pdu[0], code);
     } else if (address == reg::kAbortCoil) {
       abort_locked();
     }
   }
-  modbus_reply(ctx, query, length, mapping_);
+  const bool sent = modbus_reply(ctx, adu.data(), static_cast<int>(adu.size()), mapping_) >= 0;
   std::fill(mapping_->tab_bits, mapping_->tab_bits + reg::kCoilCount, 0);  // coils are triggers
-  return true;
+  return sent;
 }
 
 std::uint8_t TlsUnitSimulatorImpl::start_scan_locked() {
@@ -329,16 +339,19 @@ std::uint8_t TlsUnitSimulatorImpl::start_scan_locked() {
   return 0;
 }
 
+// Abort stops a scan or transfer and discards a finished scan still on the data stream: from
+// any state the unit is idle with error code 2 and zero point and block counts (docs).
 void TlsUnitSimulatorImpl::abort_locked() {
-  if (status_.state != TlsState::scanning && status_.state != TlsState::transferring) return;
   ++generation_;
   cloud_.reset();
   points_ready_ = 0;
   ready_ = false;
-  aborted_ = true;
+  aborted_ = status_.scan_id != 0;
   status_.state = TlsState::idle;
-  status_.error_code = TlsErrorCode::aborted;
+  status_.error_code = status_.scan_id != 0 ? TlsErrorCode::aborted : TlsErrorCode::none;
   status_.progress_pct = 0.0;
+  status_.point_count = 0;
+  status_.block_count = 0;
   publish_locked();
   changed_.notify_all();
 }
