@@ -51,8 +51,8 @@ clutter:
   - {type: box, room: living, center: [4.0, 0.6, 0.40], size: [1.4, 0.8, 0.80], yaw_deg: 0}
   - {type: curtain, opening: W1, cover: 0.35}
 stations:
-  - [2.5, 1.2]
-  - [6.5, 1.0]
+  - [2.5, 1.6]
+  - [6.5, 1.6]
 )";
 
 std::string with(const std::string& from, const std::string& to) {
@@ -117,8 +117,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadScene{"duplicate_fm_id", with("{fm_id: WR1,", "{fm_id: T1,"), SceneErrc::duplicate, "bad.yaml:39:", {"fm_id", "'T1' is already used"}},
         BadScene{"duplicate_tag", with("E28011700000020A1B2C3D43", "e28011700000020a1b2c3d41"), SceneErrc::duplicate, "bad.yaml:39:", {"tag", "already on furniture[0] (T1)"}},
         BadScene{"duplicate_id", with("id: K1,", "id: D1,"), SceneErrc::duplicate, "bad.yaml:36:", {"'D1' is already used by openings[0]"}},
-        BadScene{"station_outside", with("  - [6.5, 1.0]\n", "  - [5.07, 1.0]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"stations[1]", "outside every room"}},
-        BadScene{"station_in_furniture", with("  - [6.5, 1.0]\n", "  - [1.2, 3.0]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"stations[1]", "furniture[0] (T1)"}},
+        BadScene{"station_outside", with("  - [6.5, 1.6]\n", "  - [5.07, 1.6]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"stations[1]", "outside every room"}},
+        BadScene{"station_in_furniture", with("  - [6.5, 1.6]\n", "  - [1.2, 3.0]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"stations[1]", "furniture[0] (T1)"}},
         BadScene{"non_positive_size", with("radius: 0.15", "radius: 0"), SceneErrc::bad_value, "bad.yaml:36:", {"columns[0].radius", "must be positive"}},
         BadScene{"not_a_number", with("    height: 2.03\n", "    height: tall\n"), SceneErrc::bad_value, "bad.yaml:21:", {"openings[0].height", "expected a number"}},
         BadScene{"unknown_model", with("model: table-120x80", "model: table-999"), SceneErrc::bad_reference, "bad.yaml:38:", {"no model 'table-999'"}},
@@ -127,6 +127,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadScene{"clutter_through_wall", with("center: [4.0, 0.6, 0.40]", "center: [4.5, 0.6, 0.40]"), SceneErrc::intersection, "bad.yaml:41:", {"clutter[0] (box)", "intersects a wall"}},
         BadScene{"curtain_unknown_opening", with("opening: W1", "opening: W9"), SceneErrc::bad_reference, "bad.yaml:42:", {"no opening 'W9'"}},
         BadScene{"bad_scene_name", with("scene: two-rooms", "scene: Two Rooms"), SceneErrc::bad_value, "bad.yaml:1:", {"[a-z0-9-]+"}},
+        // The base drives straight between stations (issue 15): through the wall 15 cm below door D1,
+        // through it but 10 cm from its jamb, and through the door once it is closed.
+        BadScene{"leg_through_wall", with("  - [6.5, 1.6]\n", "  - [6.5, 1.2]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"plan leg stations[0] (2.5, 1.6) -> stations[1] (6.5, 1.2) crosses wall living/w1 at (5, 1.35)", "not through an open door"}},
+        BadScene{"leg_grazing_a_jamb", with("  - [2.5, 1.6]\n  - [6.5, 1.6]\n", "  - [2.5, 1.3]\n  - [6.5, 1.3]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"plan leg stations[0]", "crosses wall living/w1 at (5, 1.3)"}},
+        BadScene{"leg_through_closed_door", with("    state: open\n    leaf_angle_deg: 75\n", "    state: closed\n"), SceneErrc::bad_station, "bad.yaml:45:", {"crosses wall living/w1", "not through an open door"}},
+        BadScene{"leg_from_the_start", with("stations:\n", "robot: {start: [7.0, 3.0, 0]}\nstations:\n"), SceneErrc::bad_station, "bad.yaml:", {"plan leg robot.start (7, 3) -> stations[0] (2.5, 1.6) crosses wall"}},
         BadScene{"door_without_state", with("    state: open\n    leaf_angle_deg: 75\n", ""), SceneErrc::missing_key, "bad.yaml:", {"openings[0].state"}}),
     [](const ::testing::TestParamInfo<BadScene>& param_info) { return std::string(param_info.param.name); });
 

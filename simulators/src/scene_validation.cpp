@@ -41,6 +41,7 @@ class Validator {
     check_solids();
     check_wall_clutter();
     check_stations();
+    check_plan_legs();
   }
 
  private:
@@ -248,6 +249,50 @@ class Validator {
     if (lines_.robot_start >= 0) {
       check_point(s_.robot.start.x(), s_.robot.start.y(), "robot.start", {lines_.robot_start}, 0);
     }
+  }
+
+  // The base drives straight from robot.start to stations[0], then station to station. A leg
+  // may leave a room only through an open door or a passage, its centre line at least
+  // kDoorwayClearance from the jambs; crossing a face anywhere else is driving through a wall.
+  void check_plan_legs() const {
+    Eigen::Vector2d from(s_.robot.start.x(), s_.robot.start.y());
+    std::string from_label = "robot.start";
+    for (std::size_t i = 0; i < s_.stations.size(); ++i) {
+      const Eigen::Vector2d to(s_.stations[i].x, s_.stations[i].y);
+      const std::string to_label = "stations[" + std::to_string(i) + "]";
+      if ((to - from).norm() > 1e-9) {
+        for (const WallFace& w : walls_) {
+          const auto crossing = crossing_of(from, to, w);
+          if (!crossing || passable(w, *crossing)) continue;
+          const Eigen::Vector2d at = w.p0 + *crossing * w.direction;
+          fail(SceneErrc::bad_station, lines_.stations, i,
+               "plan leg " + from_label + " " + at_xy(from.x(), from.y()) + " -> " + to_label + " " + at_xy(to.x(), to.y()) + " crosses wall " +
+                   w.id + " at " + at_xy(at.x(), at.y()) + ", not through an open door (the base drives straight between stations; add a station in the doorway)");
+        }
+      }
+      from = to;
+      from_label = to_label;
+    }
+  }
+
+  // Where (u along the face) the segment a-b crosses the face's line segment, if it does.
+  static std::optional<double> crossing_of(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const WallFace& w) {
+    const Eigen::Vector2d d = b - a, e = w.p1 - w.p0;
+    const double denom = d.x() * e.y() - d.y() * e.x();
+    if (std::abs(denom) < 1e-12) return std::nullopt;  // parallel: runs along the wall, never through it
+    const Eigen::Vector2d r = w.p0 - a;
+    const double t = (r.x() * e.y() - r.y() * e.x()) / denom;  // along the leg
+    const double s = (r.x() * d.y() - r.y() * d.x()) / denom;  // along the face
+    if (t < 0.0 || t > 1.0 || s < 0.0 || s > 1.0) return std::nullopt;
+    return s * w.length;
+  }
+
+  bool passable(const WallFace& w, double u) const {
+    return std::any_of(w.holes.begin(), w.holes.end(), [&](const WallHole& h) {
+      const Opening& o = s_.openings[static_cast<std::size_t>(h.opening)];
+      const bool open = o.type == OpeningType::passage || (o.type == OpeningType::door && o.state == DoorState::open);
+      return open && h.v0 <= 1e-6 && u >= h.u0 + kDoorwayClearance && u <= h.u1 - kDoorwayClearance;
+    });
   }
 
   const Scene& s_;

@@ -23,6 +23,9 @@ struct SceneLines {
 
 // Clearance the robot base needs around a station.
 constexpr double kStationClearance = 0.20;
+// The base's centre line through a doorway stays this far from the jambs (half its 0.58 m track
+// would leave no 0.8 m door passable: the planner aims for the middle, the jambs are chamfered).
+constexpr double kDoorwayClearance = 0.15;
 
 void validate_scene(const Scene& scene, const SceneLines& lines);
 

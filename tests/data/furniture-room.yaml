@@ -49,4 +49,5 @@ stations:
   - [1.50, 1.20]
   - [4.60, 3.00]
   - [2.60, 2.20]
+  - [6.90, 0.85]   # in the store at door D1: the base drives straight, so the way in is through the doorway
   - [7.70, 2.00]
