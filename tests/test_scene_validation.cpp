@@ -127,11 +127,11 @@ INSTANTIATE_TEST_SUITE_P(
         BadScene{"clutter_through_wall", with("center: [4.0, 0.6, 0.40]", "center: [4.5, 0.6, 0.40]"), SceneErrc::intersection, "bad.yaml:41:", {"clutter[0] (box)", "intersects a wall"}},
         BadScene{"curtain_unknown_opening", with("opening: W1", "opening: W9"), SceneErrc::bad_reference, "bad.yaml:42:", {"no opening 'W9'"}},
         BadScene{"bad_scene_name", with("scene: two-rooms", "scene: Two Rooms"), SceneErrc::bad_value, "bad.yaml:1:", {"[a-z0-9-]+"}},
-        // The base drives straight between stations (issue 15): through the wall 15 cm below door D1,
+        // The base drives straight between stations (issue 15): through the wall below door D1,
         // through it but 10 cm from its jamb, and through the door once it is closed.
-        BadScene{"leg_through_wall", with("  - [6.5, 1.6]\n", "  - [6.5, 1.2]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"plan leg stations[0] (2.5, 1.6) -> stations[1] (6.5, 1.2) crosses wall living/w1 at (5, 1.35)", "not through an open door"}},
+        BadScene{"leg_through_wall", with("  - [6.5, 1.6]\n", "  - [6.5, 1.0]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"plan leg stations[0] (2.5, 1.6) -> stations[1] (6.5, 1) crosses wall living/w1 at (5, 1.23)", "not through an open door"}},
         BadScene{"leg_grazing_a_jamb", with("  - [2.5, 1.6]\n  - [6.5, 1.6]\n", "  - [2.5, 1.3]\n  - [6.5, 1.3]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"plan leg stations[0]", "crosses wall living/w1 at (5, 1.3)"}},
-        BadScene{"leg_through_closed_door", with("    state: open\n    leaf_angle_deg: 75\n", "    state: closed\n"), SceneErrc::bad_station, "bad.yaml:45:", {"crosses wall living/w1", "not through an open door"}},
+        BadScene{"leg_through_closed_door", with("    state: open\n    leaf_angle_deg: 75\n", "    state: closed\n"), SceneErrc::bad_station, "bad.yaml:44:", {"crosses wall living/w1", "not through an open door"}},
         BadScene{"leg_from_the_start", with("stations:\n", "robot: {start: [7.0, 3.0, 0]}\nstations:\n"), SceneErrc::bad_station, "bad.yaml:", {"plan leg robot.start (7, 3) -> stations[0] (2.5, 1.6) crosses wall"}},
         BadScene{"door_without_state", with("    state: open\n    leaf_angle_deg: 75\n", ""), SceneErrc::missing_key, "bad.yaml:", {"openings[0].state"}}),
     [](const ::testing::TestParamInfo<BadScene>& param_info) { return std::string(param_info.param.name); });

@@ -6,6 +6,7 @@
 #include <map>
 #include <optional>
 #include <sstream>
+#include <tuple>
 
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/simulators/building.hpp"
@@ -260,23 +261,27 @@ class Validator {
     for (std::size_t i = 0; i < s_.stations.size(); ++i) {
       const Eigen::Vector2d to(s_.stations[i].x, s_.stations[i].y);
       const std::string to_label = "stations[" + std::to_string(i) + "]";
-      if ((to - from).norm() > 1e-9) {
-        for (const WallFace& w : walls_) {
-          const auto crossing = crossing_of(from, to, w);
-          if (!crossing || passable(w, *crossing)) continue;
-          const Eigen::Vector2d at = w.p0 + *crossing * w.direction;
-          fail(SceneErrc::bad_station, lines_.stations, i,
-               "plan leg " + from_label + " " + at_xy(from.x(), from.y()) + " -> " + to_label + " " + at_xy(to.x(), to.y()) + " crosses wall " +
-                   w.id + " at " + at_xy(at.x(), at.y()) + ", not through an open door (the base drives straight between stations; add a station in the doorway)");
-        }
+      const WallFace* first = nullptr;  // the wall the base would hit first along the leg
+      double first_t = 2.0, first_u = 0.0;
+      for (const WallFace& w : walls_) {
+        const auto crossing = crossing_of(from, to, w);
+        if (!crossing || passable(w, crossing->second) || crossing->first >= first_t) continue;
+        first = &w;
+        std::tie(first_t, first_u) = *crossing;
+      }
+      if (first != nullptr) {
+        const Eigen::Vector2d at = first->p0 + first_u * first->direction;
+        fail(SceneErrc::bad_station, lines_.stations, i,
+             "plan leg " + from_label + " " + at_xy(from.x(), from.y()) + " -> " + to_label + " " + at_xy(to.x(), to.y()) + " crosses wall " +
+                 first->id + " at " + at_xy(at.x(), at.y()) + ", not through an open door (the base drives straight between stations; add a station in the doorway)");
       }
       from = to;
       from_label = to_label;
     }
   }
 
-  // Where (u along the face) the segment a-b crosses the face's line segment, if it does.
-  static std::optional<double> crossing_of(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const WallFace& w) {
+  // Where the segment a-b crosses the face's line segment, if it does: (t along the leg, u along the face).
+  static std::optional<std::pair<double, double>> crossing_of(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const WallFace& w) {
     const Eigen::Vector2d d = b - a, e = w.p1 - w.p0;
     const double denom = d.x() * e.y() - d.y() * e.x();
     if (std::abs(denom) < 1e-12) return std::nullopt;  // parallel: runs along the wall, never through it
@@ -284,7 +289,7 @@ class Validator {
     const double t = (r.x() * e.y() - r.y() * e.x()) / denom;  // along the leg
     const double s = (r.x() * d.y() - r.y() * d.x()) / denom;  // along the face
     if (t < 0.0 || t > 1.0 || s < 0.0 || s > 1.0) return std::nullopt;
-    return s * w.length;
+    return std::make_pair(t, s * w.length);
   }
 
   bool passable(const WallFace& w, double u) const {
