@@ -7,6 +7,7 @@ endforeach()
 tlsbim_library(simulators
   SOURCES
     src/building.cpp
+    src/floor_obstacles.cpp
     src/furniture_mesh.cpp
     src/geometry2d.cpp
     src/ground_truth.cpp

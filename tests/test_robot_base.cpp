@@ -403,3 +403,30 @@ TEST_F(RobotOverCan, BusBackButBaseSilentGivesUpAfterTheBudget) {
             std::string::npos)
       << health.error().message;
 }
+
+// The base stops at an obstacle (issue 15): the body halts at its collision radius, the
+// wheels stall, and the driver turns the standing base into an obstructed drive that names
+// where it stands; a drive away from the obstacle then works.
+TEST_F(RobotOverCan, AWallInTheWayStopsTheBaseAndTheDriveFailsAsObstructed) {
+  sim_.reset();
+  auto obstacles = std::make_shared<sim::FloorObstacles>();
+  obstacles->walls.push_back({"test/w0", {2.0, 0.0}, {2.0, 4.0}});
+  sim_config_.obstacles = obstacles;
+  sim_ = std::make_unique<sim::RobotSimulator>(*sim_node_, *world_, sim_config_);
+  ASSERT_TRUE(base_->enable().ok());
+  ASSERT_TRUE(drive_to_world(3.0, 2.0, 0.0).ok());
+  const Status reached = base_->wait_until_reached(30s);
+  ASSERT_FALSE(reached.ok());
+  EXPECT_EQ(reached.error().code, make_error_code(DeviceErrc::obstructed)) << reached.error().message;
+  EXPECT_NE(reached.error().message.find("the wheels did not turn: obstructed at odometry ("), std::string::npos) << reached.error().message;
+  EXPECT_NE(reached.error().message.find("m short of the goal"), std::string::npos) << reached.error().message;
+  const double x = world_->T_world_base().translation().x();
+  EXPECT_LE(x, 2.0 - sim_config_.collision_radius + 1e-9);
+  EXPECT_GT(x, 2.0 - sim_config_.collision_radius - 0.02);  // it stopped at the wall, not before
+  EXPECT_EQ(sim_->stats().collisions, 1u);
+  EXPECT_EQ(sim_->stats().last_contact, "test/w0");
+  ASSERT_TRUE(drive_to_world(1.0, 2.5, 90.0).ok());
+  const Status back = base_->wait_until_reached(30s);
+  EXPECT_TRUE(back.ok()) << back.error().message;
+  expect_true_pose_near(1.0, 2.5, 90.0, 0.10, 5.0);
+}

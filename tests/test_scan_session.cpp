@@ -104,7 +104,7 @@ std::string file_bytes(const fs::path& p) {
 void expect_complete(const fs::path& session) {
   const auto stations = stations_of(session);
   ASSERT_EQ(stations.size(), 3u);
-  const std::vector<Eigen::Vector2d> plan = {{2.0, 1.2}, {3.8, 1.5}, {1.2, 2.6}};
+  const std::vector<Eigen::Vector2d> plan = {{2.0, 1.2}, {3.8, 1.5}, {1.2, 1.9}};
   for (const auto& [i, s] : stations) {
     SCOPED_TRACE("station " + std::to_string(i));
     EXPECT_EQ(s.status, "done");
@@ -144,7 +144,7 @@ TEST(ScanSession, ThreeStationsThroughTheSimulators) {
   // plus wheel slip); the realisation depends on the scheduling (a base that stops mid-way
   // starts a new leg), so the bound is the drift model's, not this seed's.
   const Eigen::Vector3d truth = site.simulators->world().T_world_base().translation();
-  EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 2.6)).norm(), kDriftBound);
+  EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 1.9)).norm(), kDriftBound);
   // Each scan after the first placed the base against the earlier ones (the station's own
   // localisation): the last placement is where the base truly stands, up to the frame error
   // of station 1's odometry (a 1 m first leg: 2 cm and 1 deg, about 5 cm two metres on).
@@ -419,9 +419,9 @@ TEST(ScanSession, AStationThatStillFailsIsRecordedAndTheSessionGoesOn) {
   ASSERT_TRUE(journal) << journal.error().message;
   const acq::JournalEntry* arrived = journal->find(acq::Step::drive_done, 2);
   ASSERT_NE(arrived, nullptr);
-  EXPECT_LT((arrived->T_world_base->translation().head<2>() - Eigen::Vector2d(1.2, 2.6)).norm(), 0.05);
+  EXPECT_LT((arrived->T_world_base->translation().head<2>() - Eigen::Vector2d(1.2, 1.9)).norm(), 0.05);
   const Eigen::Vector3d truth = site.simulators->world().T_world_base().translation();
-  EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 2.6)).norm(), kDriftBound);
+  EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 1.9)).norm(), kDriftBound);
   fs::remove_all(dir);
 }
 

@@ -388,7 +388,8 @@ Status Session::drive(int index, int& attempts) {
     Status s = drive_once(index);
     summary_.drive_seconds += seconds_since(t0);
     if (s) return journal(Step::drive_done, index, 0, {}, T_world_base_now());
-    if (attempt + 1 >= config_.retries.attempts) return s;
+    // An obstructed base would meet the same obstacle on the same straight leg again.
+    if (attempt + 1 >= config_.retries.attempts || s.error().code == dev::DeviceErrc::obstructed) return s;
     note_retry(station_label(index, config_.plan.size()) + " drive", attempt + 1, s.error());
     if (Status j = journal(Step::retry, index, 0, "drive: " + s.error().message); !j) return j;
     if (s.error().code == dev::DeviceErrc::disconnected || s.error().code == dev::DeviceErrc::io) {

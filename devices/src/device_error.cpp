@@ -16,6 +16,7 @@ class DeviceCategory final : public std::error_category {
       case DeviceErrc::device_fault: return "device reports a fault";
       case DeviceErrc::busy: return "device busy";
       case DeviceErrc::io: return "input/output error";
+      case DeviceErrc::obstructed: return "device obstructed";
     }
     return "device error";
   }

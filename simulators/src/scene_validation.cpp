@@ -269,6 +269,7 @@ class Validator {
         first = &w;
         std::tie(first_t, first_u) = *crossing;
       }
+      if (first == nullptr) check_leg_against_solids(from, from_label, to, to_label, i);
       if (first != nullptr) {
         const Eigen::Vector2d at = first->p0 + first_u * first->direction;
         fail(SceneErrc::bad_station, lines_.stations, i,
@@ -277,6 +278,24 @@ class Validator {
       }
       from = to;
       from_label = to_label;
+    }
+  }
+
+  // Columns, furniture and boxes on the floor stop the base too (floor_obstacles.hpp).
+  void check_leg_against_solids(const Eigen::Vector2d& from, const std::string& from_label, const Eigen::Vector2d& to,
+                                const std::string& to_label, std::size_t i) const {
+    FloorObstacles solids = floor_obstacles(s_);
+    solids.walls.clear();
+    const double length = (to - from).norm();
+    const int steps = std::max(1, static_cast<int>(std::ceil(length / 0.02)));
+    for (int k = 0; k <= steps; ++k) {
+      const Eigen::Vector2d p = from + (to - from) * (static_cast<double>(k) / steps);
+      const Clearance c = nearest_obstacle(solids, p);
+      if (c.distance < kBaseCollisionRadius) {
+        fail(SceneErrc::bad_station, lines_.stations, i,
+             "plan leg " + from_label + " " + at_xy(from.x(), from.y()) + " -> " + to_label + " " + at_xy(to.x(), to.y()) + " runs into " + c.what +
+                 " at " + at_xy(p.x(), p.y()) + " (the base needs " + fmt(kBaseCollisionRadius) + " m on each side of its path)");
+      }
     }
   }
 

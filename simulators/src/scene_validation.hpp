@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "tlsbim/simulators/floor_obstacles.hpp"
 #include "tlsbim/simulators/scene.hpp"
 #include "tlsbim/simulators/scene_loader.hpp"
 
@@ -23,9 +24,8 @@ struct SceneLines {
 
 // Clearance the robot base needs around a station.
 constexpr double kStationClearance = 0.20;
-// The base's centre line through a doorway stays this far from the jambs (half its 0.58 m track
-// would leave no 0.8 m door passable: the planner aims for the middle, the jambs are chamfered).
-constexpr double kDoorwayClearance = 0.15;
+// The base's centre line through a doorway stays its collision radius from the jambs.
+constexpr double kDoorwayClearance = kBaseCollisionRadius;
 
 void validate_scene(const Scene& scene, const SceneLines& lines);
 

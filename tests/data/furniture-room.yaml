@@ -29,7 +29,7 @@ rooms:
     ceiling: 2.70
     outline: [[6.15, 0.00], [9.15, 0.00], [9.15, 4.50], [6.15, 4.50]]
 openings:
-  - {id: D1, type: door, room: office, edge: 1, offset: 0.40, width: 0.90, height: 2.05, state: open, leaf_angle_deg: 90,
+  - {id: D1, type: door, room: office, edge: 1, offset: 2.10, width: 0.90, height: 2.05, state: open, leaf_angle_deg: 90,
      molding: {width: 0.07, depth: 0.015, sides: room}}
 columns:
   - {id: K1, shape: circle, center: [3.00, 3.60], radius: 0.15}
@@ -45,9 +45,8 @@ clutter:
   - {type: skirting, rooms: all, height: 0.08, depth: 0.012}
 robot:
   start: [1.50, 1.20, 0]
-stations:
+stations:        # in driving order, each leg a straight line (the last through door D1)
   - [1.50, 1.20]
-  - [4.60, 3.00]
   - [2.60, 2.20]
-  - [6.90, 0.85]   # in the store at door D1: the base drives straight, so the way in is through the doorway
+  - [4.60, 3.00]
   - [7.70, 2.00]

@@ -36,4 +36,4 @@ furniture:
 stations:
   - [2.0, 1.2]
   - [3.8, 1.5, 90]
-  - [1.2, 2.6]
+  - [1.2, 1.9]   # the straight leg from station 1 clears chair C1 by 0.37 m (odometry drifts 2 %/m)

@@ -66,6 +66,9 @@ struct RobotBase::Impl {
   Clock::time_point last_system_state{};
   std::optional<agx::Odometry> last_odometry;
   std::optional<Goal> goal;
+  std::optional<Error> goal_error;  // why the last goal was dropped (obstructed), for wait_until_reached
+  std::optional<Clock::time_point> stall_since;  // commanded forward since, with no travel
+  Eigen::Vector2d stall_from{0.0, 0.0};
   std::optional<Error> link_error;  // set exactly while state.link != up: what every call reports
   bool enabled = false;
   bool stopping = false;
@@ -118,7 +121,8 @@ struct RobotBase::Impl {
   void command_loop();
   void handle(const can_frame& f);
   void integrate(const agx::Odometry& o);
-  agx::MotionCommand control();  // under the lock
+  agx::MotionCommand control();
+  bool stalled(double linear_mps, const Eigen::Vector2d& at, double distance_left);  // under the lock
   std::optional<Error> fault_locked(Clock::time_point now) const;
   bool recover(const Error& cause);  // receive thread; false: gave up or stopping
   void resync_locked();              // on each 0x211 while resyncing
@@ -326,6 +330,31 @@ std::optional<Error> RobotBase::Impl::fault_locked(Clock::time_point now) const 
   return std::nullopt;
 }
 
+// Watches for a base that is commanded forward and does not move; drops the goal with the
+// reason when it has stood for stall_after. True when it did.
+bool RobotBase::Impl::stalled(double linear_mps, const Eigen::Vector2d& at, double distance_left) {
+  const auto now = Clock::now();
+  if (std::abs(linear_mps) < 0.05) {
+    stall_since.reset();
+    return false;
+  }
+  if (!stall_since || (at - stall_from).norm() > config.stall_travel) {
+    stall_since = now;
+    stall_from = at;
+    return false;
+  }
+  if (now - *stall_since < scaled(config.stall_after)) return false;
+  char text[160];
+  std::snprintf(text, sizeof text, "commanded %.2f m/s for %.1f s, the wheels did not turn: obstructed at odometry (%.2f, %.2f), %.2f m short of the goal",
+                linear_mps, static_cast<double>(config.stall_after.count()) / 1000.0, at.x(), at.y(), distance_left);
+  goal_error = device_error(DeviceErrc::obstructed, who() + ": " + text + " (something stands in the way)");
+  goal.reset();
+  stall_since.reset();
+  state.goal_active = false;
+  changed.notify_all();
+  return true;
+}
+
 agx::MotionCommand RobotBase::Impl::control() {
   if (!goal) return {};
   const double yaw = yaw_of(state.T_odom_base);
@@ -342,6 +371,7 @@ agx::MotionCommand RobotBase::Impl::control() {
     if (std::abs(heading_error) < 0.35) {  // roughly facing the goal: drive, slower when off
       cmd.linear_mps = std::min(config.linear_gain * distance, config.max_linear_speed) * std::cos(heading_error);
     }
+    if (stalled(cmd.linear_mps, t.head<2>(), distance)) return {};
   } else {
     const double yaw_error = wrap_angle(goal->yaw - yaw);
     if (std::abs(yaw_error) <= config.yaw_tolerance) {
@@ -466,6 +496,8 @@ Status RobotBase::drive_to(double x, double y, double yaw_rad) {
   }
   if (auto fault = impl_->fault_locked(Clock::now())) return *fault;
   impl_->goal = Goal{x, y, wrap_angle(yaw_rad), false};
+  impl_->goal_error.reset();
+  impl_->stall_since.reset();
   impl_->state.goal_active = true;
   return {};
 }
@@ -484,7 +516,14 @@ Status RobotBase::wait_until_reached(std::chrono::milliseconds timeout) {
         impl_->state.goal_active = false;
         return *fault;
       }
-      if (!impl_->goal) return {};
+      if (!impl_->goal) {
+        if (impl_->goal_error) {
+          Error e = *impl_->goal_error;
+          impl_->goal_error.reset();
+          return e;
+        }
+        return {};
+      }
     }
     if (now >= deadline) {
       const std::string within = "goal not reached within " + std::to_string(timeout.count()) + " ms";

@@ -57,6 +57,7 @@ struct RobotSimulator::Impl {
   double yaw_bias = 0.0;    // heading error, rad per metre
   double turn_bias = 0.0;   // turning error (fraction of the angle turned), σ = wheel_slip
   bool standing = true;
+  bool in_contact = false;  // the last step was stopped by an obstacle
   void draw_leg_errors() {
     scale_bias = rng.normal() * config.model.odometry_drift.distance_pct / 100.0;
     yaw_bias = rng.normal() * deg_to_rad(config.model.odometry_drift.yaw_deg_per_m);
@@ -84,6 +85,7 @@ struct RobotSimulator::Impl {
   void step_loop();
   void handle(const can_frame& f);
   std::vector<can_frame> advance(double dt);  // under the lock; frames to publish
+  bool blocked(double nx, double ny);          // under the lock
 };
 
 void RobotSimulator::Impl::handle(const can_frame& f) {
@@ -157,6 +159,23 @@ bool RobotSimulator::Impl::reconnect() {
   }
 }
 
+constexpr double kContactRelease = 0.01;  // m off an obstacle before a touch counts as a new contact
+
+// True when moving the centre to (nx, ny) would bring the collision disc into an obstacle (or
+// deeper into one it already touches); counts each new contact.
+bool RobotSimulator::Impl::blocked(double nx, double ny) {
+  if (!config.obstacles || (nx == x && ny == y)) return false;
+  const Clearance next = nearest_obstacle(*config.obstacles, {nx, ny});
+  const bool stop = next.distance < config.collision_radius && next.distance < nearest_obstacle(*config.obstacles, {x, y}).distance;
+  if (stop && !in_contact) {
+    ++stats.collisions;
+    stats.last_contact = next.what;
+    in_contact = true;
+  }
+  if (!stop && next.distance > config.collision_radius + kContactRelease) in_contact = false;  // sliding along is one contact
+  return stop;
+}
+
 std::vector<can_frame> RobotSimulator::Impl::advance(double dt) {
   sim_time_s += dt;
   const bool can_mode = system.control_mode == agx::ControlMode::can_command;
@@ -184,11 +203,20 @@ std::vector<can_frame> RobotSimulator::Impl::advance(double dt) {
   const double dl = (v - w * half) * dt, dr = (v + w * half) * dt;
   wheel_left_m += dl;
   wheel_right_m += dr;
-  const double ds_wheel = 0.5 * (dl + dr), dyaw_wheel = (dr - dl) / config.track_width;
+  double ds_wheel = 0.5 * (dl + dr);
+  const double dyaw_wheel = (dr - dl) / config.track_width;
   const double step_noise = 0.25 * config.model.odometry_drift.distance_pct / 100.0;
-  const double ds = ds_wheel * (1.0 - config.wheel_slip + scale_bias + step_noise * rng.normal());
+  double ds = ds_wheel * (1.0 - config.wheel_slip + scale_bias + step_noise * rng.normal());
   const double dyaw = dyaw_wheel * (1.0 + turn_bias) + std::abs(ds_wheel) * yaw_bias;
   const double mid = yaw + 0.5 * dyaw;
+  if (blocked(x + ds * std::cos(mid), y + ds * std::sin(mid))) {
+    // Against the obstacle the body stops and the wheels stall: only the turn on the spot
+    // remains, so odometry shows no travel either (what the driver's stall check sees).
+    wheel_left_m -= 0.5 * (dl + dr);
+    wheel_right_m -= 0.5 * (dl + dr);
+    ds = ds_wheel = 0.0;
+    v = 0.0;
+  }
   x += ds * std::cos(mid);
   y += ds * std::sin(mid);
   yaw = wrap_angle(yaw + dyaw);

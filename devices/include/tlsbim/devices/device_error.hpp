@@ -18,6 +18,7 @@ enum class DeviceErrc {
   device_fault,        // the device reports an error state
   busy,                // the device refuses because it is doing something else
   io,                  // the OS refused
+  obstructed,          // the device cannot do it where it is (a base commanded to move does not move)
 };
 
 const std::error_category& device_category() noexcept;

@@ -47,6 +47,11 @@ struct RobotBaseConfig {
   std::chrono::milliseconds stale_after{500};    // no 0x211 for this long: feedback stale
   std::chrono::milliseconds enable_timeout{1000};
   std::chrono::milliseconds io_timeout{50};      // each send / receive wait
+  // Commanded forward at >= 0.05 m/s for stall_after (base time) while odometry shows less than
+  // stall_travel: the goal fails as obstructed (something stands in the way; retrying the same
+  // straight leg would meet it again).
+  std::chrono::milliseconds stall_after{2000};
+  double stall_travel = 0.01;  // m
   double time_scale = 1.0;  // > 1: the base's clock runs faster (a simulator's time scale)
   // Reconnect after a lost channel: attempt n waits min(backoff_initial * 2^(n-1),
   // backoff_max) before it. The driver gives up (RobotLink::lost) when reconnect_timeout has

@@ -12,10 +12,12 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <string>
 
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/devices/can/can_channel.hpp"
 #include "tlsbim/devices/robot/agilex_codec.hpp"
+#include "tlsbim/simulators/floor_obstacles.hpp"
 #include "tlsbim/simulators/scene.hpp"
 #include "tlsbim/simulators/world_state.hpp"
 
@@ -44,6 +46,11 @@ struct RobotSimulatorConfig {
   // doubling up to reconnect_backoff_max, until it works or the simulator stops. Wall clock.
   std::chrono::milliseconds reconnect_backoff_initial{20};
   std::chrono::milliseconds reconnect_backoff_max{200};
+  // What the base cannot drive through (floor_obstacles.hpp); none: an open floor. A step that
+  // would bring the base's collision disc into one is not taken: the body stops (speed 0, the
+  // wheels stall, so odometry stands too) while turning on the spot stays possible.
+  std::shared_ptr<const FloorObstacles> obstacles;
+  double collision_radius = kBaseCollisionRadius;  // m
 };
 
 struct RobotSimulatorStats {
@@ -51,6 +58,8 @@ struct RobotSimulatorStats {
   std::uint64_t bad_frames = 0;   // garbage received
   std::uint64_t published = 0;    // frames sent
   std::uint64_t reconnects = 0;   // times back on the bus after the channel failed
+  std::uint64_t collisions = 0;   // moves stopped by an obstacle (one per contact, not per step)
+  std::string last_contact;       // what the base last ran into
   double sim_time_s = 0.0;
 };
 
