@@ -66,5 +66,43 @@ TEST(Progress, DrawsFinalLineOnATerminal) {
   std::fclose(f);
 }
 
+// A log line written while a bar is drawn gets a line of its own: the bar is cleared before it
+// and drawn again after it (issue 15: "ETA 00:00[info] station 3/5 ..." before).
+TEST(Progress, LogLinesAreWrittenAboveTheStatusLine) {
+  std::FILE* f = std::tmpfile();
+  ASSERT_NE(f, nullptr);
+  TerminalStatus status;
+  status.show(f, "station 1/2 [##..] 50%");
+  status.above([&] { std::fputs("[info] station 1/2: 100 points\n", f); });
+  status.show(f, "station 2/2 [#...] 25%");
+  status.finish(f, "station 2/2 [####] 100%");
+  status.above([&] { std::fputs("[info] done\n", f); });  // no bar any more: nothing to clear or redraw
+  const std::string clear = "\r\033[2K";
+  EXPECT_EQ(read_all(f), clear + "station 1/2 [##..] 50%" + clear + "[info] station 1/2: 100 points\nstation 1/2 [##..] 50%" + clear +
+                             "station 2/2 [#...] 25%" + clear + "station 2/2 [####] 100%\n[info] done\n");
+  std::fclose(f);
+}
+
+TEST(Progress, CountsAnAbsoluteAmountAgainstATotalSetLater) {
+  std::FILE* f = std::tmpfile();
+  ProgressOptions o;
+  o.stream = f;
+  o.force_tty = true;
+  o.unit = "points";
+  {
+    ProgressReporter p("station 1/1", 0, o);
+    p.set_total(2000);
+    p.set_done(500);
+    p.set_done(400);  // a count never goes back
+    EXPECT_EQ(p.done(), 500u);
+    p.set_total(1800);  // the scan held fewer points than rays
+    p.set_done(1800);
+  }
+  const std::string out = read_all(f);
+  EXPECT_NE(out.find("100% 1800/1800"), std::string::npos) << out;
+  EXPECT_NE(out.find("points/s"), std::string::npos) << out;
+  std::fclose(f);
+}
+
 }  // namespace
 }  // namespace tlsbim

@@ -133,6 +133,7 @@ class Session {
   std::optional<Error> inventory_error_;
 
   std::unique_ptr<ProgressReporter> progress_;
+  double last_scan_seconds_ = 0.0;  // scan and transfer of the latest scan
 };
 
 double Session::now_s() const {
@@ -403,6 +404,14 @@ Status Session::drive(int index, int& attempts) {
 // ---------------------------------------------------------------------------------------------
 // Scan and inventory
 
+// Rays of a program, the most points its scan can hold (docs/tls-simulator.md: a row per
+// horizontal step through 360 deg, the vertical field of view swept with both ends included).
+static std::size_t expected_points(const ScannerProgram& p) {
+  const double rows = std::round(360.0 / std::max(p.horizontal_step_deg, 1e-3));
+  const double per_row = std::floor((p.vertical_fov_max_deg - p.vertical_fov_min_deg) / std::max(p.vertical_step_deg, 1e-3) + 1e-9) + 1.0;
+  return static_cast<std::size_t>(std::max(0.0, rows * per_row));
+}
+
 Result<PointCloud> Session::scan_once(int index) {
   if (!tls_) {
     if (Status s = connect_tls(); !s) return s.error();
@@ -417,17 +426,19 @@ Result<PointCloud> Session::scan_once(int index) {
   auto id = tls.start_scan();
   if (!id) return std::move(id).error();
   const auto t0 = Clock::now();
+  if (progress_) {
+    progress_->set_total(expected_points(p));
+    progress_->restart_clock();  // the bar's rate is the scan's, as in the station's log line
+  }
 
   // The unit streams blocks as its rows complete, so the download runs during the scan. A
-  // second Modbus connection watches the progress register for the operator meanwhile (the
-  // driver serves one caller at a time); without it there is only no progress display.
+  // second Modbus connection watches the point count for the operator meanwhile (the driver
+  // serves one caller at a time); without it there is only no progress display.
   std::atomic<bool> downloaded{false};
   std::atomic<bool> timed_out{false};
   std::atomic<double> scan_end_s{-1.0};
   std::thread monitor([&] {
     auto watcher = dev::tls::TlsUnit::connect(config_.tls.host, config_.tls.modbus_port);
-    std::size_t shown_pct = 0;
-    double points_per_s = 0.0;
     while (!downloaded.load()) {
       if (watcher) {
         if (!timed_out.load() && Clock::now() - t0 > config_.timeouts.scan) {
@@ -435,10 +446,8 @@ Result<PointCloud> Session::scan_once(int index) {
           (void)watcher.value()->abort();  // ends the stream: the download returns
         }
         if (auto st = watcher.value()->status()) {
-          points_per_s = static_cast<double>(st->point_count) / std::max(1e-3, seconds_since(t0));
           if (st->state != dev::tls::TlsState::scanning && scan_end_s.load() < 0.0) scan_end_s = seconds_since(t0);
-          const auto pct = std::min<std::size_t>(100, static_cast<std::size_t>(st->state == dev::tls::TlsState::scanning ? st->progress_pct : 100.0));
-          if (progress_ && pct > shown_pct) progress_->advance(pct - shown_pct), shown_pct = pct;
+          if (progress_) progress_->set_done(st->point_count);
         }
       }
       if (progress_) {
@@ -447,13 +456,10 @@ Result<PointCloud> Session::scan_once(int index) {
           std::lock_guard lock(inventory_mutex_);
           tags = distinct_tags(station_reads_);
         }
-        char rate[48];
-        std::snprintf(rate, sizeof rate, " scanning %.2f M points/s, ", points_per_s / 1e6);
-        progress_->set_label(station_label(index, config_.plan.size()) + rate + std::to_string(tags) + " tags");
+        progress_->set_label(station_label(index, config_.plan.size()) + " scanning, " + std::to_string(tags) + " tags");
       }
-      std::this_thread::sleep_for(milliseconds(50));  // the progress register, polled
+      std::this_thread::sleep_for(milliseconds(50));  // the unit's registers, polled
     }
-    if (progress_ && shown_pct < 100) progress_->advance(100 - shown_pct);
   });
   auto cloud = tls.download(id.value());
   const double total_s = seconds_since(t0);
@@ -468,6 +474,11 @@ Result<PointCloud> Session::scan_once(int index) {
                                                           seconds_text(config_.timeouts.scan) + "; aborted");
   }
   if (!cloud) return std::move(cloud).error();
+  last_scan_seconds_ = total_s;
+  if (progress_) {
+    progress_->set_total(cloud->size());
+    progress_->set_done(cloud->size());
+  }
   auto status = tls.status();
   if (!status) return std::move(status).error();
   if (status->state == dev::tls::TlsState::error) {
@@ -556,7 +567,6 @@ Status Session::run_station(int index) {
   }
   record.T_world_scan_odometry = *journal_.find(Step::drive_done, index)->T_world_base * *config_.T_base_scanner;
 
-  const auto station_t0 = Clock::now();
   const bool need_scan = !journal_.has(Step::scan_done, index);
   const bool need_inventory = !journal_.has(Step::inventory_done, index);
   {
@@ -622,8 +632,8 @@ Status Session::run_station(int index) {
     summary_.points += record.points;
     summary_.tag_reads += record.tag_reads.size();
   }
-  spdlog::info("{}: {} points ({:.1f} M points/s), {} tag reads ({} tags){}", label, record.points,
-               static_cast<double>(record.points) / std::max(1e-3, seconds_since(station_t0)) / 1e6, record.tag_reads.size(),
+  spdlog::info("{}: {} points ({:.2f} M points/s scanning), {} tag reads ({} tags){}", label, record.points,
+               static_cast<double>(record.points) / std::max(1e-3, last_scan_seconds_) / 1e6, record.tag_reads.size(),
                distinct, record.failure.empty() ? "" : "; " + record.failure);
   if (Status s = writer_.put_station(std::move(record)); !s) return s;
   return journal(Step::station_done, index);
@@ -692,14 +702,14 @@ Result<ScanSessionSummary> Session::run() {
 
   ProgressOptions po;
   po.quiet = options_.quiet;
-  po.unit = "%";
+  po.unit = "points";
   for (std::size_t k = 0; k < n; ++k) {
     const int index = static_cast<int>(k);
     if (journal_.has(Step::station_done, index) || journal_.has(Step::station_failed, index)) {
       ++summary_.already_done;
       continue;
     }
-    progress_ = std::make_unique<ProgressReporter>(station_label(index, n), 100, po);
+    progress_ = std::make_unique<ProgressReporter>(station_label(index, n), 0, po);  // the scan sets its total
     Status s = run_station(index);
     progress_->finish();
     progress_.reset();

@@ -34,6 +34,27 @@ std::string format_rate(double per_s) {
 
 }  // namespace
 
+TerminalStatus& TerminalStatus::of_stderr() {
+  static TerminalStatus status;  // stderr is one per process
+  return status;
+}
+
+void TerminalStatus::show(std::FILE* stream, const std::string& line) {
+  std::lock_guard lock(mutex_);
+  stream_ = stream;
+  line_ = line;
+  std::fprintf(stream, "\r\033[2K%s", line.c_str());
+  std::fflush(stream);
+}
+
+void TerminalStatus::finish(std::FILE* stream, const std::string& line) {
+  std::lock_guard lock(mutex_);
+  std::fprintf(stream, "\r\033[2K%s\n", line.c_str());
+  std::fflush(stream);
+  stream_ = nullptr;
+  line_.clear();
+}
+
 ProgressReporter::ProgressReporter(std::string label, std::size_t total, ProgressOptions options)
     : label_(std::move(label)),
       total_(total),
@@ -56,6 +77,18 @@ void ProgressReporter::advance(std::size_t n) {
   draw(false);
 }
 
+void ProgressReporter::set_done(std::size_t done) {
+  const std::size_t before = done_.load();
+  if (done > before) advance(done - before);
+}
+
+void ProgressReporter::set_total(std::size_t total) { total_ = total; }
+
+void ProgressReporter::restart_clock() {
+  std::lock_guard lock(draw_mutex_);
+  start_ = std::chrono::steady_clock::now();
+}
+
 void ProgressReporter::set_label(std::string label) {
   std::lock_guard lock(draw_mutex_);
   label_ = std::move(label);
@@ -70,9 +103,11 @@ void ProgressReporter::finish() {
 
 void ProgressReporter::draw(bool final_line) {
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  const std::string line = format_line(label_, done_.load(), total_, elapsed, options_.unit);
-  std::fprintf(options_.stream, "\r\033[2K%s%s", line.c_str(), final_line ? "\n" : "");
-  std::fflush(options_.stream);
+  const std::string line = format_line(label_, done_.load(), total_.load(), elapsed, options_.unit);
+  TerminalStatus own;  // a stream other than stderr (a test's file) has no log lines above it
+  TerminalStatus& status = options_.stream == stderr ? TerminalStatus::of_stderr() : own;
+  if (final_line) status.finish(options_.stream, line);
+  else status.show(options_.stream, line);
 }
 
 std::string ProgressReporter::format_line(const std::string& label, std::size_t done, std::size_t total,

@@ -1,5 +1,7 @@
 #include "tlsbim/simulators/robot/robot_simulator.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -170,6 +172,7 @@ bool RobotSimulator::Impl::blocked(double nx, double ny) {
   if (stop && !in_contact) {
     ++stats.collisions;
     stats.last_contact = next.what;
+    spdlog::warn("simulated base: ran into {} at ({:.2f}, {:.2f}), yaw {:.0f} deg", next.what, x, y, rad_to_deg(yaw));
     in_contact = true;
   }
   if (!stop && next.distance > config.collision_radius + kContactRelease) in_contact = false;  // sliding along is one contact
