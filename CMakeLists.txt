@@ -8,11 +8,15 @@ endif()
 
 option(BUILD_TESTING "Build the GoogleTest suite" ON)
 option(TLSBIM_BUILD_BENCH "Build the Google Benchmark programs" ON)
-# libFuzzer targets for the device codecs; on by default when the compiler is Clang.
-if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-  option(TLSBIM_BUILD_FUZZERS "Build the libFuzzer targets" ON)
-else()
-  option(TLSBIM_BUILD_FUZZERS "Build the libFuzzer targets (needs Clang)" OFF)
+# libFuzzer targets (needs Clang; instruments the whole build, so off unless asked for).
+option(TLSBIM_BUILD_FUZZERS "Build the libFuzzer targets (needs Clang)" OFF)
+
+# A fuzzing build instruments the libraries too, not only the harnesses (coverage 12 edges in 30 s
+# with the harness alone, hundreds with the library): every target gets the fuzzer's coverage
+# hooks and the sanitizers; the fuzz targets link libFuzzer's main (tests/CMakeLists.txt).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND TLSBIM_BUILD_FUZZERS)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)

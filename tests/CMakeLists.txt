@@ -86,6 +86,33 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND TLSBIM_BUILD_FUZZERS)
     tlsbim_target_defaults(fuzz_read_${format})
   endforeach()
 endif()
+# Parsers of outside input (issue 15): a libFuzzer target each with Clang, and in every build
+# a replay of the checked-in corpus under ctest (docs/fuzzing.md).
+set(TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS
+  journal "tlsbim::acquisition"
+  session "tlsbim::acquisition"
+  tags "tlsbim::acquisition"
+  poses "tlsbim::evaluation"
+  modbus_request "tlsbim::devices"
+  scene "tlsbim::simulators"
+  station_config "tlsbim::acquisition")
+while(TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS)
+  list(POP_FRONT TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS target library)
+  string(TOUPPER ${target} define)
+  add_executable(fuzz_replay_${target} fuzz_outside_input.cpp fuzz_replay_main.cpp)
+  target_link_libraries(fuzz_replay_${target} PRIVATE ${library})
+  target_compile_definitions(fuzz_replay_${target} PRIVATE TLSBIM_FUZZ_${define}=1)
+  tlsbim_target_defaults(fuzz_replay_${target})
+  add_test(NAME FuzzCorpus.${target} COMMAND fuzz_replay_${target} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND TLSBIM_BUILD_FUZZERS)
+    add_executable(fuzz_${target} fuzz_outside_input.cpp)
+    target_link_libraries(fuzz_${target} PRIVATE ${library})
+    target_compile_definitions(fuzz_${target} PRIVATE TLSBIM_FUZZ_${define}=1)
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+    tlsbim_target_defaults(fuzz_${target})
+  endif()
+endwhile()
+
 tlsbim_test(test_registration
   SOURCES test_registration.cpp test_registration_accuracy.cpp test_scan_conditioning.cpp
   DEPS tlsbim::registration tlsbim::evaluation tlsbim::simulators tlsbim::common)
