@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <functional>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -24,6 +25,7 @@
 #include "tlsbim/common/pcd_io.hpp"
 #include "tlsbim/common/random.hpp"
 #include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/simulators/floor_obstacles.hpp"
 #include "tlsbim/simulators/site_simulators.hpp"
 
 namespace tlsbim {
@@ -467,6 +469,56 @@ TEST(ScanSession, AnEstopPausesTheSessionUntilReleased) {
   EXPECT_NE(r.output.find("paused: 1"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("emergency stop engaged"), std::string::npos) << r.output;
   expect_complete(session);
+  fs::remove_all(dir);
+}
+
+// Someone steps into the base's path between stations 1 and 2 and away once the base has
+// stopped and backed off (issue 15: the base stops at obstacles): the drive fails as
+// obstructed, the session backs off, places the base again by a scan and drives the leg
+// again; every station is done.
+TEST(ScanSession, AnObstructedDriveBacksOffRelocalisesAndDrivesAgain) {
+  const fs::path dir = fresh_dir("obstructed");
+  Site site = Site::start(dir);
+  auto scene = sim::load_scene(kScene);
+  ASSERT_TRUE(scene) << scene.error().message;
+  const sim::FloorObstacles plain = sim::floor_obstacles(*scene);
+  auto with_person = std::make_shared<sim::FloorObstacles>(plain);
+  with_person->solids.push_back({"a person", sim::Footprint::circle({2.9, 1.35}, 0.20)});  // halfway from station 1 to 2
+  sim::RobotSimulator& base = site.simulators->robot();
+  const fs::path session = dir / "session";
+  std::atomic<bool> stop{false};
+  std::atomic<bool> stepped_away{false};
+  std::thread person([&] {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    const auto wait = [&](const std::function<bool()>& until) {
+      while (!stop && !until() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    };
+    wait([&] {
+      std::ifstream journal(session / "journal.jsonl");
+      const std::string text((std::istreambuf_iterator<char>(journal)), std::istreambuf_iterator<char>());
+      return text.find("\"step\":\"station_done\"") != std::string::npos;
+    });
+    base.set_obstacles(with_person);
+    wait([&] { return base.stats().collisions > 0; });
+    const Eigen::Vector2d contact = site.simulators->world().T_world_base().translation().head<2>();
+    wait([&] { return (site.simulators->world().T_world_base().translation().head<2>() - contact).norm() > 0.2; });  // it backed off
+    base.set_obstacles(std::make_shared<sim::FloorObstacles>(plain));
+    stepped_away = true;
+  });
+  const auto r = run("scan --config " + site.config.string() + " --out " + session.string());
+  stop = true;
+  person.join();
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(stepped_away.load());
+  EXPECT_EQ(base.stats().last_contact, "a person");
+  EXPECT_NE(r.output.find("the wheels did not turn: obstructed at odometry"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("backed off 0.3 m, placed again by a scan"), std::string::npos) << r.output;
+  expect_complete(session);
+  auto journal = acq::Journal::open(session / "journal.jsonl");
+  ASSERT_TRUE(journal) << journal.error().message;
+  const acq::JournalEntry* retry = journal->find(acq::Step::retry, 1);
+  ASSERT_NE(retry, nullptr);
+  EXPECT_NE(retry->detail.find("obstructed"), std::string::npos) << retry->detail;
   fs::remove_all(dir);
 }
 

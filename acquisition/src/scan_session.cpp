@@ -29,6 +29,7 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
+constexpr double kBackOffM = 0.3;  // after an obstructed drive, the base backs off this far before it scans
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -90,6 +91,8 @@ class Session {
   Status journal(Step step, int station, std::size_t count = 0, std::string detail = {}, std::optional<Pose> T = {},
                  std::optional<Inclination> inclination = {});
   Status localise(int index, const PointCloud& cloud_scanner, const Pose& T_world_scan_prior);
+  Result<std::optional<Pose>> place_base(int index, const PointCloud& cloud_scanner, const Pose& T_world_scan_prior);
+  Result<bool> recover_from_obstruction(int index);
   void note_retry(const std::string& what, int attempt, const Error& why);
   milliseconds backoff(int attempt) const;
   double now_s() const;
@@ -170,11 +173,20 @@ void Session::note_retry(const std::string& what, int attempt, const Error& why)
 }
 
 Status Session::localise(int index, const PointCloud& cloud_scanner, const Pose& T_world_scan_prior) {
-  if (!config_.localise || !options_.localise) return {};
+  auto T_world_base = place_base(index, cloud_scanner, T_world_scan_prior);
+  if (!T_world_base) return T_world_base.error();
+  if (!*T_world_base) return {};
+  return journal(Step::localised, index, 0, {}, **T_world_base);
+}
+
+// Places the base by its scan and continues odometry from there; nullopt when the scan
+// matches nothing placed (or there is no localiser).
+Result<std::optional<Pose>> Session::place_base(int index, const PointCloud& cloud_scanner, const Pose& T_world_scan_prior) {
+  if (!config_.localise || !options_.localise) return std::optional<Pose>();
   const auto t0 = Clock::now();
   const std::optional<Pose> T_world_scan = options_.localise(index, cloud_scanner, T_world_scan_prior);
   summary_.localise_seconds += seconds_since(t0);
-  if (!T_world_scan) return {};
+  if (!T_world_scan) return std::optional<Pose>();
   // The base moves in the plane: keep x, y and yaw of the placement, the height of the prior.
   const Pose T_world_base_placed = *T_world_scan * config_.T_base_scanner->inverse();
   const Pose T_world_base_prior = T_world_scan_prior * config_.T_base_scanner->inverse();
@@ -183,16 +195,37 @@ Status Session::localise(int index, const PointCloud& cloud_scanner, const Pose&
   {
     // The base stands where it scanned: its odometry now continues from the placed pose.
     std::lock_guard lock(robot_mutex_);
-    if (!robot_) return {};
+    if (!robot_) return std::optional<Pose>();
     const dev::RobotBaseState s = robot_->state();
-    if (!s.odometer) return {};
+    if (!s.odometer) return std::optional<Pose>();
     T_world_odom_ = T_world_base * s.T_odom_base.inverse();
     anchor_ = {T_world_base, *s.odometer};
-    if (Status w = anchor_file_.write(anchor_); !w) return w;
+    if (Status w = anchor_file_.write(anchor_); !w) return w.error();
   }
   const Eigen::Vector3d moved = T_world_base.translation() - T_world_base_prior.translation();
   spdlog::debug("{}: placed by its scan, {:.3f} m from odometry", station_label(index, config_.plan.size()), moved.head<2>().norm());
-  return journal(Step::localised, index, 0, {}, T_world_base);
+  return std::optional<Pose>(T_world_base);
+}
+
+// After an obstructed drive: back off from the obstacle, scan where the base stands and place
+// it by that scan (odometry drifts most on long legs: 1 deg/m of heading is 0.45 m sideways
+// after 7 m), so that the retried leg starts from where the base really is. The scan is only
+// for the placement; nothing is stored. True when the base was placed again.
+Result<bool> Session::recover_from_obstruction(int index) {
+  dev::RobotBase& robot = *robot_;
+  const Pose T_odom_base = robot.state().T_odom_base;
+  const Pose T_odom_back = T_odom_base * pose_from_xyz_yaw(-kBackOffM, 0.0, 0.0, 0.0);
+  if (Status s = robot.drive_to(T_odom_back.translation().x(), T_odom_back.translation().y(), yaw_of(T_odom_base)); !s) return s.error();
+  if (Status s = robot.wait_until_reached(config_.timeouts.drive); !s) {
+    (void)robot.stop();
+    return s.error();
+  }
+  auto cloud = scan_once(index);
+  if (!cloud) return std::move(cloud).error();
+  const Pose T_world_scan_prior = T_world_base_now() * *config_.T_base_scanner;
+  auto placed = place_base(index, *cloud, T_world_scan_prior);
+  if (!placed) return placed.error();
+  return placed->has_value();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -383,14 +416,26 @@ Status Session::drive_once(int index) {
 }
 
 Status Session::drive(int index, int& attempts) {
+  bool recovered = false;  // one recovery from an obstruction per station
   for (int attempt = 0;; ++attempt) {
     ++attempts;
     const auto t0 = Clock::now();
     Status s = drive_once(index);
     summary_.drive_seconds += seconds_since(t0);
     if (s) return journal(Step::drive_done, index, 0, {}, T_world_base_now());
-    // An obstructed base would meet the same obstacle on the same straight leg again.
-    if (attempt + 1 >= config_.retries.attempts || s.error().code == dev::DeviceErrc::obstructed) return s;
+    if (s.error().code == dev::DeviceErrc::obstructed) {
+      // The same straight leg from the same believed pose would meet the same obstacle: only
+      // once the base has been placed again by a scan is the leg worth driving again.
+      if (recovered) return s;
+      recovered = true;
+      auto placed = recover_from_obstruction(index);
+      const std::string why = placed ? (*placed ? "placed again by a scan" : "its scan matched nothing placed") : placed.error().message;
+      spdlog::warn("{} drive: {}; backed off {:.1f} m, {}", station_label(index, config_.plan.size()), s.error().message, kBackOffM, why);
+      if (!placed || !*placed) return s;
+      if (Status j = journal(Step::retry, index, 0, "drive: " + s.error().message + "; " + why); !j) return j;
+      continue;
+    }
+    if (attempt + 1 >= config_.retries.attempts) return s;
     note_retry(station_label(index, config_.plan.size()) + " drive", attempt + 1, s.error());
     if (Status j = journal(Step::retry, index, 0, "drive: " + s.error().message); !j) return j;
     if (s.error().code == dev::DeviceErrc::disconnected || s.error().code == dev::DeviceErrc::io) {

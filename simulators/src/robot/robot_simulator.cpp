@@ -299,6 +299,12 @@ void RobotSimulator::set_estop(bool engaged) {
   impl_->system.vehicle_state = engaged ? agx::VehicleState::estop : agx::VehicleState::normal;
 }
 
+void RobotSimulator::set_obstacles(std::shared_ptr<const FloorObstacles> obstacles) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->config.obstacles = std::move(obstacles);
+  impl_->in_contact = false;
+}
+
 void RobotSimulator::set_publishing(bool on) {
   std::lock_guard lock(impl_->mutex);
   impl_->publishing = on;

@@ -73,6 +73,8 @@ class RobotSimulator {
 
   void set_estop(bool engaged);
   void set_publishing(bool on);  // off: the base goes silent (tests of stale feedback)
+  // What the base collides with from now on (a person stepping into its path, and away).
+  void set_obstacles(std::shared_ptr<const FloorObstacles> obstacles);
   void set_battery(double volts);
   Pose T_world_base() const;     // the true pose
   dev::agx::SystemState system_state() const;  // what the next 0x211 will say
