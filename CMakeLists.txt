@@ -19,6 +19,14 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND TLSBIM_BUILD_FUZZERS)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# AddressSanitizer + UndefinedBehaviorSanitizer with the default compiler (gcc 12 as it is):
+# cmake --preset asan (CMakePresets.json), or -DTLSBIM_SANITIZE=ON.
+option(TLSBIM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(TLSBIM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TlsbimTarget)
 include(TlsbimDependencies)

@@ -6,7 +6,9 @@ function(tlsbim_target_defaults target)
   target_compile_options(${target} PRIVATE
     -Wall -Wextra -Wconversion -Wsign-conversion -Wshadow -Wnon-virtual-dtor -Werror
     # GCC 12 reports false -Wrestrict on std::string concatenation at -O3 (GCC bug 105329).
-    $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
+    # Under ASan GCC 12 reports a false -Wmaybe-uninitialized inside <regex> (scene_loader.cpp).
+    $<$<AND:$<BOOL:${TLSBIM_SANITIZE}>,$<CXX_COMPILER_ID:GNU>>:-Wno-maybe-uninitialized>)
 endfunction()
 
 # tlsbim_library(<name> SOURCES ... DEPS ... PRIVATE_DEPS ...): one library per folder,
