@@ -194,12 +194,16 @@ Status apply(const YAML::Node& root, const Reader& in, StationConfig& c) {
 Result<StationConfig> load(const fs::path& file, int depth) {
   if (depth > 4) return make_error(Errc::invalid_data, file.string() + ": include: nested more than 4 deep (a cycle?)");
   YAML::Node root;
+  std::error_code ec;
+  if (fs::is_directory(file, ec)) return make_error(Errc::not_found, file.string() + ": is a directory, not a station config");
   try {
     root = YAML::LoadFile(file.string());
   } catch (const YAML::BadFile&) {
     return make_error(Errc::not_found, file.string() + ": cannot open the station config");
   } catch (const YAML::ParserException& e) {
     return make_error(Errc::parse_error, file.string() + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  } catch (const std::exception& e) {  // the stream's own failures (a read error, a special file)
+    return make_error(Errc::io_error, file.string() + ": cannot read the station config: " + e.what());
   }
   if (!root || root.IsNull()) return make_error(Errc::invalid_data, file.string() + ": the station config is empty");
   const Reader in{file};

@@ -89,6 +89,8 @@ Status write_json(const std::filesystem::path& path, const nlohmann::json& doc) 
 }
 
 Result<std::string> read_text_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return make_error(Errc::invalid_argument, path.string() + ": is a directory, not a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) return make_error(Errc::not_found, path.string() + ": cannot open: " + std::strerror(errno));
   std::ostringstream ss;
@@ -102,7 +104,7 @@ Result<nlohmann::json> read_json(const std::filesystem::path& path) {
   if (!text) return std::move(text).error();
   try {
     return nlohmann::json::parse(text.value());
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number like 1e309
     return make_error(Errc::parse_error, path.string() + ": not valid JSON: " + e.what());
   }
 }

@@ -84,7 +84,7 @@ std::vector<std::vector<int>> groups_of(const std::vector<int>& label, const std
 
 class Problem {
  public:
-  Problem(std::vector<Item>& items, double omega) : items_(items), omega_(omega) {
+  Problem(const std::vector<Item>& items, double omega) : omega_(omega) {
     const auto n = static_cast<Eigen::Index>(items.size() * kVars);
     z0_.resize(n);
     Q_ = Eigen::MatrixXd::Zero(n, n);
@@ -178,7 +178,6 @@ class Problem {
     return true;
   }
 
-  std::vector<Item>& items_;
   double omega_;
   Eigen::VectorXd z0_, z_;
   Eigen::MatrixXd Q_;
@@ -317,7 +316,8 @@ RegularisationReport regularise_openings(BuildingModel& model, const Regularisat
     }
   }
   // Same spacing between consecutive openings of one wall, integer multiples of the smallest.
-  for (auto& [wall, members] : by_wall) {
+  for (auto& wall_members : by_wall) {
+    std::vector<int>& members = wall_members.second;  // a named reference: lambdas below capture it (clang < 16 cannot capture bindings)
     if (members.size() < 3) continue;
     std::sort(members.begin(), members.end(), [&](int a, int b) { return items[static_cast<std::size_t>(a)].x < items[static_cast<std::size_t>(b)].x; });
     std::vector<Eigen::VectorXd> gaps;
