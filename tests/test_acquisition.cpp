@@ -162,7 +162,7 @@ speed: {linear_mps: 0.3, angular_radps: 0.5}
   EXPECT_TRUE(std::isnan(c->plan[0].z()));
   EXPECT_DOUBLE_EQ(c->plan[1].z(), 180.0);
   EXPECT_EQ(c->retries.attempts, 5);
-  EXPECT_EQ(c->retries.backoff_initial.count(), 500);
+  EXPECT_EQ(c->retries.backoff.initial.count(), 500);
   EXPECT_EQ(c->timeouts.scan.count(), 600000);
   EXPECT_EQ(c->inventory_rounds_min, 4);
   EXPECT_DOUBLE_EQ(c->max_linear_speed, 0.3);

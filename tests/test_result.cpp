@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "tlsbim/common/backoff.hpp"
 #include "tlsbim/common/error.hpp"
 
 namespace tlsbim {
@@ -31,4 +32,18 @@ TEST(Status, DefaultIsSuccess) {
 }
 
 }  // namespace
+// The one back-off rule (drivers, simulators and the session all use it).
+TEST(Backoff, DoublesFromInitialUpToMax) {
+  using std::chrono::milliseconds;
+  constexpr Backoff b{milliseconds(20), milliseconds(150)};
+  EXPECT_EQ(b.delay(1), milliseconds(20));
+  EXPECT_EQ(b.delay(2), milliseconds(40));
+  EXPECT_EQ(b.delay(3), milliseconds(80));
+  EXPECT_EQ(b.delay(4), milliseconds(150));
+  EXPECT_EQ(b.delay(100), milliseconds(150));
+  EXPECT_EQ(b.delay(0), milliseconds(20));
+  EXPECT_EQ((Backoff{milliseconds(0), milliseconds(0)}.delay(5)), milliseconds(1));  // never a busy loop
+  EXPECT_EQ((Backoff{milliseconds(300), milliseconds(100)}.delay(2)), milliseconds(300));  // max below initial: initial
+}
+
 }  // namespace tlsbim

@@ -330,8 +330,7 @@ TEST_F(RobotOverCan, BaseRestartedDuringTheOutageRebasesOdometry) {
 // bus, the attempts and the cause.
 TEST_F(RobotOverCan, BusThatNeverComesBackIsAFinalErrorNamingTheBus) {
   RobotBaseConfig config = base_config();
-  config.backoff_initial = 20ms;
-  config.backoff_max = 160ms;
+  config.reconnect_backoff = {20ms, 160ms};
   config.reconnect_timeout = 800ms;
   rebuild_base(config);
   drive_and_wait_until_moving(2.3, 2.75, 30.0);
@@ -366,7 +365,7 @@ TEST_F(RobotOverCan, BusThatNeverComesBackIsAFinalErrorNamingTheBus) {
 
 TEST_F(RobotOverCan, GivesUpAfterMaxReconnectAttempts) {
   RobotBaseConfig config = base_config();
-  config.backoff_initial = 10ms;
+  config.reconnect_backoff.initial = 10ms;
   config.max_reconnect_attempts = 3;
   config.reconnect_timeout = 60s;
   rebuild_base(config);

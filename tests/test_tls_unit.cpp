@@ -56,8 +56,7 @@ class TlsUnitTest : public ::testing::Test {
     simulator_ = std::move(started).value();
     ASSERT_NE(simulator_->modbus_port(), 0);
     TlsUnitConfig unit_config;
-    unit_config.backoff_initial = 5ms;
-    unit_config.backoff_max = 40ms;
+    unit_config.reconnect_backoff = {5ms, 40ms};
     auto connected = TlsUnit::connect("127.0.0.1", simulator_->modbus_port(), unit_config);
     ASSERT_TRUE(connected.ok()) << connected.error().message;
     unit_ = std::move(connected).value();

@@ -144,9 +144,7 @@ double Session::now_s() const {
 }
 
 milliseconds Session::backoff(int attempt) const {
-  auto d = config_.retries.backoff_initial;
-  for (int i = 1; i < attempt && d < config_.retries.backoff_max; ++i) d *= 2;
-  return std::min(d, config_.retries.backoff_max);
+  return config_.retries.backoff.delay(attempt);
 }
 
 Status Session::journal(Step step, int station, std::size_t count, std::string detail, std::optional<Pose> T,

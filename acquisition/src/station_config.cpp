@@ -162,8 +162,8 @@ Status apply(const YAML::Node& root, const Reader& in, StationConfig& c) {
       if (c.retries.attempts < 1 || c.retries.attempts > 100) return in.error(r["attempts"], "retries.attempts", "must be 1..100");
     }
     double v = 0;
-    if (r["backoff_initial_s"]) { TRY_SET(v, in.positive(r["backoff_initial_s"], "retries.backoff_initial_s")); c.retries.backoff_initial = seconds_ms(v); }
-    if (r["backoff_max_s"]) { TRY_SET(v, in.positive(r["backoff_max_s"], "retries.backoff_max_s")); c.retries.backoff_max = seconds_ms(v); }
+    if (r["backoff_initial_s"]) { TRY_SET(v, in.positive(r["backoff_initial_s"], "retries.backoff_initial_s")); c.retries.backoff.initial = seconds_ms(v); }
+    if (r["backoff_max_s"]) { TRY_SET(v, in.positive(r["backoff_max_s"], "retries.backoff_max_s")); c.retries.backoff.max = seconds_ms(v); }
   }
   if (const auto t = root["timeouts"]) {
     if (auto e = in.only(t, "timeouts", {"drive_s", "settle_s", "scan_s", "estop_wait_s"})) return *e;

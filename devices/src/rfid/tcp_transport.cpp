@@ -89,11 +89,9 @@ Status TcpTransport::open_socket() {
 }
 
 Status TcpTransport::reconnect() {
-  auto backoff = config_.reconnect_backoff;
   Status st = open_socket();
   for (int attempt = 1; !st && attempt < config_.reconnect_attempts; ++attempt) {
-    std::this_thread::sleep_for(backoff);  // back-off between connection attempts, not a race guard
-    backoff *= 2;
+    std::this_thread::sleep_for(config_.reconnect_backoff.delay(attempt));  // between connection attempts, not a race guard
     st = open_socket();
   }
   return st;

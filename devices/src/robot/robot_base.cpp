@@ -97,12 +97,7 @@ struct RobotBase::Impl {
   }
   std::string who() const { return "robot base on " + channel.name(); }
   bool recovering() const { return state.link == RobotLink::reconnecting || state.link == RobotLink::resyncing; }
-  // The wait before reconnect attempt n (1-based): backoff_initial doubling, capped.
-  std::chrono::milliseconds backoff(int attempt) const {
-    auto d = std::max(config.backoff_initial, std::chrono::milliseconds(1));
-    for (int i = 1; i < attempt && d < config.backoff_max; ++i) d *= 2;
-    return std::min(d, config.backoff_max);
-  }
+  std::chrono::milliseconds backoff(int attempt) const { return config.reconnect_backoff.delay(attempt); }
   // When a re-sync gives up: the budget, but never before the base had enable_timeout to answer.
   Clock::time_point resync_deadline() const {
     return std::max(lost_at + config.reconnect_timeout, reconnected_at + scaled(config.enable_timeout));

@@ -204,12 +204,10 @@ class ModbusTlsUnit final : public TlsUnit {
   // retries, at most max_reconnects times. Exception responses are returned at once.
   template <class Op>
   Status call(const std::string& what, Op op) {
-    milliseconds backoff = config_.backoff_initial;
     Error last = device_error(DeviceErrc::disconnected, where() + ": not connected");
     for (int attempt = 0; attempt <= config_.max_reconnects; ++attempt) {
       if (attempt > 0) {
-        std::this_thread::sleep_for(backoff);
-        backoff = std::min(backoff * 2, config_.backoff_max);
+        std::this_thread::sleep_for(config_.reconnect_backoff.delay(attempt));
         ++reconnects_;
       }
       if (ctx_ == nullptr) {
@@ -253,7 +251,6 @@ Result<PointCloud> ModbusTlsUnit::download(std::uint32_t scan_id) {
   TcpSocket socket;
   std::uint32_t next = 0;
   int failures = 0;
-  milliseconds backoff = config_.backoff_initial;
   Error last = device_error(DeviceErrc::disconnected, stream + ": not connected");
   std::vector<std::uint8_t> header(kFrameHeaderSize), body;
   auto fail = [&](const Error& e) {
@@ -266,8 +263,7 @@ Result<PointCloud> ModbusTlsUnit::download(std::uint32_t scan_id) {
       if (failures > config_.max_stream_retries)
         return Error{last.code, last.message + " (gave up after " + std::to_string(config_.max_stream_retries) + " resumes)"};
       if (failures > 0) {
-        std::this_thread::sleep_for(backoff);
-        backoff = std::min(backoff * 2, config_.backoff_max);
+        std::this_thread::sleep_for(config_.reconnect_backoff.delay(failures));
         ++resumes_;
       }
       auto connected = TcpSocket::connect(host_, st->data_port, config_.connect_timeout);
@@ -308,7 +304,6 @@ Result<PointCloud> ModbusTlsUnit::download(std::uint32_t scan_id) {
     if ((h->flags & kFlagEnd) != 0) break;
     ++next;
     failures = 0;
-    backoff = config_.backoff_initial;
   }
   auto after = status();
   if (!after) return after.error();

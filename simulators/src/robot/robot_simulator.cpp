@@ -146,10 +146,9 @@ void RobotSimulator::Impl::receive_loop() {
 }
 
 bool RobotSimulator::Impl::reconnect() {
-  auto delay = std::max(config.reconnect_backoff_initial, std::chrono::milliseconds(1));
   std::unique_lock lock(mutex);
-  for (;;) {
-    if (wake.wait_for(lock, delay, [&] { return stopping; })) return false;
+  for (int attempt = 1;; ++attempt) {
+    if (wake.wait_for(lock, config.reconnect_backoff.delay(attempt), [&] { return stopping; })) return false;
     lock.unlock();
     const Status s = channel.reconnect();
     lock.lock();
@@ -157,7 +156,6 @@ bool RobotSimulator::Impl::reconnect() {
       ++stats.reconnects;
       return true;
     }
-    delay = std::min(delay * 2, std::max(config.reconnect_backoff_max, delay));
   }
 }
 

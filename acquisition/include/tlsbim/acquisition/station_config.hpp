@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "tlsbim/common/backoff.hpp"
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/acquisition/session.hpp"
@@ -39,8 +40,7 @@ struct TlsEndpoint {
 
 struct RetryPolicy {
   int attempts = 3;  // per step, the first try included
-  std::chrono::milliseconds backoff_initial{200};  // doubles after each failed try ...
-  std::chrono::milliseconds backoff_max{2000};     // ... up to this
+  Backoff backoff{std::chrono::milliseconds(200), std::chrono::milliseconds(2000)};  // before each retry
 };
 
 struct StationTimeouts {

@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "tlsbim/common/backoff.hpp"
 #include "tlsbim/devices/rfid/rfid_transport.hpp"
 
 namespace tlsbim::dev::rfid {
@@ -19,7 +20,7 @@ struct TcpConfig {
   bool keepalive = true;
   int keepalive_idle_s = 5, keepalive_interval_s = 2, keepalive_count = 3;
   int reconnect_attempts = 3;                     // per transact, after the link dropped
-  std::chrono::milliseconds reconnect_backoff{100};  // doubled after each failed attempt
+  Backoff reconnect_backoff{std::chrono::milliseconds(100), std::chrono::milliseconds(1000)};  // before each further attempt
 };
 
 class TcpTransport final : public RfidTransport {

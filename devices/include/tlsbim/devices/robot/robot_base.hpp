@@ -20,6 +20,7 @@
 #include <memory>
 #include <optional>
 
+#include "tlsbim/common/backoff.hpp"
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/devices/can/can_channel.hpp"
@@ -53,14 +54,13 @@ struct RobotBaseConfig {
   std::chrono::milliseconds stall_after{2000};
   double stall_travel = 0.01;  // m
   double time_scale = 1.0;  // > 1: the base's clock runs faster (a simulator's time scale)
-  // Reconnect after a lost channel: attempt n waits min(backoff_initial * 2^(n-1),
-  // backoff_max) before it. The driver gives up (RobotLink::lost) when reconnect_timeout has
+  // Reconnect after a lost channel: attempt n waits reconnect_backoff.delay(n)
+  // (common/backoff.hpp) before it. The driver gives up (RobotLink::lost) when reconnect_timeout has
   // passed since the loss without the base confirming again (once the channel is back the
   // base always gets at least enable_timeout), or after max_reconnect_attempts failed
   // attempts (0: only the timeout bounds them). Wall clock, not scaled by time_scale: a hub
   // or an interface comes back on the host's clock, not the base's.
-  std::chrono::milliseconds backoff_initial{20};
-  std::chrono::milliseconds backoff_max{1000};
+  Backoff reconnect_backoff{std::chrono::milliseconds(20), std::chrono::milliseconds(1000)};
   std::chrono::milliseconds reconnect_timeout{10000};
   int max_reconnect_attempts = 0;
 };

@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 
+#include "tlsbim/common/backoff.hpp"
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/point_cloud.hpp"
 #include "tlsbim/devices/tls/tls_types.hpp"
@@ -21,8 +22,7 @@ struct TlsUnitConfig {
   std::chrono::milliseconds stream_timeout{5000};   // one data frame (or the first, while scanning)
   std::chrono::milliseconds poll_interval{10};      // state polling in wait_until_scanned()
   int max_reconnects = 4;                           // Modbus reconnects per request
-  std::chrono::milliseconds backoff_initial{20};    // doubles after each failed reconnect ...
-  std::chrono::milliseconds backoff_max{500};       // ... up to this
+  Backoff reconnect_backoff{std::chrono::milliseconds(20), std::chrono::milliseconds(500)};  // before each reconnect
   int max_stream_retries = 4;                       // data reconnects without a good block between
 };
 

@@ -14,6 +14,7 @@
 #include <memory>
 #include <string>
 
+#include "tlsbim/common/backoff.hpp"
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/devices/can/can_channel.hpp"
 #include "tlsbim/devices/robot/agilex_codec.hpp"
@@ -42,10 +43,9 @@ struct RobotSimulatorConfig {
   double battery_drain_v_per_km = 1.0;    // extra, driving
   double time_scale = 1.0;            // sim seconds per wall second
   std::uint64_t seed = 1;
-  // Back on the bus after the channel failed: reconnect() after reconnect_backoff_initial,
-  // doubling up to reconnect_backoff_max, until it works or the simulator stops. Wall clock.
-  std::chrono::milliseconds reconnect_backoff_initial{20};
-  std::chrono::milliseconds reconnect_backoff_max{200};
+  // Back on the bus after the channel failed: reconnect() after reconnect_backoff.delay(n),
+  // until it works or the simulator stops. Wall clock.
+  Backoff reconnect_backoff{std::chrono::milliseconds(20), std::chrono::milliseconds(200)};
   // What the base cannot drive through (floor_obstacles.hpp); none: an open floor. A step that
   // would bring the base's collision disc into one is not taken: the body stops (speed 0, the
   // wheels stall, so odometry stands too) while turning on the spot stays possible.
