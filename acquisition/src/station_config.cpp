@@ -20,7 +20,8 @@ struct Reader {
   std::optional<Error> only(const YAML::Node& map, const std::string& where, const std::set<std::string>& keys) const {
     if (!map.IsMap()) return error(map, where, "expected a mapping");
     for (const auto& kv : map) {
-      const auto k = kv.first.as<std::string>();
+      if (!kv.first.IsScalar()) return error(kv.first, where, "a key must be a plain word, not a list or mapping");
+      const auto k = kv.first.Scalar();
       if (!keys.count(k)) {
         std::string list;
         for (const auto& known : keys) list += (list.empty() ? "" : ", ") + known;
