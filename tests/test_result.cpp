@@ -2,6 +2,7 @@
 
 #include "tlsbim/common/backoff.hpp"
 #include "tlsbim/common/error.hpp"
+#include "tlsbim/common/hex.hpp"
 
 namespace tlsbim {
 namespace {
@@ -44,6 +45,16 @@ TEST(Backoff, DoublesFromInitialUpToMax) {
   EXPECT_EQ(b.delay(0), milliseconds(20));
   EXPECT_EQ((Backoff{milliseconds(0), milliseconds(0)}.delay(5)), milliseconds(1));  // never a busy loop
   EXPECT_EQ((Backoff{milliseconds(300), milliseconds(100)}.delay(2)), milliseconds(300));  // max below initial: initial
+}
+
+TEST(Hex, NumbersPaddedAndByteStrings) {
+  EXPECT_EQ(hex(0x0200, 4), "0x0200");
+  EXPECT_EQ(hex(0x7, 2), "0x07");
+  EXPECT_EQ(hex(0x1ABC, 3), "0x1ABC");  // wider than asked: all of it, like printf's %03X
+  EXPECT_EQ(hex(0xFFFFFFFFu, 8), "0xFFFFFFFF");
+  const std::uint8_t epc[] = {0xE2, 0x80, 0x11, 0x0A};
+  EXPECT_EQ(hex_bytes(epc), "E280110A");
+  EXPECT_EQ(hex_bytes({}), "");
 }
 
 }  // namespace tlsbim

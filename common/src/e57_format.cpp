@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cstring>
 
+#include "tlsbim/common/hex.hpp"
 #include "tlsbim/common/e57_io.hpp"
 
 namespace tlsbim {
@@ -60,11 +61,7 @@ void put_crc(std::uint8_t* page) {
   page[kPageData + 3] = static_cast<std::uint8_t>(c);
 }
 
-std::string hex32(std::uint32_t v) {
-  char b[16];
-  std::snprintf(b, sizeof b, "0x%08X", v);
-  return b;
-}
+std::string hex32(std::uint32_t v) { return hex(v, 8); }
 
 }  // namespace
 

@@ -3,16 +3,13 @@
 #include <cstdio>
 #include <string>
 
+#include "tlsbim/common/hex.hpp"
 #include "tlsbim/devices/device_error.hpp"
 
 namespace tlsbim::dev::rfid {
 namespace {
 
-std::string hex16(std::uint16_t v) {
-  char buf[8];
-  std::snprintf(buf, sizeof buf, "0x%04X", static_cast<unsigned>(v));
-  return buf;
-}
+std::string hex16(std::uint16_t v) { return hex(v, 4); }
 
 void append_crc(Bytes& bytes) {
   const std::uint16_t crc = crc16(bytes);

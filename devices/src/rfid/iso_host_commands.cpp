@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "tlsbim/common/hex.hpp"
 #include "tlsbim/devices/device_error.hpp"
 
 namespace tlsbim::dev::rfid {
@@ -35,11 +36,7 @@ class Cursor {
   std::size_t pos_ = 0;
 };
 
-std::string hex8(std::uint8_t v) {
-  char buf[6];
-  std::snprintf(buf, sizeof buf, "0x%02X", static_cast<unsigned>(v));
-  return buf;
-}
+std::string hex8(std::uint8_t v) { return hex(v, 2); }
 
 void put16(Bytes& out, std::uint16_t v) {
   out.push_back(static_cast<std::uint8_t>(v >> 8));

@@ -3,23 +3,15 @@
 #include <algorithm>
 #include <set>
 
+#include "tlsbim/common/hex.hpp"
 #include "tlsbim/devices/device_error.hpp"
 
 namespace tlsbim::dev::rfid {
 namespace {
 
-std::string hex8(std::uint8_t v) { return "0x" + std::string{"0123456789ABCDEF"[v >> 4], "0123456789ABCDEF"[v & 0x0F]}; }
+std::string hex8(std::uint8_t v) { return hex(v, 2); }
 
-std::string to_hex(const Bytes& bytes) {
-  static constexpr char kDigits[] = "0123456789ABCDEF";
-  std::string s;
-  s.reserve(bytes.size() * 2);
-  for (const auto b : bytes) {
-    s.push_back(kDigits[b >> 4]);
-    s.push_back(kDigits[b & 0x0F]);
-  }
-  return s;
-}
+std::string to_hex(const Bytes& bytes) { return hex_bytes(bytes); }
 
 }  // namespace
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "tlsbim/common/hex.hpp"
 #include "tlsbim/devices/device_error.hpp"
 
 namespace tlsbim::dev::agx {
@@ -45,11 +46,7 @@ std::int32_t gets32(const can_frame& f, int at) { return static_cast<std::int32_
 void puts16(can_frame& f, int at, std::int16_t v) { put16(f, at, static_cast<std::uint16_t>(v)); }
 void puts32(can_frame& f, int at, std::int32_t v) { put32(f, at, static_cast<std::uint32_t>(v)); }
 
-std::string hex_id(canid_t id) {
-  char buf[16];
-  std::snprintf(buf, sizeof(buf), "0x%03X", static_cast<unsigned>(id & CAN_EFF_MASK));
-  return buf;
-}
+std::string hex_id(canid_t id) { return hex(id & CAN_EFF_MASK, 3); }
 
 Status check(const can_frame& f, canid_t lo, canid_t hi, const char* what) {
   const canid_t id = f.can_id & CAN_EFF_MASK;

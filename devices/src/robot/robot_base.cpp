@@ -9,6 +9,7 @@
 #include <optional>
 #include <thread>
 
+#include "tlsbim/common/hex.hpp"
 #include "tlsbim/devices/device_error.hpp"
 
 namespace tlsbim::dev {
@@ -21,11 +22,7 @@ struct Goal {
   bool aligning = false;  // position reached: turning to the final yaw
 };
 
-std::string hex16(std::uint16_t v) {
-  char buf[8];
-  std::snprintf(buf, sizeof(buf), "0x%04X", static_cast<unsigned>(v));
-  return buf;
-}
+std::string hex16(std::uint16_t v) { return hex(v, 4); }
 
 namespace eb = agx::error_bit;
 constexpr std::uint16_t kKnownBits = eb::command_timeout | eb::battery_undervoltage_fault |
