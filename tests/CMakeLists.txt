@@ -15,7 +15,13 @@ function(tlsbim_test name)
     TLSBIM_SCENE_DIR="${TLSBIM_SCENE_DIR}"
     TLSBIM_EXE="$<TARGET_FILE:tlsbim>")
   tlsbim_target_defaults(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # A sanitized build lists its tests when ctest runs, where the asan test preset's ASAN_OPTIONS
+  # apply (listing test_rfid_usb under umockdev's preload needs verify_asan_link_order=0).
+  set(discovery "")
+  if(TLSBIM_SANITIZE)
+    set(discovery DISCOVERY_MODE PRE_TEST)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 ${discovery} PROPERTIES TIMEOUT 600)
 endfunction()
 
 tlsbim_test(test_common
