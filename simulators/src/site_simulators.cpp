@@ -98,7 +98,7 @@ Result<std::unique_ptr<SiteSimulators>> SiteSimulators::start(const Scene& scene
   robot_config.model = scene.robot;
   robot_config.time_scale = config.time_scale;
   robot_config.seed = scene.seed;
-  robot_config.obstacles = std::make_shared<const FloorObstacles>(floor_obstacles(scene));
+  if (config.obstacles) robot_config.obstacles = std::make_shared<const FloorObstacles>(floor_obstacles(scene));
   impl->robot = std::make_unique<RobotSimulator>(*impl->robot_node, *impl->world, robot_config);
 
   RfidSimulatorConfig rfid_config;

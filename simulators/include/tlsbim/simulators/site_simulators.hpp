@@ -35,6 +35,11 @@ struct SiteSimulatorsConfig {
   double time_scale = 1.0;    // robot simulation seconds per wall second
   int threads = 0;            // ray-casting threads of the TLS unit, 0 = all cores
   SiteFaults faults;
+  // The base stops at walls and furniture (floor_obstacles.hpp). Off by default: on the wall
+  // clock a long leg's odometry drift (0.45 m over 7 m at 1 deg/m) sometimes meets a wall under
+  // load, and the school demo then lost up to 11 of 30 stations even with the session's
+  // back-off-and-relocalise recovery; tests turn it on (RobotSimulator::set_obstacles).
+  bool obstacles = false;
 };
 
 class SiteSimulators {
