@@ -3,6 +3,7 @@ tlsbim_library(common
     src/e57_format.cpp
     src/e57_reader.cpp
     src/e57_writer.cpp
+    src/clock.cpp
     src/error.cpp
     src/file_io.cpp
     src/inclination.cpp

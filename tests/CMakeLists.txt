@@ -130,8 +130,8 @@ tlsbim_test(test_robustness
 
 # The scanning session through the devices: tlsbim scan against in-process simulators.
 tlsbim_test(test_acquisition
-  SOURCES test_acquisition.cpp
-  DEPS tlsbim::acquisition tlsbim::common)
+  SOURCES test_acquisition.cpp test_retry.cpp
+  DEPS tlsbim::acquisition tlsbim::devices tlsbim::common)
 tlsbim_test(test_scan_session
   SOURCES test_scan_session.cpp
   DEPS tlsbim::acquisition tlsbim::simulators tlsbim::devices tlsbim::common)

@@ -230,6 +230,24 @@ TEST(StationConfig, AnIncompleteConfigSaysWhatIsMissing) {
   fs::remove_all(dir);
 }
 
+// A program the unit would refuse fails every station alike: the config is refused before the
+// base moves, naming the file and the limit, instead of each station retrying it.
+TEST(StationConfig, AScanProgramTheUnitCannotRunIsRefusedUpFront) {
+  const fs::path dir = fresh_dir("bad-program");
+  auto c = load_text(dir, R"(robot: {can_interface: can0}
+rfid: {tcp: {host: 10.0.0.5, port: 10001}}
+tls: {modbus: {host: 10.0.0.6, port: 502}}
+scanner: {horizontal_step_deg: 70, vertical_step_deg: 0.1, vertical_fov_deg: [-45, 90], max_range: 60}
+T_base_scanner: [1,0,0,0, 0,1,0,0, 0,0,1,1.5, 0,0,0,1]
+plan: [[2, 3]]
+)");
+  ASSERT_TRUE(c) << c.error().message;
+  const auto refused = check_complete(*c);
+  ASSERT_TRUE(refused);
+  EXPECT_NE(refused->message.find("station.yaml: scanner: TLS scan program: horizontal step"), std::string::npos) << refused->message;
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace tlsbim::acq
 

@@ -59,7 +59,7 @@ json to_json(const SessionManifest& m) {
     doc["scanner"] = {{"horizontal_step_deg", m.scanner->horizontal_step_deg},
                       {"vertical_step_deg", m.scanner->vertical_step_deg},
                       {"vertical_fov_deg", {m.scanner->vertical_fov_min_deg, m.scanner->vertical_fov_max_deg}},
-                      {"max_range", m.scanner->max_range},
+                      {"max_range", m.scanner->max_range_m},
                       {"frame", "scanner: origin at the optical centre, x at horizontal angle 0, z up"}};
   }
   return doc;
@@ -109,9 +109,9 @@ Result<ScannerProgram> scanner_of(const json& j, const std::string& where) {
     p.vertical_fov_min_deg = fov[0].get<double>();
     p.vertical_fov_max_deg = fov[1].get<double>();
   }
-  auto range = f->number_or("max_range", p.max_range);
+  auto range = f->number_or("max_range", p.max_range_m);
   if (!range) return std::move(range).error();
-  p.max_range = *range;
+  p.max_range_m = *range;
   return p;
 }
 

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <set>
 
+#include "tlsbim/devices/tls/register_map.hpp"
+
 namespace tlsbim::acq {
 namespace {
 
@@ -119,7 +121,7 @@ Status apply(const YAML::Node& root, const Reader& in, StationConfig& c) {
     ScannerProgram p = c.scanner.value_or(ScannerProgram{});
     if (s["horizontal_step_deg"]) TRY_SET(p.horizontal_step_deg, in.positive(s["horizontal_step_deg"], "scanner.horizontal_step_deg"));
     if (s["vertical_step_deg"]) TRY_SET(p.vertical_step_deg, in.positive(s["vertical_step_deg"], "scanner.vertical_step_deg"));
-    if (s["max_range"]) TRY_SET(p.max_range, in.positive(s["max_range"], "scanner.max_range"));
+    if (s["max_range"]) TRY_SET(p.max_range_m, in.positive(s["max_range"], "scanner.max_range"));
     if (const auto f = s["vertical_fov_deg"]) {
       if (!f.IsSequence() || f.size() != 2) return in.error(f, "scanner.vertical_fov_deg", "expected [min, max]");
       TRY_SET(p.vertical_fov_min_deg, in.get<double>(f[0], "scanner.vertical_fov_deg"));
@@ -235,7 +237,13 @@ std::optional<Error> check_complete(const StationConfig& c) {
   if (c.plan.empty()) missing.push_back("plan (or a scene_file whose stations give it)");
   if (!c.scanner) missing.push_back("scanner (or a scene_file)");
   if (!c.T_base_scanner) missing.push_back("T_base_scanner (or a scene_file)");
-  if (missing.empty()) return std::nullopt;
+  if (missing.empty()) {
+    // A program the unit cannot run fails every station: refuse it before the base moves.
+    if (Status p = dev::tls::reg::validate_program(*c.scanner); !p) {
+      return make_error(Errc::invalid_data, c.file.string() + ": scanner: " + p.error().message);
+    }
+    return std::nullopt;
+  }
   std::string list;
   for (const auto& m : missing) list += (list.empty() ? "" : "; ") + m;
   return make_error(Errc::invalid_data, c.file.string() + ": the station config lacks " + list);

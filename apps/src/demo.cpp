@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "device_factory.hpp"
 #include "tlsbim/fmdb/database.hpp"
 #include "scan_localiser.hpp"
 #include "tlsbim/acquisition/scan_session.hpp"
@@ -109,7 +110,8 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   };
   spdlog::info("scene '{}': {} stations; simulators on {} (CAN), {} (RFID), Modbus port {}; robot time x{}", scene->name,
                config.plan.size(), config.robot.can_bus, config.rfid.serial, config.tls.modbus_port, options.time_scale);
-  auto session = acq::run_scan_session(config, session_dir, session_options);
+  const auto devices = make_station_devices(config);
+  auto session = acq::run_scan_session(config, session_dir, *devices, session_options);
   if (!session) return fail(session.error());
   const double acquisition_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::size_t fm_models = 0, fm_items = 0;

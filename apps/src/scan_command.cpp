@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "commands.hpp"
+#include "device_factory.hpp"
 #include "scan_localiser.hpp"
 #include "tlsbim/acquisition/scan_session.hpp"
 #include "tlsbim/simulators/odometry.hpp"
@@ -40,7 +41,8 @@ int run_scan(const GlobalOptions& global, const ScanOptions& options) {
   localiser_config.threads = global.threads;
   ScanLocaliser localiser(localiser_config);
   session_options.localise = [&](int station, const PointCloud& cloud, const Pose& prior) { return localiser.place(station, cloud, prior); };
-  auto summary = acq::run_scan_session(config.value(), options.out, session_options);
+  const auto devices = make_station_devices(config.value());
+  auto summary = acq::run_scan_session(config.value(), options.out, *devices, session_options);
   if (!summary) return fail(summary.error());
   acq::print_summary(stdout, summary.value());
   std::printf("session: %s\n", options.out.c_str());

@@ -1,6 +1,7 @@
 #include "tlsbim/devices/rfid/rfid_reader.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <set>
 
 #include "tlsbim/common/hex.hpp"
@@ -57,6 +58,15 @@ Result<ReaderInfo> RfidReader::reader_info() {
     if (!is_retryable(last)) return failed("reader info", i, last);
   }
   return failed("reader info", attempts, last);
+}
+
+Result<std::string> RfidReader::describe() {
+  auto info = reader_info();
+  if (!info) return std::move(info).error();
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "FEIG ISO-Host reader, firmware %u.%u, hw type 0x%02X", info->sw_rev >> 8, info->sw_rev & 0xFF,
+                info->hw_type);
+  return std::string(buf);
 }
 
 Result<std::vector<TagRead>> RfidReader::inventory_once() {

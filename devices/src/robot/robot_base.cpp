@@ -565,4 +565,8 @@ bool RobotBase::wait_for_state(const std::function<bool(const RobotBaseState&)>&
 
 void RobotBase::pause_command_stream(bool paused) { impl_->paused.store(paused); }
 
+std::string RobotBase::endpoint() const { return impl_->channel.name(); }
+
+double RobotBase::track_width() const { return impl_->config.track_width; }
+
 }  // namespace tlsbim::dev

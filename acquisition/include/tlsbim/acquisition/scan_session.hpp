@@ -5,6 +5,7 @@
 // so that a run killed at any moment resumes at its first unfinished step. A device that
 // fails is reconnected and its step retried with back-off; an e-stop pauses the session until
 // it is cleared; a station that still fails is recorded as failed and the session goes on.
+// Which failures are retried, fail the station or stop the session: retry.hpp.
 #pragma once
 
 #include <cstdio>
@@ -16,12 +17,15 @@
 
 #include "tlsbim/acquisition/journal.hpp"
 #include "tlsbim/acquisition/station_config.hpp"
+#include "tlsbim/acquisition/station_devices.hpp"
+#include "tlsbim/common/clock.hpp"
 
 namespace tlsbim::acq {
 
 struct ScanSessionOptions {
   bool resume = false;  // continue the session in the directory (it must exist)
   bool quiet = false;   // no progress bar (it is drawn only on a terminal anyway)
+  Clock* clock = nullptr;  // every wait, back-off and time stamp of the session; default: the host's
   // Called on the session thread after every journaled step (the demo records true poses).
   std::function<void(const JournalEntry&)> on_step;
   // Places a stored scan (scanner frame) in the plan frame from its odometry prior, e.g. by
@@ -45,7 +49,7 @@ struct ScanSessionSummary {
 };
 
 Result<ScanSessionSummary> run_scan_session(const StationConfig& config, const std::filesystem::path& session_dir,
-                                            const ScanSessionOptions& options = {});
+                                            StationDevices& devices, const ScanSessionOptions& options = {});
 
 // The final summary for operators: done, retried, failed, paused, and the times.
 void print_summary(std::FILE* out, const ScanSessionSummary& summary);

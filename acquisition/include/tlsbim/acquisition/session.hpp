@@ -14,16 +14,13 @@
 #include "tlsbim/common/inclination.hpp"
 #include "tlsbim/common/point_cloud.hpp"
 #include "tlsbim/common/pose.hpp"
+#include "tlsbim/devices/tls/tls_types.hpp"
 
 namespace tlsbim::acq {
 
-struct ScannerProgram {
-  double horizontal_step_deg = 0.2;
-  double vertical_step_deg = 0.2;
-  double vertical_fov_min_deg = -60.0;
-  double vertical_fov_max_deg = 90.0;
-  double max_range = 40.0;
-};
+// The scan program, one type from the station config through the driver to session.json
+// ("max_range" there is max_range_m).
+using ScannerProgram = dev::tls::TlsProgram;
 
 // Station indices read from files are refused above this (a session is a few hundred stations).
 inline constexpr int kMaxStationIndex = 99999;

@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "tlsbim/common/backoff.hpp"
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/pose.hpp"
+#include "tlsbim/acquisition/retry.hpp"
 #include "tlsbim/acquisition/session.hpp"
 
 namespace tlsbim::acq {
@@ -36,11 +36,6 @@ struct RfidEndpoint {
 struct TlsEndpoint {
   std::string host = "127.0.0.1";
   std::uint16_t modbus_port = 0;  // the data port is read from the unit's registers
-};
-
-struct RetryPolicy {
-  int attempts = 3;  // per step, the first try included
-  Backoff backoff{std::chrono::milliseconds(200), std::chrono::milliseconds(2000)};  // before each retry
 };
 
 struct StationTimeouts {

@@ -11,6 +11,7 @@
 
 #include "tlsbim/devices/rfid/iso_host_commands.hpp"
 #include "tlsbim/devices/rfid/rfid_transport.hpp"
+#include "tlsbim/devices/rfid/tag_reader.hpp"
 
 namespace tlsbim::dev::rfid {
 
@@ -22,22 +23,18 @@ struct RfidReaderConfig {
   std::optional<std::uint8_t> antenna_mask = 0x01;  // ANT_SEL; set: RSSI and antenna numbers back
 };
 
-struct TagRead {
-  std::string id;                    // EPC or UID, upper-case hex, MSB first
-  std::uint8_t tr_type = 0;          // FEIG transponder type code
-  std::optional<double> rssi_dbm;    // with antenna records
-  int antenna = 0;                   // 0 when the reader does not say
-};
-
-class RfidReader {
+class RfidReader : public TagReader {
  public:
   explicit RfidReader(RfidTransport& transport, RfidReaderConfig config = {}) : transport_(transport), config_(config) {}
-  virtual ~RfidReader() = default;
+  ~RfidReader() override = default;
 
   Result<ReaderInfo> reader_info();
 
   // Every tag in the field, following MORE pages; a broken page restarts the inventory.
-  Result<std::vector<TagRead>> inventory();
+  Result<std::vector<TagRead>> inventory() override;
+  // "FEIG ISO-Host reader, firmware 3.1, hw type 0x4A" from reader_info().
+  Result<std::string> describe() override;
+  std::string endpoint() const override { return transport_.endpoint(); }
 
  private:
   Result<Frame> exchange(const Frame& request);  // one request, one decoded answer

@@ -25,16 +25,9 @@
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/devices/can/can_channel.hpp"
 #include "tlsbim/devices/robot/agilex_codec.hpp"
+#include "tlsbim/devices/robot/mobile_base.hpp"
 
 namespace tlsbim::dev {
-
-// The driver's view of its bus link (RobotBaseState::link).
-enum class RobotLink {
-  up,            // frames flow; faults, if any, are the base's
-  reconnecting,  // the channel failed; reconnect() is retried with back-off
-  resyncing,     // the channel is back; waiting for a fresh 0x211 (and re-enabling the base)
-  lost,          // the reconnect budget is spent: final for this RobotBase
-};
 
 struct RobotBaseConfig {
   double max_linear_speed = 0.5;     // m/s
@@ -65,43 +58,25 @@ struct RobotBaseConfig {
   int max_reconnect_attempts = 0;
 };
 
-struct RobotBaseState {
-  agx::SystemState system;       // latest 0x211
-  agx::MotionState motion;       // latest 0x221
-  std::array<agx::ActuatorState, agx::kActuatorCount> actuators{};  // latest 0x251..0x258
-  Pose T_odom_base = Pose::Identity();
-  // The latest 0x311 as sent: cumulative wheel travel, which outlives this driver, so that a
-  // new driver (a reconnect, a resumed session) can continue an earlier odometry.
-  std::optional<agx::Odometry> odometer;
-  bool has_system_state = false;
-  bool goal_active = false;
-  std::uint64_t frames = 0;      // frames received
-  std::uint64_t bad_frames = 0;  // malformed datagrams and frames, ignored
-  RobotLink link = RobotLink::up;
-  int reconnect_attempts = 0;    // reconnect() calls in the current outage; 0 once up again
-  std::uint64_t reconnects = 0;  // successful reconnect() calls since construction
-  // Outages after which the base came back out of CAN command mode: it restarted, its 0x311
-  // counters with it, so odometry went on from the last pose instead of differencing.
-  std::uint64_t odometry_rebases = 0;
-};
-
-class RobotBase {
+class RobotBase : public MobileBase {
  public:
   explicit RobotBase(CanChannel& channel, RobotBaseConfig config = {});
-  ~RobotBase();  // streams one zero command and stops its threads
+  ~RobotBase() override;  // streams one zero command and stops its threads
   RobotBase(const RobotBase&) = delete;
   RobotBase& operator=(const RobotBase&) = delete;
 
-  Status enable();
-  Status drive_to(double x, double y, double yaw_rad);  // goal in the odometry frame
-  Status wait_until_reached(std::chrono::milliseconds timeout);
-  Status stop();          // drops the goal; the stream goes on with zero
-  Status clear_errors();  // 0x441, then waits until 0x211 shows no error bits
-  RobotBaseState state() const;
-  Status health() const;  // the fault that stops motion now, if any
+  Status enable() override;
+  Status drive_to(double x, double y, double yaw_rad) override;  // goal in the odometry frame
+  Status wait_until_reached(std::chrono::milliseconds timeout) override;
+  Status stop() override;          // drops the goal; the stream goes on with zero
+  Status clear_errors() override;  // 0x441, then waits until 0x211 shows no error bits
+  RobotBaseState state() const override;
+  Status health() const override;  // the fault that stops motion now, if any
   // Waits until `pred` holds for the state (checked on every frame), false on timeout.
   bool wait_for_state(const std::function<bool(const RobotBaseState&)>& pred,
-                      std::chrono::milliseconds timeout) const;
+                      std::chrono::milliseconds timeout) const override;
+  std::string endpoint() const override;  // the channel's name
+  double track_width() const override;
   // Test hook: a paused command thread sends nothing (as if it stalled).
   void pause_command_stream(bool paused);
 
