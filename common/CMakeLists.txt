@@ -6,6 +6,7 @@ tlsbim_library(common
     src/clock.cpp
     src/error.cpp
     src/file_io.cpp
+    src/yaml_map.cpp
     src/inclination.cpp
     src/json_fields.cpp
     src/log.cpp
@@ -18,7 +19,7 @@ tlsbim_library(common
     src/pose_json.cpp
     src/progress.cpp
     src/surface_statistics.cpp
-  DEPS Eigen3::Eigen spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads
+  DEPS Eigen3::Eigen spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads yaml-cpp
   PRIVATE_DEPS ${PCL_LIBRARIES} LibXml2::LibXml2)
 # PCL's headers (and their Boost/Eigen warnings) stay private to the two .cpp files using them.
 target_include_directories(tlsbim_common SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

@@ -14,6 +14,7 @@
 #include "scene_validation.hpp"
 #include "tlsbim/common/file_io.hpp"
 #include "tlsbim/common/pose.hpp"
+#include "tlsbim/common/yaml_map.hpp"
 #include "tlsbim/simulators/geometry2d.hpp"
 
 #ifndef TLSBIM_SCENE_DIR
@@ -44,183 +45,23 @@ class SceneCategory final : public std::error_category {
   }
 };
 
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
+YamlCodes scene_codes() {
+  return {make_error_code(SceneErrc::syntax), make_error_code(SceneErrc::unknown_key), make_error_code(SceneErrc::missing_key),
+          make_error_code(SceneErrc::bad_value)};
 }
 
-std::string where(const std::string& source, int line) {
-  return line >= 0 ? source + ":" + std::to_string(line + 1) : source;
-}
-
-// Walks one YAML mapping, remembering which keys were read so that the rest are reported.
-class MapReader {
- public:
-  MapReader(const std::string& source, const YAML::Node& node, std::string path)
-      : source_(source), node_(node), path_(std::move(path)) {
-    if (!node_.IsMap()) fail_at(node_, SceneErrc::bad_value, path_, "expected a mapping of keys");
-  }
-
-  std::string path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-  const std::string& base_path() const { return path_; }
-  int line() const { return node_.Mark().line; }
-
-  MapReader child(const char* key) { return MapReader(source_, node(key), path(key)); }
-  MapReader child_of(const YAML::Node& n, const std::string& p) const { return MapReader(source_, n, p); }
-
-  bool has(const char* key) {
-    if (lookup(key)) {
-      used_.insert(key);
-      return true;
-    }
-    return false;
-  }
-
-  YAML::Node node(const char* key) {
-    if (!has(key)) {
-      // A misspelt key is the likelier story than a forgotten one: say so.
-      for (const auto& kv : node_) {
-        const std::string present = kv.first.Scalar();
-        if (!used_.count(present) && edit_distance(present, key) <= 2) {
-          fail_at(kv.first, SceneErrc::unknown_key, path(present), std::string("unknown key (did you mean '") + key + "'?)");
-        }
-      }
-      fail_at(node_, SceneErrc::missing_key, path(key), "required key is missing");
-    }
-    return lookup(key);
-  }
-
-  double number(const char* key) { return as_number(node(key), path(key)); }
-  double number(const char* key, double fallback) { return has(key) ? number(key) : fallback; }
-  double positive(const char* key) { return check_positive(number(key), key); }
-  double positive(const char* key, double fallback) { return has(key) ? positive(key) : fallback; }
-  double non_negative(const char* key, double fallback) {
-    const double v = number(key, fallback);
-    if (v < 0) fail_at(lookup(key), SceneErrc::bad_value, path(key), "must not be negative (got " + fmt(v) + ")");
-    return v;
-  }
-
-  int integer(const char* key) {
-    const YAML::Node n = node(key);
-    try {
-      return n.as<int>();
-    } catch (const YAML::Exception&) {
-      fail_at(n, SceneErrc::bad_value, path(key), "expected an integer");
-    }
-  }
-
-  std::string text(const char* key) {
-    const YAML::Node n = node(key);
-    if (!n.IsScalar()) fail_at(n, SceneErrc::bad_value, path(key), "expected a text value");
-    return n.Scalar();
-  }
-  std::string text(const char* key, const std::string& fallback) { return has(key) ? text(key) : fallback; }
-
-  bool boolean(const char* key, bool fallback) {
-    if (!has(key)) return fallback;
-    const YAML::Node n = lookup(key);
-    try {
-      return n.as<bool>();
-    } catch (const YAML::Exception&) {
-      fail_at(n, SceneErrc::bad_value, path(key), "expected true or false");
-    }
-  }
-
-  std::vector<double> numbers(const char* key, std::size_t min_count, std::size_t max_count) {
-    const YAML::Node n = node(key);
-    return as_numbers(n, path(key), min_count, max_count);
-  }
-  Eigen::Vector2d vec2(const char* key) {
-    const auto v = numbers(key, 2, 2);
-    return {v[0], v[1]};
-  }
-  Eigen::Vector3d vec3(const char* key) {
-    const auto v = numbers(key, 3, 3);
-    return {v[0], v[1], v[2]};
-  }
-
-  // Reports the first key that was never read.
-  void finish() const {
-    for (const auto& kv : node_) {
-      const std::string key = kv.first.Scalar();
-      if (!used_.count(key)) fail_at(kv.first, SceneErrc::unknown_key, path(key), "unknown key");
-    }
-  }
-
-  [[noreturn]] void fail_at(const YAML::Node& n, SceneErrc code, const std::string& path, const std::string& why) const {
-    const int l = n.IsDefined() ? n.Mark().line : node_.Mark().line;
-    throw SceneException{code, where(source_, l) + ": " + path + ": " + why};
-  }
-  [[noreturn]] void fail(SceneErrc code, const std::string& key, const std::string& why) const {
-    fail_at(lookup(key.c_str()), code, path(key), why);
-  }
-
-  double as_number(const YAML::Node& n, const std::string& p) const {
-    if (!n.IsScalar()) fail_at(n, SceneErrc::bad_value, p, "expected a number");
-    try {
-      const double v = n.as<double>();
-      if (!std::isfinite(v)) fail_at(n, SceneErrc::bad_value, p, "expected a finite number");
-      return v;
-    } catch (const YAML::Exception&) {
-      fail_at(n, SceneErrc::bad_value, p, "expected a number, got '" + n.Scalar() + "'");
-    }
-  }
-
-  std::vector<double> as_numbers(const YAML::Node& n, const std::string& p, std::size_t min_count, std::size_t max_count) const {
-    if (!n.IsSequence()) fail_at(n, SceneErrc::bad_value, p, "expected a list of numbers");
-    if (n.size() < min_count || n.size() > max_count) {
-      const std::string want = min_count == max_count ? std::to_string(min_count)
-                                                      : std::to_string(min_count) + " to " + std::to_string(max_count);
-      fail_at(n, SceneErrc::bad_value, p, "expected " + want + " numbers, got " + std::to_string(n.size()));
-    }
-    std::vector<double> v;
-    for (std::size_t i = 0; i < n.size(); ++i) v.push_back(as_number(n[i], p + "[" + std::to_string(i) + "]"));
-    return v;
-  }
-
-  static std::string fmt(double v) {
-    std::ostringstream s;
-    s << v;
-    return s.str();
-  }
-
- private:
-  // Const lookup: yaml-cpp's non-const operator[] would insert the key.
-  YAML::Node lookup(const char* key) const {
-    const YAML::Node& n = node_;
-    return n[key];
-  }
-  double check_positive(double v, const char* key) const {
-    if (!(v > 0)) fail(SceneErrc::bad_value, key, "must be positive (got " + fmt(v) + ")");
-    return v;
-  }
-
-  const std::string& source_;
-  YAML::Node node_;
-  std::string path_;
-  std::set<std::string> used_;
-};
+std::string where(const std::string& source, int line) { return yaml_where(source, line); }
 
 std::string indexed(const std::string& list, std::size_t i) { return list + "[" + std::to_string(i) + "]"; }
 
-YAML::Node sequence(MapReader& top, const char* key, bool required) {
+YAML::Node sequence(YamlMap& top, const char* key, bool required) {
   if (!required && !top.has(key)) return YAML::Node(YAML::NodeType::Sequence);
   YAML::Node n = top.node(key);
   if (!n.IsSequence()) top.fail(SceneErrc::bad_value, key, "expected a list");
   return n;
 }
 
-void parse_scanner(MapReader r, ScannerModel& s) {
+void parse_scanner(YamlMap r, ScannerModel& s) {
   if (r.has("profile")) {
     const std::string name = r.text("profile");
     if (Status st = apply_scanner_profile(name, s); !st) r.fail(SceneErrc::bad_value, "profile", st.error().message);
@@ -253,7 +94,7 @@ void parse_scanner(MapReader r, ScannerModel& s) {
       if (!r.boolean("self_returns", false)) s.self_returns.reset();
       else if (!s.self_returns) s.self_returns = SelfReturns{};
     } else {
-      MapReader d = r.child("self_returns");
+      YamlMap d = r.child("self_returns");
       SelfReturns ring = s.self_returns.value_or(SelfReturns{});
       ring.depth = d.positive("depth", ring.depth);
       ring.inner_radius = d.positive("inner_radius", ring.inner_radius);
@@ -273,14 +114,14 @@ void parse_scanner(MapReader r, ScannerModel& s) {
   r.finish();
 }
 
-void parse_robot(MapReader r, RobotModel& robot, bool& has_start) {
+void parse_robot(YamlMap r, RobotModel& robot, bool& has_start) {
   has_start = r.has("start");
   if (has_start) {
     const auto v = r.numbers("start", 2, 3);
     robot.start = {v[0], v[1], v.size() > 2 ? v[2] : 0.0};
   }
   if (r.has("odometry_drift")) {
-    MapReader d = r.child("odometry_drift");
+    YamlMap d = r.child("odometry_drift");
     robot.odometry_drift.distance_pct = d.non_negative("distance_pct", robot.odometry_drift.distance_pct);
     robot.odometry_drift.yaw_deg_per_m = d.non_negative("yaw_deg_per_m", robot.odometry_drift.yaw_deg_per_m);
     d.finish();
@@ -289,7 +130,7 @@ void parse_robot(MapReader r, RobotModel& robot, bool& has_start) {
   r.finish();
 }
 
-FurnitureModel parse_model(MapReader r, const std::string& name) {
+FurnitureModel parse_model(YamlMap r, const std::string& name) {
   FurnitureModel m;
   m.name = name;
   const std::string cls = r.text("class");
@@ -354,7 +195,7 @@ FurnitureModel parse_model(MapReader r, const std::string& name) {
   return m;
 }
 
-Opening parse_opening(MapReader r) {
+Opening parse_opening(YamlMap r) {
   Opening o;
   o.id = r.text("id");
   const std::string type = r.text("type");
@@ -404,7 +245,7 @@ Opening parse_opening(MapReader r) {
     if (n.IsScalar() && n.Scalar() == "none") {
       o.molding.reset();
     } else {
-      MapReader mr = r.child("molding");
+      YamlMap mr = r.child("molding");
       Molding molding;
       molding.width = mr.positive("width");
       molding.depth = mr.positive("depth");
@@ -419,7 +260,7 @@ Opening parse_opening(MapReader r) {
   return o;
 }
 
-Clutter parse_clutter(MapReader r) {
+Clutter parse_clutter(YamlMap r) {
   const std::string type = r.text("type");
   if (type == "box") {
     ClutterBox b;
@@ -483,7 +324,7 @@ Scene parse(const std::string& text, const std::string& source, SceneLines& line
   Scene scene;
   scene.source = source;
   scene.catalog = builtin_catalog();
-  MapReader top(source, root, "");
+  YamlMap top(source, root, "", scene_codes());
 
   scene.name = top.text("scene");
   if (!std::regex_match(scene.name, std::regex("[a-z0-9-]+"))) {
@@ -498,17 +339,17 @@ Scene parse(const std::string& text, const std::string& source, SceneLines& line
       top.fail(SceneErrc::bad_value, "seed", "expected a non-negative integer");
     }
   }
-  if (top.has("scanner")) parse_scanner(MapReader(source, top.node("scanner"), "scanner"), scene.scanner);
+  if (top.has("scanner")) parse_scanner(YamlMap(source, top.node("scanner"), "scanner", scene_codes()), scene.scanner);
   bool has_start = false;
-  if (top.has("robot")) parse_robot(MapReader(source, top.node("robot"), "robot"), scene.robot, has_start);
+  if (top.has("robot")) parse_robot(YamlMap(source, top.node("robot"), "robot", scene_codes()), scene.robot, has_start);
   if (top.has("rfid")) {
-    MapReader r(source, top.node("rfid"), "rfid");
+    YamlMap r(source, top.node("rfid"), "rfid", scene_codes());
     scene.rfid.read_range = r.positive("read_range", scene.rfid.read_range);
     scene.rfid.wall_attenuation_db = r.non_negative("wall_attenuation_db", scene.rfid.wall_attenuation_db);
     r.finish();
   }
   if (top.has("walls")) {
-    MapReader r(source, top.node("walls"), "walls");
+    YamlMap r(source, top.node("walls"), "walls", scene_codes());
     scene.walls.thickness = r.positive("thickness", scene.walls.thickness);
     scene.walls.exterior_thickness = r.positive("exterior_thickness", scene.walls.exterior_thickness);
     r.finish();
@@ -517,7 +358,7 @@ Scene parse(const std::string& text, const std::string& source, SceneLines& line
   const YAML::Node rooms = sequence(top, "rooms", true);
   if (rooms.size() == 0) top.fail(SceneErrc::missing_key, "rooms", "a scene needs at least one room");
   for (std::size_t i = 0; i < rooms.size(); ++i) {
-    MapReader r(source, rooms[i], indexed("rooms", i));
+    YamlMap r(source, rooms[i], indexed("rooms", i), scene_codes());
     Room room;
     room.id = r.text("id");
     room.floor = r.number("floor");
@@ -543,14 +384,14 @@ Scene parse(const std::string& text, const std::string& source, SceneLines& line
 
   const YAML::Node openings = sequence(top, "openings", false);
   for (std::size_t i = 0; i < openings.size(); ++i) {
-    MapReader r(source, openings[i], indexed("openings", i));
+    YamlMap r(source, openings[i], indexed("openings", i), scene_codes());
     lines.openings.push_back(r.line());
     scene.openings.push_back(parse_opening(std::move(r)));
   }
 
   const YAML::Node columns = sequence(top, "columns", false);
   for (std::size_t i = 0; i < columns.size(); ++i) {
-    MapReader r(source, columns[i], indexed("columns", i));
+    YamlMap r(source, columns[i], indexed("columns", i), scene_codes());
     Column c;
     c.id = r.text("id");
     const std::string shape = r.text("shape");
@@ -576,13 +417,13 @@ Scene parse(const std::string& text, const std::string& source, SceneLines& line
     if (!catalog.IsMap()) top.fail(SceneErrc::bad_value, "catalog", "expected a mapping of model name to parameters");
     for (const auto& kv : catalog) {
       const std::string name = kv.first.Scalar();
-      scene.catalog[name] = parse_model(MapReader(source, kv.second, "catalog." + name), name);
+      scene.catalog[name] = parse_model(YamlMap(source, kv.second, "catalog." + name, scene_codes()), name);
     }
   }
 
   const YAML::Node furniture = sequence(top, "furniture", false);
   for (std::size_t i = 0; i < furniture.size(); ++i) {
-    MapReader r(source, furniture[i], indexed("furniture", i));
+    YamlMap r(source, furniture[i], indexed("furniture", i), scene_codes());
     FurnitureItem item;
     item.fm_id = r.text("fm_id");
     item.model = r.text("model");
@@ -602,19 +443,19 @@ Scene parse(const std::string& text, const std::string& source, SceneLines& line
 
   const YAML::Node clutter = sequence(top, "clutter", false);
   for (std::size_t i = 0; i < clutter.size(); ++i) {
-    MapReader r(source, clutter[i], indexed("clutter", i));
+    YamlMap r(source, clutter[i], indexed("clutter", i), scene_codes());
     lines.clutter.push_back(r.line());
     scene.clutter.push_back(parse_clutter(std::move(r)));
   }
 
   if (top.has("outdoor")) {
-    MapReader r(source, top.node("outdoor"), "outdoor");
+    YamlMap r(source, top.node("outdoor"), "outdoor", scene_codes());
     if (r.has("ground")) scene.outdoor.ground = r.number("ground");
     if (r.has("facades")) {
       const YAML::Node facades = r.node("facades");
       if (!facades.IsSequence()) r.fail(SceneErrc::bad_value, "facades", "expected a list");
       for (std::size_t i = 0; i < facades.size(); ++i) {
-        MapReader f(source, facades[i], indexed("outdoor.facades", i));
+        YamlMap f(source, facades[i], indexed("outdoor.facades", i), scene_codes());
         Facade facade;
         facade.from = f.vec2("from");
         facade.to = f.vec2("to");
@@ -662,6 +503,8 @@ Result<Scene> parse_scene(std::string_view yaml_text, const std::string& source)
     return scene;
   } catch (const SceneException& e) {
     return Error{make_error_code(e.code), e.message};
+  } catch (const YamlError& e) {
+    return Error{e.code, e.message};
   } catch (const YAML::Exception& e) {
     return Error{make_error_code(SceneErrc::bad_value), where(source, e.mark.line) + ": " + e.msg};
   }
