@@ -112,14 +112,50 @@ Result<double> parse_units(const std::string& units) {
   return make_error(Errc::invalid_argument, "--units '" + units + "': expected m, mm, cm, ft or in");
 }
 
-Result<ImportReport> import_scans(const std::vector<fs::path>& files, const fs::path& session_dir, const ImportOptions& options,
-                                  const ProgressOptions& progress_options) {
+namespace {
+
+Status check_import_arguments(const std::vector<fs::path>& files, const fs::path& session_dir) {
   if (files.empty()) return make_error(Errc::invalid_argument, "tlsbim import: no scan files given");
   if (session_dir.empty()) return make_error(Errc::invalid_argument, "tlsbim import: no session directory given (--out)");
   if (fs::exists(session_dir)) return make_error(Errc::invalid_argument, session_dir.string() + ": already exists; choose a new session directory");
   for (const auto& f : files) {
     if (!fs::is_regular_file(f)) return make_error(Errc::not_found, f.string() + ": no such file");
   }
+  return {};
+}
+
+// Every scan of a PCD, PLY or PTX file, each a station.
+Status import_point_file(const fs::path& file, const ImportOptions& options, SessionWriter& writer, ImportReport& report) {
+  PointFileOptions read_options;
+  read_options.scale_to_m = options.scale_to_m;
+  return for_each_scan(file, read_options, [&](FileScan&& scan) -> Status {
+    const std::string source = file.string() + (scan.label.empty() ? "" : " " + scan.label);
+    ImportedStation st;
+    st.index = static_cast<int>(report.stations.size());
+    st.source = source;
+    st.records = scan.records;
+    st.invalid = scan.invalid;
+    st.non_finite = scan.non_finite;
+    st.points = scan.cloud_scan.size();
+    st.median_range_m = median_range(scan.cloud_scan);
+    if (Status s = check_station(st, options); !s) return s;
+    StationRecord record;
+    record.index = st.index;
+    record.source = source;
+    st.file_pose = options.prior == ImportPrior::file && scan.T_world_scan.has_value();
+    record.T_world_scan_odometry = st.file_pose ? *scan.T_world_scan : Pose::Identity();
+    if (Status s = writer.add_station(record, scan.cloud_scan); !s) return s;
+    report.stations.push_back(st);
+    return {};
+  });
+}
+
+}  // namespace
+
+Result<ImportReport> import_scans(const std::vector<fs::path>& files, const fs::path& session_dir, const ImportOptions& options,
+                                  const ProgressOptions& progress_options) {
+  if (Status s = check_import_arguments(files, session_dir); !s) return s.error();
+  // Built beside the target and renamed into place when whole: a failed import leaves nothing.
   const fs::path target = fs::absolute(session_dir).lexically_normal();
   const fs::path partial = target.parent_path() / ("." + target.filename().string() + ".partial-" + std::to_string(::getpid()));
   fs::remove_all(partial);
@@ -144,38 +180,12 @@ Result<ImportReport> import_scans(const std::vector<fs::path>& files, const fs::
   ProgressOptions po = progress_options;
   po.unit = "files";
   ProgressReporter progress("import", files.size(), po);
-  PointFileOptions read_options;
-  read_options.scale_to_m = options.scale_to_m;
   for (const fs::path& file : files) {
     progress.set_label("import " + file.filename().string());
     auto format = detect_point_format(file);
     if (!format) return format.error();
-    if (*format == PointFormat::e57) {
-      if (Status s = import_e57(file, options, *writer, report); !s) return s.error();
-      progress.advance();
-      continue;
-    }
-    Status read = for_each_scan(file, read_options, [&](FileScan&& scan) -> Status {
-      const std::string source = file.string() + (scan.label.empty() ? "" : " " + scan.label);
-      ImportedStation st;
-      st.index = static_cast<int>(report.stations.size());
-      st.source = source;
-      st.records = scan.records;
-      st.invalid = scan.invalid;
-      st.non_finite = scan.non_finite;
-      st.points = scan.cloud_scan.size();
-      st.median_range_m = median_range(scan.cloud_scan);
-      if (Status s = check_station(st, options); !s) return s;
-      StationRecord record;
-      record.index = st.index;
-      record.source = source;
-      st.file_pose = options.prior == ImportPrior::file && scan.T_world_scan.has_value();
-      record.T_world_scan_odometry = st.file_pose ? *scan.T_world_scan : Pose::Identity();
-      if (Status s = writer->add_station(record, scan.cloud_scan); !s) return s;
-      report.stations.push_back(st);
-      return {};
-    });
-    if (!read) return read.error();
+    const Status s = *format == PointFormat::e57 ? import_e57(file, options, *writer, report) : import_point_file(file, options, *writer, report);
+    if (!s) return s.error();
     progress.advance();
   }
   progress.finish();

@@ -255,26 +255,21 @@ Status SessionWriter::set_devices(std::vector<std::pair<std::string, std::string
 
 Status SessionWriter::write_manifest() const { return write_json(dir_ / kManifest, to_json(manifest_)); }
 
-Result<SessionManifest> read_session(const std::filesystem::path& dir) {
-  const std::filesystem::path path = dir / kManifest;
-  auto doc = read_json(path);
-  if (!doc) return std::move(doc).error();
-  const json& j = doc.value();
-  auto f = JsonFields::of(j, path.string());
-  if (!f) return std::move(f).error();
-  const std::string& where = f->where();
-  SessionManifest m;
-  auto format = f->string("format");
+namespace {
+
+// format, scene, seed, scene_file, created_utc, acquisition.
+Status header_of(const JsonFields& f, const json& j, SessionManifest& m) {
+  auto format = f.string("format");
   if (!format) return std::move(format).error();
-  if (*format != "tlsbim-session/1") return make_error(Errc::invalid_data, f->name("format") + ": unsupported '" + printable(*format) + "'");
-  auto scene = f->string("scene");
+  if (*format != "tlsbim-session/1") return make_error(Errc::invalid_data, f.name("format") + ": unsupported '" + printable(*format) + "'");
+  auto scene = f.string("scene");
   // A seed is any 64-bit unsigned number (integer() stops at 2^63 - 1).
-  const bool seed_ok = !f->has("seed") || j["seed"].is_number_unsigned();
+  const bool seed_ok = !f.has("seed") || j["seed"].is_number_unsigned();
   Result<std::uint64_t> seed = seed_ok ? Result<std::uint64_t>(j.value("seed", std::uint64_t{0}))
-                                       : Result<std::uint64_t>(make_error(Errc::invalid_data, f->name("seed") + ": expected an unsigned 64-bit integer"));
-  auto scene_file = f->string_or("scene_file", "");
-  auto created = f->string_or("created_utc", "");
-  auto acquisition = f->string_or("acquisition", m.acquisition);
+                                       : Result<std::uint64_t>(make_error(Errc::invalid_data, f.name("seed") + ": expected an unsigned 64-bit integer"));
+  auto scene_file = f.string_or("scene_file", "");
+  auto created = f.string_or("created_utc", "");
+  auto acquisition = f.string_or("acquisition", m.acquisition);
   for (const Error* e : {scene ? nullptr : &scene.error(), seed ? nullptr : &seed.error(), scene_file ? nullptr : &scene_file.error(),
                          created ? nullptr : &created.error(), acquisition ? nullptr : &acquisition.error()}) {
     if (e) return *e;
@@ -284,21 +279,15 @@ Result<SessionManifest> read_session(const std::filesystem::path& dir) {
   m.scene_file = *scene_file;
   m.created_utc = *created;
   m.acquisition = *acquisition;
-  if (f->has("scanner")) {
-    auto scanner = scanner_of(j["scanner"], where + ".scanner");
-    if (!scanner) return std::move(scanner).error();
-    m.scanner = *scanner;
-  }
-  if (f->has("T_base_scanner")) {
-    auto T = pose_from_json(j, "T_base_scanner", where);
-    if (!T) return std::move(T).error();
-    m.T_base_scanner = T.value();
-  }
-  if (!f->has("stations")) return make_error(Errc::invalid_data, f->name("stations") + ": missing");
+  return {};
+}
+
+Status stations_of(const JsonFields& f, const json& j, const std::filesystem::path& dir, SessionManifest& m) {
+  if (!f.has("stations")) return make_error(Errc::invalid_data, f.name("stations") + ": missing");
   const json& stations = j["stations"];
-  if (!stations.is_array()) return make_error(Errc::invalid_data, f->name("stations") + ": expected a list");
+  if (!stations.is_array()) return make_error(Errc::invalid_data, f.name("stations") + ": expected a list");
   for (std::size_t i = 0; i < stations.size(); ++i) {
-    const std::string ws = where + ".stations[" + std::to_string(i) + "]";
+    const std::string ws = f.where() + ".stations[" + std::to_string(i) + "]";
     auto r = station_of(stations[i], ws, dir);
     if (!r) return std::move(r).error();
     if (std::any_of(m.stations.begin(), m.stations.end(), [&](const StationRecord& o) { return o.index == r->index; })) {
@@ -306,20 +295,49 @@ Result<SessionManifest> read_session(const std::filesystem::path& dir) {
     }
     m.stations.push_back(std::move(r).value());
   }
+  return {};
+}
+
+Status plan_of(const JsonFields& f, const json& j, SessionManifest& m) {
+  if (!f.has("plan")) return {};
+  const json& plan = j["plan"];
+  if (!plan.is_array()) return make_error(Errc::invalid_data, f.name("plan") + ": expected a list of [x, y] or [x, y, z]");
+  for (std::size_t k = 0; k < plan.size(); ++k) {
+    const json& p = plan[k];
+    const bool ok = p.is_array() && (p.size() == 2 || p.size() == 3) && std::all_of(p.begin(), p.end(), [](const json& c) { return c.is_number(); });
+    if (!ok) return make_error(Errc::invalid_data, f.name("plan") + "[" + std::to_string(k) + "]: expected [x, y] or [x, y, z] in metres");
+    m.plan.emplace_back(p[0].get<double>(), p[1].get<double>(), p.size() > 2 ? p[2].get<double>() : std::nan(""));
+  }
+  return {};
+}
+
+}  // namespace
+
+Result<SessionManifest> read_session(const std::filesystem::path& dir) {
+  const std::filesystem::path path = dir / kManifest;
+  auto doc = read_json(path);
+  if (!doc) return std::move(doc).error();
+  const json& j = doc.value();
+  auto f = JsonFields::of(j, path.string());
+  if (!f) return std::move(f).error();
+  SessionManifest m;
+  if (Status s = header_of(*f, j, m); !s) return s.error();
+  if (f->has("scanner")) {
+    auto scanner = scanner_of(j["scanner"], f->where() + ".scanner");
+    if (!scanner) return std::move(scanner).error();
+    m.scanner = *scanner;
+  }
+  if (f->has("T_base_scanner")) {
+    auto T = pose_from_json(j, "T_base_scanner", f->where());
+    if (!T) return std::move(T).error();
+    m.T_base_scanner = T.value();
+  }
+  if (Status s = stations_of(*f, j, dir, m); !s) return s.error();
   if (f->has("devices")) {
     if (!j["devices"].is_object()) return make_error(Errc::invalid_data, f->name("devices") + ": expected an object");
     for (const auto& [name, what] : j["devices"].items()) m.devices.emplace_back(name, what.is_string() ? what.get<std::string>() : what.dump());
   }
-  if (f->has("plan")) {
-    const json& plan = j["plan"];
-    if (!plan.is_array()) return make_error(Errc::invalid_data, f->name("plan") + ": expected a list of [x, y] or [x, y, z]");
-    for (std::size_t k = 0; k < plan.size(); ++k) {
-      const json& p = plan[k];
-      const bool ok = p.is_array() && (p.size() == 2 || p.size() == 3) && std::all_of(p.begin(), p.end(), [](const json& c) { return c.is_number(); });
-      if (!ok) return make_error(Errc::invalid_data, f->name("plan") + "[" + std::to_string(k) + "]: expected [x, y] or [x, y, z] in metres");
-      m.plan.emplace_back(p[0].get<double>(), p[1].get<double>(), p.size() > 2 ? p[2].get<double>() : std::nan(""));
-    }
-  }
+  if (Status s = plan_of(*f, j, m); !s) return s.error();
   return m;
 }
 
