@@ -37,6 +37,7 @@ set(TLSBIM_SCENE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/scenes)
 # One library per top-level folder, in dependency order (DESIGN.md's table).
 add_subdirectory(common)
 add_subdirectory(devices)
+add_subdirectory(scene)
 add_subdirectory(simulators)
 add_subdirectory(acquisition)
 add_subdirectory(registration)

@@ -33,9 +33,9 @@
 #include "tlsbim/registration/poses_file.hpp"
 #include "tlsbim/registration/register_session.hpp"
 #include "tlsbim/registration/voxel_grid.hpp"
-#include "tlsbim/simulators/odometry.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/odometry.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 #include "tlsbim/simulators/tls_simulator.hpp"
 
 namespace {

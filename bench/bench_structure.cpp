@@ -13,9 +13,9 @@
 #include "tlsbim/processing/openings.hpp"
 #include "tlsbim/processing/regularise.hpp"
 #include "tlsbim/processing/structure.hpp"
-#include "tlsbim/simulators/odometry.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/odometry.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 #include "tlsbim/simulators/tls_simulator.hpp"
 
 namespace {

@@ -12,8 +12,8 @@
 
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/devices/tls/tls_unit.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 #include "tlsbim/simulators/tls/tls_unit_simulator.hpp"
 
 namespace {

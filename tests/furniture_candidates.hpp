@@ -8,8 +8,8 @@
 #include "tlsbim/fmdb/records.hpp"
 #include "tlsbim/furniture/candidates.hpp"
 #include "tlsbim/processing/model.hpp"
-#include "tlsbim/simulators/scene.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/scene.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 
 namespace tlsbim::test {
 

@@ -22,7 +22,7 @@
 #include "tlsbim/devices/tls/modbus_request.hpp"
 #include "tlsbim/devices/tls/register_map.hpp"
 #elif TLSBIM_FUZZ_SCENE
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 #elif TLSBIM_FUZZ_STATION_CONFIG
 #include "tlsbim/acquisition/station_config.hpp"
 #else

@@ -14,8 +14,8 @@
 
 #include "tlsbim/common/random.hpp"
 #include "tlsbim/registration/register_session.hpp"
-#include "tlsbim/simulators/scanner_profiles.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/scanner_profiles.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 #include "tlsbim/simulators/simulated_session.hpp"
 
 namespace tlsbim::test {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 
 namespace tlsbim::rfid_test {
 

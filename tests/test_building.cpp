@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "tlsbim/simulators/building.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/building.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 
 namespace tlsbim::sim {
 namespace {

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <set>
 
-#include "tlsbim/simulators/building.hpp"
-#include "tlsbim/simulators/ground_truth.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/building.hpp"
+#include "tlsbim/scene/ground_truth.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 
 namespace tlsbim::sim {
 namespace {

@@ -16,11 +16,11 @@
 #include "tlsbim/evaluation/furniture_metrics.hpp"
 #include "tlsbim/furniture/recognise.hpp"
 #include "tlsbim/processing/structure.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 #include "tlsbim/fmdb/database.hpp"
 #include "tlsbim/furniture/candidates.hpp"
 #include "tlsbim/simulators/rfid/rfid_field.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 
 namespace tlsbim {
 namespace {

@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
 #include "tlsbim/common/pose.hpp"
-#include "tlsbim/simulators/odometry.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/odometry.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 
 namespace tlsbim::sim {
 namespace {

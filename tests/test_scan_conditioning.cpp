@@ -16,9 +16,9 @@
 #include "tlsbim/common/surface_statistics.hpp"
 #include "tlsbim/registration/mixed_pixels.hpp"
 #include "tlsbim/registration/scan_conditioning.hpp"
-#include "tlsbim/simulators/odometry.hpp"
-#include "tlsbim/simulators/scanner_profiles.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/odometry.hpp"
+#include "tlsbim/scene/scanner_profiles.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 
 namespace tlsbim {
 namespace {

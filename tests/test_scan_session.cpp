@@ -24,8 +24,8 @@
 #include "tlsbim/acquisition/session.hpp"
 #include "tlsbim/common/pcd_io.hpp"
 #include "tlsbim/common/random.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
-#include "tlsbim/simulators/floor_obstacles.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
+#include "tlsbim/scene/floor_obstacles.hpp"
 #include "tlsbim/simulators/site_simulators.hpp"
 
 namespace tlsbim {

@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 
 namespace tlsbim::sim {
 namespace {

@@ -11,9 +11,9 @@
 #include "tlsbim/devices/tls/modbus_request.hpp"
 #include "tlsbim/devices/tls/register_map.hpp"
 #include "tlsbim/devices/tls/tcp_socket.hpp"
-#include "tlsbim/simulators/odometry.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/odometry.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 #include "tlsbim/simulators/tls/tls_unit_simulator.hpp"
 
 namespace tlsbim::dev::tls {

@@ -8,8 +8,8 @@
 #include <cmath>
 
 #include "tlsbim/common/pose.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 #include "tlsbim/simulators/tls_simulator.hpp"
 
 namespace tlsbim::sim {

@@ -17,9 +17,9 @@
 #include "tlsbim/devices/tls/stream_codec.hpp"
 #include "tlsbim/devices/tls/tcp_socket.hpp"
 #include "tlsbim/devices/tls/tls_unit.hpp"
-#include "tlsbim/simulators/odometry.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/odometry.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 #include "tlsbim/simulators/tls/tls_unit_simulator.hpp"
 #include "tlsbim/simulators/tls_simulator.hpp"
 

@@ -15,7 +15,7 @@
 #include "tlsbim/evaluation/report.hpp"
 #include "tlsbim/processing/ifc_export.hpp"
 #include <nlohmann/json.hpp>
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/scene.hpp"
 
 namespace tlsbim::app {
 

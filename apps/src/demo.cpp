@@ -19,9 +19,9 @@
 #include "tlsbim/common/log.hpp"
 #include "tlsbim/common/pose_json.hpp"
 #include "tlsbim/evaluation/metrics_file.hpp"
-#include "tlsbim/simulators/ground_truth.hpp"
-#include "tlsbim/simulators/odometry.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/ground_truth.hpp"
+#include "tlsbim/scene/odometry.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 #include "tlsbim/simulators/site_simulators.hpp"
 
 namespace tlsbim::app {

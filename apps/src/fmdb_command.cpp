@@ -4,7 +4,7 @@
 #include "commands.hpp"
 #include "tlsbim/fmdb/database.hpp"
 #include "tlsbim/fmdb/exchange.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 
 namespace tlsbim::app {
 namespace {

@@ -17,7 +17,7 @@
 #include "tlsbim/processing/openings.hpp"
 #include "tlsbim/processing/regularise.hpp"
 #include "tlsbim/processing/structure.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 
 namespace tlsbim::app {
 namespace {

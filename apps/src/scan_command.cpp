@@ -7,8 +7,8 @@
 #include "device_factory.hpp"
 #include "scan_localiser.hpp"
 #include "tlsbim/acquisition/scan_session.hpp"
-#include "tlsbim/simulators/odometry.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/odometry.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 
 namespace tlsbim::app {
 

@@ -6,11 +6,11 @@
 #include "tlsbim/common/log.hpp"
 #include "tlsbim/common/pcd_io.hpp"
 #include "tlsbim/common/pose.hpp"
-#include "tlsbim/simulators/building.hpp"
-#include "tlsbim/simulators/odometry.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
-#include "tlsbim/simulators/scanner_profiles.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/building.hpp"
+#include "tlsbim/scene/odometry.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
+#include "tlsbim/scene/scanner_profiles.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 #include "tlsbim/simulators/tls_simulator.hpp"
 
 namespace tlsbim::app {

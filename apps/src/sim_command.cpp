@@ -9,7 +9,7 @@
 #include <filesystem>
 
 #include "commands.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 #include "tlsbim/simulators/site_simulators.hpp"
 
 namespace tlsbim::app {

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <map>
 
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 
 namespace tlsbim::eval {
 namespace {

@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "tlsbim/processing/openings.hpp"
-#include "tlsbim/simulators/building.hpp"
+#include "tlsbim/scene/building.hpp"
 
 namespace tlsbim::eval {
 namespace {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "tlsbim/simulators/geometry2d.hpp"
+#include "tlsbim/scene/geometry2d.hpp"
 
 namespace tlsbim::eval {
 namespace {

@@ -82,14 +82,17 @@ using detail::WallFit;
 // The floor-plan line of a (near-vertical) wall plane at height z: a x + b y + c = 0.
 Eigen::Vector3d line_at(const Eigen::Vector4d& plane, double z) { return {plane.x(), plane.y(), plane.z() * z + plane.w()}; }
 
-bool intersect(const Eigen::Vector3d& l1, const Eigen::Vector3d& l2, Eigen::Vector2d& p) {
+double deg(double d) { return d * M_PI / 180.0; }
+
+// Where two floor-plan lines cross; false when they meet flatter than `min_angle_deg`.
+bool intersect(const Eigen::Vector3d& l1, const Eigen::Vector3d& l2, double min_angle_deg, Eigen::Vector2d& p) {
   const double det = l1.x() * l2.y() - l1.y() * l2.x();
-  if (std::abs(det) < std::sin(5.0 * M_PI / 180.0)) return false;
+  if (std::abs(det) < std::sin(deg(min_angle_deg))) return false;
   p = {(l1.y() * l2.z() - l2.y() * l1.z()) / det, (l2.x() * l1.z() - l1.x() * l2.z()) / det};
   return true;
 }
 
-Grid grid_over_ceiling(const PointCloud& cloud, const Slabs& slabs, double pixel) {
+Grid grid_over_ceiling(const PointCloud& cloud, const Slabs& slabs, double pixel, double margin) {
   std::vector<float> xs, ys;
   const std::size_t stride = std::max<std::size_t>(1, cloud.size() / 4'000'000);
   for (std::size_t i = 0; i < cloud.size(); i += stride) {
@@ -99,6 +102,7 @@ Grid grid_over_ceiling(const PointCloud& cloud, const Slabs& slabs, double pixel
       ys.push_back(p.y());
     }
   }
+  // The extent without the farthest 0.1 % (stray returns through windows).
   const auto quantile = [](std::vector<float>& v, double q) {
     const auto k = static_cast<std::ptrdiff_t>(q * static_cast<double>(v.size() - 1));
     std::nth_element(v.begin(), v.begin() + k, v.end());
@@ -106,7 +110,6 @@ Grid grid_over_ceiling(const PointCloud& cloud, const Slabs& slabs, double pixel
   };
   Grid g;
   g.pixel = pixel;
-  const double margin = 0.6;
   const double x0 = quantile(xs, 0.001) - margin, x1 = quantile(xs, 0.999) + margin;
   const double y0 = quantile(ys, 0.001) - margin, y1 = quantile(ys, 0.999) + margin;
   g.origin = {x0, y0};
@@ -129,11 +132,28 @@ struct RoomWork {
   std::vector<std::size_t> slice;
 };
 
-}  // namespace
+// What the steps hand on to each other.
+struct Work {
+  const PointCloud& cloud;
+  const std::vector<Eigen::Vector3d>& stations;
+  StructureConfig config;
+  StructureScale scale;
+  BuildingModel& model;
+  Slabs global;
+  Grid grid;
+  std::vector<RoomWork> rooms;
+  cv::Mat room_label, column_zone;  // CV_16U: room index + 1
+  std::vector<const WallCandidate*> all_candidates;
+  cv::Mat band_label;  // CV_32S: candidate index + 1
+  std::vector<std::vector<std::size_t>> bands;
 
-Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vector<Eigen::Vector3d>& stations,
-                                        const StructureConfig& given) {
-  BuildingModel model;
+  int room_of(const Eigen::Vector3f& p) const {
+    int c = 0, r = 0;
+    return grid.to_pixel(p.x(), p.y(), c, r) ? static_cast<int>(room_label.at<std::uint16_t>(r, c)) - 1 : -1;
+  }
+};
+
+Status check_input(const PointCloud& cloud, const std::vector<Eigen::Vector3d>& stations) {
   if (cloud.empty()) return make_error(Errc::invalid_data, "structure: the point cloud is empty");
   if (!is_consistent(cloud)) return make_error(Errc::invalid_data, "structure: the point cloud's arrays have different lengths");
   std::size_t non_finite = 0;
@@ -146,310 +166,354 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
     return make_error(Errc::invalid_data, "structure: only " + std::to_string(cloud.size()) + " points, too few to model a room");
   }
   if (stations.empty()) return make_error(Errc::invalid_argument, "structure: no scan stations given; rooms are seeded by the stations");
+  return {};
+}
 
-  // 0. What the cloud measures (noise, spacing), and the sizes that follow from it.
-  const StructureScale scale = structure_scale(cloud, given);
+// 0. The sizes that follow from what the cloud measures (noise, spacing).
+StructureConfig adapted(const StructureConfig& given, const StructureScale& scale) {
   StructureConfig config = given;
   config.pixel_size = scale.pixel_m;
   config.wall_band_inside = scale.wall_band_inside_m;
   config.wall_band_outside = scale.wall_band_outside_m;
   config.column_max_fit_rms = scale.column_max_fit_rms_m;
-  model.scale = scale.summary();
-  model.point_spacing_p90 = scale.spacing_p90_m;
-  spdlog::debug("structure: {}", model.scale);
+  return config;
+}
 
-  // 1. Floor and ceiling of the whole cloud, and the voxel size.
-  auto global = detail::find_slabs(cloud, {}, config.voxel_size, nullptr, stations, config.self_return_radius_m, scale.noise_m, &model.notes);
+// 1. Floor and ceiling of the whole cloud, and the voxel size.
+Status find_storey_slabs(Work& w) {
+  auto global = detail::find_slabs(w.cloud, {}, w.config.voxel_size, nullptr, w.stations, w.config.self_return_radius_m, w.scale.noise_m,
+                                   &w.model.notes);
   if (!global) return make_error(Errc::invalid_data, "structure: " + global.error().message);
-  model.voxel_size = global->epsilon;
-  model.noise_sigma = global->sigma;
-  spdlog::debug("structure: floor z = {:.3f} m ({} points), ceiling z = {:.3f} m ({} points), noise {:.1f} mm, epsilon {:.1f} cm", global->floor_z,
-                global->floor_points, global->ceiling_z, global->ceiling_points, 1e3 * global->sigma, 100.0 * global->epsilon);
+  w.global = *global;
+  w.model.voxel_size = global->epsilon;
+  w.model.noise_sigma = global->sigma;
+  spdlog::debug("structure: floor z = {:.3f} m ({} points), ceiling z = {:.3f} m ({} points), noise {:.1f} mm, epsilon {:.1f} cm",
+                global->floor_z, global->floor_points, global->ceiling_z, global->ceiling_points, 1e3 * global->sigma,
+                100.0 * global->epsilon);
+  return {};
+}
 
-  // 2. Rooms from the ceiling slab's top view.
-  const Grid grid = grid_over_ceiling(cloud, *global, config.pixel_size);
-  if (static_cast<double>(grid.cols) * grid.rows > 60e6) {
-    return make_error(Errc::invalid_data, fmt("structure: the ceiling spans %.0f x %.0f m, too large for one storey", grid.cols * grid.pixel, grid.rows * grid.pixel));
+// 2. Rooms from the ceiling slab's top view, and the label images of rooms and column zones.
+Status find_rooms(Work& w) {
+  w.grid = grid_over_ceiling(w.cloud, w.global, w.config.pixel_size, w.config.top_view_margin_m);
+  const Grid& grid = w.grid;
+  if (static_cast<double>(grid.cols) * grid.rows > w.config.max_top_view_cells) {
+    return make_error(Errc::invalid_data, fmt("structure: the ceiling spans %.0f x %.0f m, too large for one storey", grid.cols * grid.pixel,
+                                              grid.rows * grid.pixel));
   }
-  std::vector<RoomRegion> regions = detail::segment_rooms(cloud, grid, *global, stations, config, scale, model.notes);
+  std::vector<RoomRegion> regions = detail::segment_rooms(w.cloud, grid, w.global, w.stations, w.config, w.scale, w.model.notes);
   if (regions.empty()) return make_error(Errc::invalid_data, "structure: no room found: no ceiling region holds a scan station");
   std::sort(regions.begin(), regions.end(), [](const auto& a, const auto& b) { return a.stations.front() < b.stations.front(); });
-
-  std::vector<RoomWork> rooms(regions.size());
-  cv::Mat room_label = cv::Mat::zeros(grid.rows, grid.cols, CV_16U);
-  cv::Mat column_zone = cv::Mat::zeros(grid.rows, grid.cols, CV_16U);
-  const int erode_px = static_cast<int>(std::lround(0.15 / grid.pixel));
+  w.rooms.resize(regions.size());
+  w.room_label = cv::Mat::zeros(grid.rows, grid.cols, CV_16U);
+  w.column_zone = cv::Mat::zeros(grid.rows, grid.cols, CV_16U);
+  const int erode_px = static_cast<int>(std::lround(w.config.column_zone_inset_m / grid.pixel));
   const cv::Mat erode_kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * erode_px + 1, 2 * erode_px + 1));
   for (std::size_t r = 0; r < regions.size(); ++r) {
-    rooms[r].region = std::move(regions[r]);
-    room_label.setTo(static_cast<int>(r + 1), rooms[r].region.mask);
+    w.rooms[r].region = std::move(regions[r]);
+    w.room_label.setTo(static_cast<int>(r + 1), w.rooms[r].region.mask);
     cv::Mat inner;
-    cv::erode(rooms[r].region.mask, inner, erode_kernel);
-    column_zone.setTo(static_cast<int>(r + 1), inner);
+    cv::erode(w.rooms[r].region.mask, inner, erode_kernel);
+    w.column_zone.setTo(static_cast<int>(r + 1), inner);
   }
-  const auto room_of = [&](const Eigen::Vector3f& p) {
-    int c = 0, r = 0;
-    return grid.to_pixel(p.x(), p.y(), c, r) ? static_cast<int>(room_label.at<std::uint16_t>(r, c)) - 1 : -1;
-  };
+  return {};
+}
 
-  // 3. Floor and ceiling per room (a strided subset is plenty for two planes).
-  {
-    std::vector<std::size_t> counts(rooms.size(), 0);
-    for (const auto& p : cloud.points) {
-      const int r = room_of(p);
-      if (r >= 0) ++counts[static_cast<std::size_t>(r)];
-    }
-    std::vector<std::vector<std::size_t>> subsets(rooms.size());
-    std::vector<std::size_t> seen(rooms.size(), 0);
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-      const int r = room_of(cloud.points[i]);
-      if (r < 0) continue;
-      const auto ri = static_cast<std::size_t>(r);
-      const std::size_t stride = std::max<std::size_t>(1, counts[ri] / 2'000'000);
-      if (seen[ri]++ % stride == 0) subsets[ri].push_back(i);
-    }
-    std::vector<Result<Slabs>> found(rooms.size(), Result<Slabs>(make_error(Errc::invalid_data, "not searched")));
-    parallel_for_each_index(rooms.size(), config.threads, [&](std::size_t r) {
-      found[r] = detail::find_slabs(cloud, subsets[r], global->epsilon, &*global, {}, 0.0, scale.noise_m);
-    });
-    for (std::size_t r = 0; r < rooms.size(); ++r) {
-      if (found[r]) {
-        rooms[r].slabs = found[r].value();
-      } else {
-        rooms[r].slabs = *global;
-        model.notes.push_back("room-" + std::to_string(r + 1) + ": " + found[r].error().message + "; using the storey's floor and ceiling");
-      }
+// 3. Floor and ceiling per room (a strided subset is plenty for two planes).
+void fit_room_slabs(Work& w) {
+  const std::size_t n = w.rooms.size();
+  std::vector<std::size_t> counts(n, 0);
+  for (const auto& p : w.cloud.points) {
+    const int r = w.room_of(p);
+    if (r >= 0) ++counts[static_cast<std::size_t>(r)];
+  }
+  std::vector<std::vector<std::size_t>> subsets(n);
+  std::vector<std::size_t> seen(n, 0);
+  for (std::size_t i = 0; i < w.cloud.size(); ++i) {
+    const int r = w.room_of(w.cloud.points[i]);
+    if (r < 0) continue;
+    const auto ri = static_cast<std::size_t>(r);
+    const std::size_t stride = std::max<std::size_t>(1, counts[ri] / w.config.slab_fit_max_points);
+    if (seen[ri]++ % stride == 0) subsets[ri].push_back(i);
+  }
+  std::vector<Result<Slabs>> found(n, Result<Slabs>(make_error(Errc::invalid_data, "not searched")));
+  parallel_for_each_index(n, w.config.threads, [&](std::size_t r) {
+    found[r] = detail::find_slabs(w.cloud, subsets[r], w.global.epsilon, &w.global, {}, 0.0, w.scale.noise_m);
+  });
+  for (std::size_t r = 0; r < n; ++r) {
+    if (found[r]) {
+      w.rooms[r].slabs = found[r].value();
+    } else {
+      w.rooms[r].slabs = w.global;
+      w.model.notes.push_back("room-" + std::to_string(r + 1) + ": " + found[r].error().message + "; using the storey's floor and ceiling");
     }
   }
+}
 
-  // 4. Wall hypotheses from the top view, and a label image of their point bands.
-  std::vector<const WallCandidate*> all_candidates;
-  std::vector<int> candidate_room;
-  for (std::size_t r = 0; r < rooms.size(); ++r) {
-    rooms[r].candidates = detail::hough_wall_candidates(rooms[r].region, grid, config);
-    for (const auto& c : rooms[r].candidates) {
+// 4a. Wall hypotheses from each room's top-view boundary.
+void find_wall_candidates(Work& w) {
+  for (std::size_t r = 0; r < w.rooms.size(); ++r) {
+    RoomWork& room = w.rooms[r];
+    room.candidates = detail::hough_wall_candidates(room.region, w.grid, w.config);
+    for (const auto& c : room.candidates) {
       spdlog::debug("room-{} wall line: ({:.3f}, {:.3f}) dir ({:.3f}, {:.3f}) u {:.2f}..{:.2f}", r + 1, c.point.x(), c.point.y(),
                     c.direction.x(), c.direction.y(), c.u0, c.u1);
     }
-    if (rooms[r].candidates.size() < 3) {
-      model.notes.push_back("room-" + std::to_string(r + 1) + ": its boundary yields only " + std::to_string(rooms[r].candidates.size()) +
-                            " wall lines; no walls modelled");
-      rooms[r].candidates.clear();
+    if (room.candidates.size() < 3) {
+      w.model.notes.push_back("room-" + std::to_string(r + 1) + ": its boundary yields only " + std::to_string(room.candidates.size()) +
+                              " wall lines; no walls modelled");
+      room.candidates.clear();
     }
   }
-  for (std::size_t r = 0; r < rooms.size(); ++r) {
-    for (const auto& c : rooms[r].candidates) {
-      rooms[r].wall_index.push_back(static_cast<int>(all_candidates.size()));
-      all_candidates.push_back(&c);
-      candidate_room.push_back(static_cast<int>(r));
+  for (RoomWork& room : w.rooms) {
+    for (const auto& c : room.candidates) {
+      room.wall_index.push_back(static_cast<int>(w.all_candidates.size()));
+      w.all_candidates.push_back(&c);
     }
   }
-  cv::Mat band_label(grid.rows, grid.cols, CV_32S, cv::Scalar(0));
+}
+
+// 4b. A label image of the candidates' point bands: each pixel to the nearest line's band.
+void label_wall_bands(Work& w) {
+  const Grid& grid = w.grid;
+  const StructureConfig& config = w.config;
+  w.band_label = cv::Mat(grid.rows, grid.cols, CV_32S, cv::Scalar(0));
   cv::Mat band_distance(grid.rows, grid.cols, CV_32F, cv::Scalar(1e9));
-  for (std::size_t g = 0; g < all_candidates.size(); ++g) {
-    const WallCandidate& w = *all_candidates[g];
-    const double u0 = w.u0 - 0.3, u1 = w.u1 + 0.3;
+  for (std::size_t g = 0; g < w.all_candidates.size(); ++g) {
+    const WallCandidate& c = *w.all_candidates[g];
+    const double u0 = c.u0 - config.wall_band_extension_m, u1 = c.u1 + config.wall_band_extension_m;
     Eigen::AlignedBox2d box;
     for (const double u : {u0, u1}) {
-      for (const double t : {-config.wall_band_outside, config.wall_band_inside}) box.extend(w.point + u * w.direction + t * w.inward);
+      for (const double t : {-config.wall_band_outside, config.wall_band_inside}) box.extend(c.point + u * c.direction + t * c.inward);
     }
     int c0 = 0, r0 = 0, c1 = 0, r1 = 0;
     grid.to_pixel(box.min().x(), box.min().y(), c0, r0);
     grid.to_pixel(box.max().x(), box.max().y(), c1, r1);
     for (int r = std::max(0, r0); r <= std::min(grid.rows - 1, r1); ++r) {
-      for (int c = std::max(0, c0); c <= std::min(grid.cols - 1, c1); ++c) {
-        const Eigen::Vector2d q = grid.centre(c, r) - w.point;
-        const double u = q.dot(w.direction), t = q.dot(w.inward);
+      for (int col = std::max(0, c0); col <= std::min(grid.cols - 1, c1); ++col) {
+        const Eigen::Vector2d q = grid.centre(col, r) - c.point;
+        const double u = q.dot(c.direction), t = q.dot(c.inward);
         if (u < u0 || u > u1 || t < -config.wall_band_outside || t > config.wall_band_inside) continue;
         const auto d = static_cast<float>(std::abs(t));
-        if (d < band_distance.at<float>(r, c)) {
-          band_distance.at<float>(r, c) = d;
-          band_label.at<int>(r, c) = static_cast<int>(g + 1);
+        if (d < band_distance.at<float>(r, col)) {
+          band_distance.at<float>(r, col) = d;
+          w.band_label.at<int>(r, col) = static_cast<int>(g + 1);
         }
       }
     }
   }
+}
 
-  // 5. One pass: each point to its wall band, or to its room's top slice (column search).
-  std::vector<std::vector<std::size_t>> bands(all_candidates.size());
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const auto& p = cloud.points[i];
+// 5. One pass: each point to its wall band, or to its room's top slice (column search).
+void assign_points(Work& w) {
+  w.bands.assign(w.all_candidates.size(), {});
+  for (std::size_t i = 0; i < w.cloud.size(); ++i) {
+    const auto& p = w.cloud.points[i];
     int c = 0, r = 0;
-    if (!grid.to_pixel(p.x(), p.y(), c, r)) continue;
-    const int g = band_label.at<int>(r, c) - 1;
+    if (!w.grid.to_pixel(p.x(), p.y(), c, r)) continue;
+    const int g = w.band_label.at<int>(r, c) - 1;
     if (g >= 0) {
-      bands[static_cast<std::size_t>(g)].push_back(i);
+      w.bands[static_cast<std::size_t>(g)].push_back(i);
       continue;
     }
-    const int room = static_cast<int>(column_zone.at<std::uint16_t>(r, c)) - 1;
+    const int room = static_cast<int>(w.column_zone.at<std::uint16_t>(r, c)) - 1;
     if (room < 0) continue;
-    const double below_ceiling = detail::height_above(rooms[static_cast<std::size_t>(room)].slabs.ceiling_plane, p);
-    if (below_ceiling > 0.05 && below_ceiling < 0.35) rooms[static_cast<std::size_t>(room)].slice.push_back(i);
+    RoomWork& rw = w.rooms[static_cast<std::size_t>(room)];
+    const double below_ceiling = detail::height_above(rw.slabs.ceiling_plane, p);
+    if (below_ceiling > w.config.column_slice_top_m && below_ceiling < w.config.column_slice_bottom_m) rw.slice.push_back(i);
   }
+}
 
-  // 6. Walls: fit (every wall of every room at once, on the threads given), order, corners, extents.
-  std::vector<std::vector<WallFit>> room_fits(rooms.size());
-  std::vector<std::pair<std::size_t, std::size_t>> wall_jobs;
-  for (std::size_t r = 0; r < rooms.size(); ++r) {
-    room_fits[r].resize(rooms[r].candidates.size());
-    for (std::size_t k = 0; k < rooms[r].candidates.size(); ++k) wall_jobs.emplace_back(r, k);
+// 6a. Every wall of every room fitted at once, on the threads given.
+std::vector<std::vector<WallFit>> fit_walls(const Work& w) {
+  std::vector<std::vector<WallFit>> room_fits(w.rooms.size());
+  std::vector<std::pair<std::size_t, std::size_t>> jobs;
+  for (std::size_t r = 0; r < w.rooms.size(); ++r) {
+    room_fits[r].resize(w.rooms[r].candidates.size());
+    for (std::size_t k = 0; k < w.rooms[r].candidates.size(); ++k) jobs.emplace_back(r, k);
   }
-  parallel_for_each_index(wall_jobs.size(), config.threads, [&](std::size_t j) {
-    const auto [r, k] = wall_jobs[j];
-    const RoomWork& work = rooms[r];
-    const WallCandidate& c = work.candidates[k];
-    const double zf = z_on(work.slabs.floor_plane, c.point), zc = z_on(work.slabs.ceiling_plane, c.point);
-    room_fits[r][k] = detail::fit_wall(cloud, bands[static_cast<std::size_t>(work.wall_index[k])], c, zf, zc, c.u1 - c.u0, config,
-                                       scale, derive_seed(config.seed, r, k));
+  parallel_for_each_index(jobs.size(), w.config.threads, [&](std::size_t j) {
+    const auto [r, k] = jobs[j];
+    const RoomWork& room = w.rooms[r];
+    const WallCandidate& c = room.candidates[k];
+    const double zf = z_on(room.slabs.floor_plane, c.point), zc = z_on(room.slabs.ceiling_plane, c.point);
+    room_fits[r][k] = detail::fit_wall(w.cloud, w.bands[static_cast<std::size_t>(room.wall_index[k])], c, zf, zc, c.u1 - c.u0, w.config,
+                                       w.scale, derive_seed(w.config.seed, r, k));
   });
-  for (std::size_t r = 0; r < rooms.size(); ++r) {
-    RoomWork& work = rooms[r];
+  return room_fits;
+}
+
+// The wall lines of one room with their fits, pruned (6b) until each corner is a true one.
+struct RoomLines {
+  RoomWork& room;
+  std::vector<WallFit> fits;
+  const Work& w;
+
+  std::size_t size() const { return room.candidates.size(); }
+  double length(std::size_t k) const { return room.candidates[k].u1 - room.candidates[k].u0; }
+  Eigen::Vector4d plane(std::size_t k) const {
+    const WallCandidate& c = room.candidates[k];
+    Eigen::Vector4d p;
+    if (fits[k].ok) p = fits[k].plane;
+    else p << c.inward.x(), c.inward.y(), 0.0, -c.inward.dot(c.point);
+    return p;
+  }
+  // A candidate's top-view midpoint moved onto its plane (the raster is coarser than the plane).
+  Eigen::Vector2d on_plane(std::size_t k) const {
+    const Eigen::Vector4d p = plane(k);
+    const Eigen::Vector2d n = p.head<2>();
+    const Eigen::Vector2d q = room.candidates[k].point;
+    return q - (n.dot(q) + p.w()) / n.squaredNorm() * n;
+  }
+  // Planes k and j as one wall: parallel, and j's midpoint on k's plane within the tolerance.
+  bool one_wall(std::size_t k, std::size_t j) const {
+    const Eigen::Vector4d a = plane(k), b = plane(j);
+    const Eigen::Vector2d na = a.head<2>().normalized(), nb = b.head<2>().normalized();
+    const double offset = std::abs(na.dot(on_plane(j)) + a.w() / a.head<2>().norm());
+    const double tolerance = std::max(w.config.collinear_offset_pixels * w.grid.pixel, w.config.collinear_offset_sigmas * w.scale.noise_m);
+    return na.dot(nb) > std::cos(deg(w.config.collinear_angle_deg)) && offset < tolerance;
+  }
+  void erase(std::size_t k) {
+    room.candidates.erase(room.candidates.begin() + static_cast<std::ptrdiff_t>(k));
+    room.wall_index.erase(room.wall_index.begin() + static_cast<std::ptrdiff_t>(k));
+    fits.erase(fits.begin() + static_cast<std::ptrdiff_t>(k));
+  }
+};
+
+// A step the top view put between two parallel walls that no wall surface backs was the
+// raster's raggedness: it goes, and so does the shorter of the two, the longer one's wall.
+void drop_unbacked_steps(RoomLines& lines) {
+  for (std::size_t k = 0; k < lines.size() && lines.size() > 3;) {
+    if (!lines.room.candidates[k].step || lines.fits[k].ok) {
+      ++k;
+      continue;
+    }
+    const std::size_t m = lines.size();
+    const std::size_t before = (k + m - 1) % m, after = (k + 1) % m;
+    const std::size_t shorter = lines.length(before) < lines.length(after) ? before : after;
+    std::vector<std::size_t> gone = {k, shorter};
+    std::sort(gone.rbegin(), gone.rend());
+    for (std::size_t g : gone) lines.erase(g);
+    k = 0;
+  }
+}
+
+// A line no wall surface backs (no planar patch, no point on its plane) is the raster's
+// raggedness at a corner or a door when its neighbours close the outline without it: they
+// meet near it, or they are one line (merged below). Otherwise it stays, said so.
+void drop_unbacked_lines(RoomLines& lines, const std::string& room_id, std::vector<std::string>& notes) {
+  const StructureConfig& config = lines.w.config;
+  for (std::size_t k = 0; k < lines.size() && lines.size() > 3;) {
+    if (lines.fits[k].ok) {
+      ++k;
+      continue;
+    }
+    const std::size_t m = lines.size();
+    const std::size_t before = (k + m - 1) % m, after = (k + 1) % m;
+    const WallCandidate& c = lines.room.candidates[k];
+    const Eigen::Vector4d a = lines.plane(before), b = lines.plane(after);
+    const double normals_dot = a.head<2>().normalized().dot(b.head<2>().normalized());
+    const bool one_line = lines.one_wall(before, after);
+    Eigen::Vector2d corner;
+    const double z_mid = 0.5 * (z_on(lines.room.slabs.floor_plane, c.point) + z_on(lines.room.slabs.ceiling_plane, c.point));
+    const bool crossing = intersect(line_at(a, z_mid), line_at(b, z_mid), config.min_corner_angle_deg, corner);
+    const double reach = 0.5 * lines.length(k) + std::max(config.corner_reach_m, config.corner_reach_fraction * lines.length(k));
+    const bool meet_near = std::abs(normals_dot) < std::cos(deg(config.corner_angle_deg)) && crossing && (corner - c.point).norm() < reach;
+    spdlog::debug("structure: unbacked line {} ({:.2f} m): neighbours' normals dot {:.5f}, corner {:.2f} m away", k, lines.length(k),
+                  normals_dot, crossing ? (corner - c.point).norm() : -1.0);
+    if (!one_line && !meet_near) {
+      ++k;
+      continue;
+    }
+    notes.push_back(room_id + ": a top-view line of " + fmt("%.2f m", lines.length(k)) + " that no wall surface backs (" +
+                    lines.fits[k].why + ") is dropped; its neighbours " + (one_line ? "are one wall" : "meet at a corner"));
+    lines.erase(k);
+    k = 0;
+  }
+}
+
+// Consecutive lines whose planes came out as one (a spur of the top view whose band held the
+// neighbour's wall): the shorter goes, so that every corner is a real intersection.
+void merge_collinear_lines(RoomLines& lines) {
+  for (std::size_t k = 0; k < lines.size() && lines.size() > 3;) {
+    const std::size_t next = (k + 1) % lines.size();
+    if (lines.one_wall(k, next)) {
+      lines.erase(lines.length(k) < lines.length(next) ? k : next);
+      k = 0;
+      continue;
+    }
+    ++k;
+  }
+}
+
+// 6c. Corners (consecutive walls intersected at mid height) and the walls between them,
+// named from the corner with the lowest y (then x), counter-clockwise.
+void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
+  const std::size_t n = lines.size();
+  const RoomWork& work = lines.room;
+  std::vector<Eigen::Vector4d> planes(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    planes[k] = lines.plane(k);
+    if (!lines.fits[k].ok) {
+      model.notes.push_back(room.id + ": wall line " + std::to_string(k) + " (" + fmt("%.2f m", lines.length(k)) +
+                            ") has no fitted plane: " + lines.fits[k].why + "; kept at its top-view position");
+    }
+  }
+  std::vector<Eigen::Vector2d> corners(n);  // corner k joins wall k and wall k+1
+  if (n < 3) return;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t next = (k + 1) % n;
+    const Eigen::Vector2d mid = 0.5 * (work.candidates[k].point + work.candidates[next].point);
+    const double z_mid = 0.5 * (z_on(work.slabs.floor_plane, mid) + z_on(work.slabs.ceiling_plane, mid));
+    if (!intersect(line_at(planes[k], z_mid), line_at(planes[next], z_mid), lines.w.config.min_corner_angle_deg, corners[k])) {
+      model.notes.push_back(room.id + ": walls " + std::to_string(k) + " and " + std::to_string(next) +
+                            " are parallel where they meet; the room's outline is left open");
+      return;
+    }
+  }
+  std::size_t first = 0;
+  for (std::size_t k = 1; k < n; ++k) {
+    const auto& a = corners[(k + n - 1) % n];
+    const auto& b = corners[(first + n - 1) % n];
+    if (a.y() < b.y() - 0.01 || (std::abs(a.y() - b.y()) <= 0.01 && a.x() < b.x())) first = k;
+  }
+  for (std::size_t j = 0; j < n; ++j) {
+    const std::size_t k = (first + j) % n;
+    Wall w;
+    w.id = room.id + "/w" + std::to_string(j);
+    w.room = room.id;
+    w.plane = planes[k];
+    w.start = corners[(k + n - 1) % n];
+    w.end = corners[k];
+    w.width = (w.end - w.start).norm();
+    const Eigen::Vector2d mid = 0.5 * (w.start + w.end);
+    w.height = z_on(work.slabs.ceiling_plane, mid) - z_on(work.slabs.floor_plane, mid);
+    w.inliers = lines.fits[k].inliers;
+    w.delta = lines.fits[k].delta;
+    w.rms = lines.fits[k].rms;
+    w.previous = room.id + "/w" + std::to_string((j + n - 1) % n);
+    w.next = room.id + "/w" + std::to_string((j + 1) % n);
+    room.walls.push_back(static_cast<int>(model.walls.size()));
+    room.outline.push_back(w.start);
+    model.walls.push_back(w);
+  }
+}
+
+// 6. The rooms with their walls.
+void model_rooms(Work& w) {
+  std::vector<std::vector<WallFit>> room_fits = fit_walls(w);
+  for (std::size_t r = 0; r < w.rooms.size(); ++r) {
+    RoomWork& work = w.rooms[r];
     Room room;
     room.id = "room-" + std::to_string(r + 1);
     room.stations = work.region.stations;
     room.floor_plane = work.slabs.floor_plane;
     room.ceiling_plane = work.slabs.ceiling_plane;
-    std::vector<WallFit> fits = std::move(room_fits[r]);
-    // A step the top view put between two parallel walls that no wall surface backs was the
-    // raster's raggedness: it goes, and so does the shorter of the two, the longer one's wall.
-    for (std::size_t k = 0; k < work.candidates.size() && work.candidates.size() > 3;) {
-      if (!work.candidates[k].step || fits[k].ok) {
-        ++k;
-        continue;
-      }
-      const std::size_t m = work.candidates.size();
-      const std::size_t before = (k + m - 1) % m, after = (k + 1) % m;
-      const double len_before = work.candidates[before].u1 - work.candidates[before].u0;
-      const double len_after = work.candidates[after].u1 - work.candidates[after].u0;
-      const std::size_t shorter = len_before < len_after ? before : after;
-      std::vector<std::size_t> gone = {k, shorter};
-      std::sort(gone.rbegin(), gone.rend());
-      for (std::size_t g : gone) {
-        work.candidates.erase(work.candidates.begin() + static_cast<std::ptrdiff_t>(g));
-        work.wall_index.erase(work.wall_index.begin() + static_cast<std::ptrdiff_t>(g));
-        fits.erase(fits.begin() + static_cast<std::ptrdiff_t>(g));
-      }
-      k = 0;
-    }
-    const auto plane_of = [&](std::size_t k) {
-      const WallCandidate& c = work.candidates[k];
-      Eigen::Vector4d plane;
-      if (fits[k].ok) plane = fits[k].plane;
-      else plane << c.inward.x(), c.inward.y(), 0.0, -c.inward.dot(c.point);
-      return plane;
-    };
-    // A candidate's top-view midpoint moved onto its fitted plane (the top view's raster is
-    // coarser than the plane).
-    const auto on_plane = [&](std::size_t k) -> Eigen::Vector2d {
-      const Eigen::Vector4d p = plane_of(k);
-      const Eigen::Vector2d n = p.head<2>();
-      const double norm = n.norm();
-      const Eigen::Vector2d q = work.candidates[k].point;
-      return q - (n.dot(q) + p.w()) / (norm * norm) * n;
-    };
-    // A line no wall surface backs (no planar patch, no point on its plane) is the raster's
-    // raggedness at a corner or a door when its neighbours close the outline without it:
-    // they meet near it, or they are one line (merged below). Otherwise it stays, said so.
-    for (std::size_t k = 0; k < work.candidates.size() && work.candidates.size() > 3;) {
-      if (fits[k].ok) {
-        ++k;
-        continue;
-      }
-      const std::size_t m = work.candidates.size();
-      const std::size_t before = (k + m - 1) % m, after = (k + 1) % m;
-      const WallCandidate& c = work.candidates[k];
-      const Eigen::Vector4d a = plane_of(before), b = plane_of(after);
-      const Eigen::Vector2d na = a.head<2>().normalized(), nb = b.head<2>().normalized();
-      const double offset = std::abs(na.dot(on_plane(after)) + a.w() / a.head<2>().norm());
-      const bool one_line = na.dot(nb) > std::cos(5.0 * M_PI / 180.0) && offset < std::max(3.0 * grid.pixel, 4.0 * scale.noise_m);
-      Eigen::Vector2d corner;
-      const double z_mid = 0.5 * (z_on(work.slabs.floor_plane, c.point) + z_on(work.slabs.ceiling_plane, c.point));
-      const bool crossing = intersect(line_at(a, z_mid), line_at(b, z_mid), corner);
-      const bool meet_near = std::abs(na.dot(nb)) < std::cos(3.0 * M_PI / 180.0) && crossing &&
-                             (corner - c.point).norm() < 0.5 * (c.u1 - c.u0) + std::max(0.5, 0.1 * (c.u1 - c.u0));
-      spdlog::debug("structure: unbacked line {} ({:.2f} m): neighbours' normals dot {:.5f}, offset {:.3f} m, corner {:.2f} m away", k, c.u1 - c.u0,
-                    na.dot(nb), offset, crossing ? (corner - c.point).norm() : -1.0);
-      if (!one_line && !meet_near) {
-        ++k;
-        continue;
-      }
-      model.notes.push_back(room.id + ": a top-view line of " + fmt("%.2f m", c.u1 - c.u0) + " that no wall surface backs (" + fits[k].why +
-                            ") is dropped; its neighbours " + (one_line ? "are one wall" : "meet at a corner"));
-      work.candidates.erase(work.candidates.begin() + static_cast<std::ptrdiff_t>(k));
-      work.wall_index.erase(work.wall_index.begin() + static_cast<std::ptrdiff_t>(k));
-      fits.erase(fits.begin() + static_cast<std::ptrdiff_t>(k));
-      k = 0;
-    }
-    // Consecutive lines whose planes came out as one (a spur of the top view whose band held
-    // the neighbour's wall): the shorter goes, so that every corner is a real intersection.
-    for (std::size_t k = 0; k < work.candidates.size() && work.candidates.size() > 3;) {
-      const std::size_t m = work.candidates.size(), next = (k + 1) % m;
-      const Eigen::Vector4d a = plane_of(k), b = plane_of(next);
-      const Eigen::Vector2d na = a.head<2>().normalized(), nb = b.head<2>().normalized();
-      const Eigen::Vector2d mid_b = on_plane(next);
-      const double offset = std::abs(na.dot(mid_b) + a.w() / a.head<2>().norm());
-      if (na.dot(nb) > std::cos(5.0 * M_PI / 180.0) && offset < std::max(3.0 * grid.pixel, 4.0 * scale.noise_m)) {
-        const std::size_t gone = work.candidates[k].u1 - work.candidates[k].u0 < work.candidates[next].u1 - work.candidates[next].u0 ? k : next;
-        work.candidates.erase(work.candidates.begin() + static_cast<std::ptrdiff_t>(gone));
-        work.wall_index.erase(work.wall_index.begin() + static_cast<std::ptrdiff_t>(gone));
-        fits.erase(fits.begin() + static_cast<std::ptrdiff_t>(gone));
-        k = 0;
-        continue;
-      }
-      ++k;
-    }
-    const std::size_t n = work.candidates.size();
-    std::vector<Eigen::Vector4d> planes(n);
-    for (std::size_t k = 0; k < n; ++k) {
-      const WallCandidate& c = work.candidates[k];
-      planes[k] = plane_of(k);
-      if (!fits[k].ok) {
-        model.notes.push_back(room.id + ": wall line " + std::to_string(k) + " (" + fmt("%.2f m", c.u1 - c.u0) +
-                              ") has no fitted plane: " + fits[k].why + "; kept at its top-view position");
-      }
-    }
-    // Corners: consecutive walls intersected at mid height.
-    std::vector<Eigen::Vector2d> corners(n);  // corner k joins wall k and wall k+1
-    bool closed = n >= 3;
-    for (std::size_t k = 0; k < n && closed; ++k) {
-      const std::size_t next = (k + 1) % n;
-      const Eigen::Vector2d mid = 0.5 * (work.candidates[k].point + work.candidates[next].point);
-      const double z_mid = 0.5 * (z_on(work.slabs.floor_plane, mid) + z_on(work.slabs.ceiling_plane, mid));
-      if (!intersect(line_at(planes[k], z_mid), line_at(planes[next], z_mid), corners[k])) {
-        model.notes.push_back(room.id + ": walls " + std::to_string(k) + " and " + std::to_string(next) +
-                              " are parallel where they meet; the room's outline is left open");
-        closed = false;
-      }
-    }
-    if (closed) {
-      // Name walls from the corner with the lowest y (then x), counter-clockwise.
-      std::size_t first = 0;
-      for (std::size_t k = 1; k < n; ++k) {
-        const auto& a = corners[(k + n - 1) % n];
-        const auto& b = corners[(first + n - 1) % n];
-        if (a.y() < b.y() - 0.01 || (std::abs(a.y() - b.y()) <= 0.01 && a.x() < b.x())) first = k;
-      }
-      for (std::size_t j = 0; j < n; ++j) {
-        const std::size_t k = (first + j) % n;
-        Wall w;
-        w.id = room.id + "/w" + std::to_string(j);
-        w.room = room.id;
-        w.plane = planes[k];
-        w.start = corners[(k + n - 1) % n];
-        w.end = corners[k];
-        w.width = (w.end - w.start).norm();
-        const Eigen::Vector2d mid = 0.5 * (w.start + w.end);
-        w.height = z_on(work.slabs.ceiling_plane, mid) - z_on(work.slabs.floor_plane, mid);
-        w.inliers = fits[k].inliers;
-        w.delta = fits[k].delta;
-        w.rms = fits[k].rms;
-        w.previous = room.id + "/w" + std::to_string((j + n - 1) % n);
-        w.next = room.id + "/w" + std::to_string((j + 1) % n);
-        room.walls.push_back(static_cast<int>(model.walls.size()));
-        room.outline.push_back(w.start);
-        model.walls.push_back(w);
-      }
-    }
+    RoomLines lines{work, std::move(room_fits[r]), w};
+    drop_unbacked_steps(lines);
+    drop_unbacked_lines(lines, room.id, w.model.notes);
+    merge_collinear_lines(lines);
+    close_outline(lines, room, w.model);
     Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
     for (const auto& p : room.outline) centroid += p;
     if (!room.outline.empty()) centroid /= static_cast<double>(room.outline.size());
@@ -462,59 +526,73 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
     room.area = room.outline.empty() ? work.region.area : area;
     room.floor_z = z_on(room.floor_plane, centroid);
     room.ceiling_z = z_on(room.ceiling_plane, centroid);
-    model.rooms.push_back(room);
+    w.model.rooms.push_back(room);
   }
+}
 
-  // 7. Volumetric walls: faces of two rooms, anti-parallel and a wall's thickness apart.
+// 7. Volumetric walls: faces of two rooms, anti-parallel and a wall's thickness apart.
+void pair_volumetric_walls(BuildingModel& model, const StructureConfig& config) {
   for (std::size_t a = 0; a < model.walls.size(); ++a) {
     for (std::size_t b = a + 1; b < model.walls.size(); ++b) {
       const Wall& wa = model.walls[a];
       const Wall& wb = model.walls[b];
       if (wa.room == wb.room) continue;
       const Eigen::Vector2d na = wa.plane.head<2>().normalized(), nb = wb.plane.head<2>().normalized();
-      if (na.dot(nb) > -std::cos(3.0 * M_PI / 180.0)) continue;
+      if (na.dot(nb) > -std::cos(deg(config.volumetric_angle_deg))) continue;
       const Eigen::Vector2d mb = 0.5 * (wb.start + wb.end), ma = 0.5 * (wa.start + wa.end);
       const double behind_a = -(na.dot(mb) + wa.plane.w() / wa.plane.head<2>().norm());
       const double behind_b = -(nb.dot(ma) + wb.plane.w() / wb.plane.head<2>().norm());
       const double thickness = 0.5 * (behind_a + behind_b);
-      if (thickness < 0.03 || thickness > config.max_wall_thickness) continue;
+      if (thickness < config.min_wall_thickness || thickness > config.max_wall_thickness) continue;
       const Eigen::Vector2d dir = (wa.end - wa.start).normalized();
       const double s0 = (wb.start - wa.start).dot(dir), s1 = (wb.end - wa.start).dot(dir);
       const double overlap = std::min(wa.width, std::max(s0, s1)) - std::max(0.0, std::min(s0, s1));
-      if (overlap < 0.2) continue;
+      if (overlap < config.min_volumetric_overlap_m) continue;
       model.volumetric_walls.push_back({"vw" + std::to_string(model.volumetric_walls.size() + 1), wa.id, wb.id, thickness, overlap});
     }
   }
+}
 
-  // 8. Columns: candidates from each room's top slice, kept when they stand the full height.
-  struct Candidate {
-    detail::ColumnCandidate shape;
-    std::size_t room;
-    std::array<std::size_t, 4> band_points{0, 0, 0, 0};
-  };
-  std::vector<Candidate> candidates;
-  for (std::size_t r = 0; r < rooms.size(); ++r) {
-    for (const auto& c : detail::find_column_candidates(cloud, rooms[r].slice, grid, rooms[r].region.mask, config)) {
-      candidates.push_back({c, r, {}});
+struct ColumnSeen {
+  detail::ColumnCandidate shape;
+  std::size_t room;
+  std::array<std::size_t, 4> band_points{0, 0, 0, 0};  // supports in 4 height bands, floor to ceiling
+};
+
+// 8a. Candidates from each room's top slice, with the points supporting them by height.
+std::vector<ColumnSeen> column_candidates(const Work& w) {
+  std::vector<ColumnSeen> seen;
+  for (std::size_t r = 0; r < w.rooms.size(); ++r) {
+    for (const auto& c : detail::find_column_candidates(w.cloud, w.rooms[r].slice, w.grid, w.rooms[r].region.mask, w.config)) {
+      seen.push_back({c, r, {}});
     }
   }
-  if (!candidates.empty()) {
-    for (const auto& p : cloud.points) {
-      for (auto& c : candidates) {
-        const double reach = (c.shape.shape == Column::Shape::circle ? c.shape.radius : 0.5 * c.shape.size.norm()) + 0.05;
-        if (std::abs(p.x() - c.shape.center.x()) > reach || std::abs(p.y() - c.shape.center.y()) > reach) continue;
-        if (detail::distance_to_column(c.shape, p.head<2>().cast<double>()) > 0.02) continue;
-        const Slabs& s = rooms[c.room].slabs;
-        const double h = detail::height_above(s.floor_plane, p), H = s.ceiling_z - s.floor_z;
-        const int band = static_cast<int>(std::floor(4.0 * (h - 0.1) / (H - 0.5)));
-        if (band >= 0 && band < 4) ++c.band_points[static_cast<std::size_t>(band)];
-      }
+  if (seen.empty()) return seen;
+  const double tolerance = w.config.column_surface_tolerance_m;
+  for (const auto& p : w.cloud.points) {
+    for (auto& c : seen) {
+      const double reach = (c.shape.shape == Column::Shape::circle ? c.shape.radius : 0.5 * c.shape.size.norm()) + 0.05;  // a box test first
+      if (std::abs(p.x() - c.shape.center.x()) > reach || std::abs(p.y() - c.shape.center.y()) > reach) continue;
+      if (detail::distance_to_column(c.shape, p.head<2>().cast<double>()) > tolerance) continue;
+      const Slabs& s = w.rooms[c.room].slabs;
+      // Four bands from 0.1 m above the floor to 0.4 m below the ceiling.
+      const double h = detail::height_above(s.floor_plane, p), H = s.ceiling_z - s.floor_z;
+      const int band = static_cast<int>(std::floor(4.0 * (h - 0.1) / (H - 0.5)));
+      if (band >= 0 && band < 4) ++c.band_points[static_cast<std::size_t>(band)];
     }
   }
-  for (const auto& c : candidates) {
-    const auto bands_seen = std::count_if(c.band_points.begin(), c.band_points.end(), [](std::size_t k) { return k >= 20; });
-    if (bands_seen < 3) {
-      model.notes.push_back(fmt("a column-like section at (%.2f, %.2f) does not reach the floor; not a free column", c.shape.center.x(), c.shape.center.y()));
+  return seen;
+}
+
+// 8. Columns: the candidates that stand the full height.
+void find_columns(Work& w) {
+  BuildingModel& model = w.model;
+  for (const auto& c : column_candidates(w)) {
+    const auto bands_seen =
+        std::count_if(c.band_points.begin(), c.band_points.end(), [&](std::size_t k) { return k >= w.config.column_band_min_points; });
+    if (bands_seen < w.config.column_min_bands) {
+      model.notes.push_back(fmt("a column-like section at (%.2f, %.2f) does not reach the floor; not a free column", c.shape.center.x(),
+                                c.shape.center.y()));
       continue;
     }
     Column col;
@@ -533,8 +611,10 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
     room.columns.push_back(static_cast<int>(model.columns.size()));
     model.columns.push_back(col);
   }
+}
 
-  // 9. B-Rep per room.
+// 9. B-Rep per room.
+void build_breps(BuildingModel& model) {
   for (Room& room : model.rooms) {
     if (room.walls.empty()) continue;
     std::vector<Column> columns;
@@ -546,6 +626,29 @@ Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vect
     }
     room.brep = std::move(brep).value();
   }
+}
+
+}  // namespace
+
+Result<BuildingModel> extract_structure(const PointCloud& cloud, const std::vector<Eigen::Vector3d>& stations,
+                                        const StructureConfig& given) {
+  if (Status s = check_input(cloud, stations); !s) return s.error();
+  BuildingModel model;
+  const StructureScale scale = structure_scale(cloud, given);
+  model.scale = scale.summary();
+  model.point_spacing_p90 = scale.spacing_p90_m;
+  spdlog::debug("structure: {}", model.scale);
+  Work w{cloud, stations, adapted(given, scale), scale, model, {}, {}, {}, {}, {}, {}, {}, {}};
+  if (Status s = find_storey_slabs(w); !s) return s.error();
+  if (Status s = find_rooms(w); !s) return s.error();
+  fit_room_slabs(w);
+  find_wall_candidates(w);
+  label_wall_bands(w);
+  assign_points(w);
+  model_rooms(w);
+  pair_volumetric_walls(model, w.config);
+  find_columns(w);
+  build_breps(model);
   return model;
 }
 

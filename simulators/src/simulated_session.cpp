@@ -1,8 +1,8 @@
 #include "tlsbim/simulators/simulated_session.hpp"
 
 #include "tlsbim/common/random.hpp"
-#include "tlsbim/simulators/odometry.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/odometry.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 
 namespace tlsbim::sim {
 

@@ -1,13 +1,13 @@
 #include "tlsbim/simulators/site_simulators.hpp"
 
-#include "tlsbim/simulators/floor_obstacles.hpp"
+#include "tlsbim/scene/floor_obstacles.hpp"
 
 #include <cmath>
 #include <sstream>
 
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/devices/can/virtual_can_channel.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 
 namespace tlsbim::sim {
 

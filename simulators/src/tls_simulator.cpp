@@ -12,7 +12,7 @@
 
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/common/random.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 
 namespace tlsbim::sim {
 namespace {

@@ -22,7 +22,7 @@
 #include "tlsbim/devices/tls/stream_codec.hpp"
 #include "tlsbim/devices/tls/tcp_socket.hpp"
 #include "tlsbim/common/random.hpp"
-#include "tlsbim/simulators/odometry.hpp"
+#include "tlsbim/scene/odometry.hpp"
 #include "tlsbim/simulators/simulated_session.hpp"
 #include "tlsbim/simulators/tls_simulator.hpp"
 

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/scene.hpp"
 
 namespace tlsbim::eval {
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "tlsbim/processing/model.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/scene.hpp"
 
 namespace tlsbim::eval {
 

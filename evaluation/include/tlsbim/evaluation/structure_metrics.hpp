@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "tlsbim/processing/model.hpp"
-#include "tlsbim/simulators/ground_truth.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/ground_truth.hpp"
+#include "tlsbim/scene/scene.hpp"
 
 namespace tlsbim::eval {
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -65,6 +66,28 @@ struct StructureConfig {
   // A horizontal layer whose points lie this close (horizontally) to the scan stations is the
   // platform's own returns, never a floor or a ceiling.
   double self_return_radius_m = 1.2;
+  // The thresholds of extract_structure's steps (seed 002, "Modeling of room structure"),
+  // named; the defaults are the values the accuracy tests hold to.
+  double top_view_margin_m = 0.6;                 // the top-view grid reaches this beyond the ceiling's extent
+  double max_top_view_cells = 60e6;               // a larger grid is refused: not one storey
+  std::size_t slab_fit_max_points = 2'000'000;    // a room's floor and ceiling are fitted to a strided subset
+  double column_zone_inset_m = 0.15;              // columns are searched this far inside a room's boundary ...
+  double column_slice_top_m = 0.05;               // ... in the slice from this far below the ceiling ...
+  double column_slice_bottom_m = 0.35;            // ... to this far
+  double wall_band_extension_m = 0.30;            // a wall's point band reaches this beyond its top-view line
+  double collinear_angle_deg = 5.0;               // neighbouring wall planes this parallel ...
+  double collinear_offset_pixels = 3.0;           // ... and within max(this many pixels,
+  double collinear_offset_sigmas = 4.0;           //     this many noise sigmas) of each other are one wall
+  double corner_angle_deg = 3.0;                  // the neighbours of an unbacked line meet at more than this ...
+  double corner_reach_m = 0.5;                    // ... within half its length plus max(this,
+  double corner_reach_fraction = 0.1;             //     this fraction of its length): the line goes
+  double min_corner_angle_deg = 5.0;              // consecutive walls meeting flatter than this leave the outline open
+  double volumetric_angle_deg = 3.0;              // faces of two rooms anti-parallel within this ...
+  double min_wall_thickness = 0.03;               // ... min_wall_thickness..max_wall_thickness apart ...
+  double min_volumetric_overlap_m = 0.20;         // ... and overlapping this much are one volumetric wall
+  double column_surface_tolerance_m = 0.02;       // points this close to a column candidate's surface support it
+  std::size_t column_band_min_points = 20;        // a height band (of 4) with this many supports has seen it
+  int column_min_bands = 3;                       // a column stands where this many of its 4 bands have seen it
   bool adapt_to_data = true;          // StructureScale from the cloud; false: the fixed values above
   bool vertical_walls = true;         // wall planes fitted vertical (the top view's lines); false: free 3D planes
   int threads = 0;                    // 0 = all cores

@@ -15,7 +15,7 @@
 #include "tlsbim/common/inclination.hpp"
 #include "tlsbim/common/point_cloud.hpp"
 #include "tlsbim/common/pose.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/scene.hpp"
 #include "tlsbim/simulators/tls_simulator.hpp"
 
 namespace tlsbim::sim {

@@ -15,7 +15,7 @@
 #include "tlsbim/devices/can/virtual_can_hub.hpp"
 #include "tlsbim/simulators/rfid/rfid_simulator.hpp"
 #include "tlsbim/simulators/robot/robot_simulator.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/scene.hpp"
 #include "tlsbim/simulators/tls/tls_unit_simulator.hpp"
 #include "tlsbim/simulators/world_state.hpp"
 

@@ -15,8 +15,8 @@
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/mesh.hpp"
 #include "tlsbim/common/point_cloud.hpp"
-#include "tlsbim/simulators/material.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/material.hpp"
+#include "tlsbim/scene/scene.hpp"
 
 namespace tlsbim::sim {
 

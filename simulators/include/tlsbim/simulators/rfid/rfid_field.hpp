@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "tlsbim/simulators/building.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/building.hpp"
+#include "tlsbim/scene/scene.hpp"
 
 namespace tlsbim::sim {
 

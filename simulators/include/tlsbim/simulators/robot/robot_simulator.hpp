@@ -18,8 +18,8 @@
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/devices/can/can_channel.hpp"
 #include "tlsbim/devices/robot/agilex_codec.hpp"
-#include "tlsbim/simulators/floor_obstacles.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/floor_obstacles.hpp"
+#include "tlsbim/scene/scene.hpp"
 #include "tlsbim/simulators/world_state.hpp"
 
 namespace tlsbim::sim {

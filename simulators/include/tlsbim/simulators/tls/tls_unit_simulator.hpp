@@ -14,7 +14,7 @@
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/mesh.hpp"
 #include "tlsbim/devices/tls/tls_types.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/scene.hpp"
 #include "tlsbim/simulators/world_state.hpp"
 
 namespace tlsbim::sim {

@@ -1,4 +1,4 @@
-#include "tlsbim/simulators/scanner_profiles.hpp"
+#include "tlsbim/scene/scanner_profiles.hpp"
 
 namespace tlsbim::sim {
 namespace {

@@ -5,9 +5,9 @@
 #include <cstdint>
 
 #include "tlsbim/common/mesh.hpp"
-#include "tlsbim/simulators/geometry2d.hpp"
-#include "tlsbim/simulators/material.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/geometry2d.hpp"
+#include "tlsbim/scene/material.hpp"
+#include "tlsbim/scene/scene.hpp"
 
 namespace tlsbim::sim {
 

@@ -1,4 +1,4 @@
-#include "tlsbim/simulators/building.hpp"
+#include "tlsbim/scene/building.hpp"
 
 #include <algorithm>
 #include <cmath>

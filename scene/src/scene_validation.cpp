@@ -9,9 +9,9 @@
 #include <tuple>
 
 #include "tlsbim/common/pose.hpp"
-#include "tlsbim/simulators/building.hpp"
-#include "tlsbim/simulators/geometry2d.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/building.hpp"
+#include "tlsbim/scene/geometry2d.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 
 namespace tlsbim::sim {
 namespace {

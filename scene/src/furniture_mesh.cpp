@@ -1,7 +1,7 @@
 // Parametric furniture catalog meshes (table, 4-leg chair, 5-star chair, wardrobe, baskets).
 #include <cmath>
 
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 
 namespace tlsbim::sim {
 namespace {

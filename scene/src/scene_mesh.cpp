@@ -1,13 +1,13 @@
 // The scene's surfaces as triangles. Walls are built in wall coordinates (u along the
 // interior face, v up from the floor, w into the room; w < 0 is inside the wall).
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 
 #include "tlsbim/common/pose.hpp"
-#include "tlsbim/simulators/building.hpp"
+#include "tlsbim/scene/building.hpp"
 
 namespace tlsbim::sim {
 namespace {

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "tlsbim/common/error.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/scene.hpp"
 
 namespace tlsbim::sim {
 

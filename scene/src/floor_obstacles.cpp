@@ -1,12 +1,12 @@
-#include "tlsbim/simulators/floor_obstacles.hpp"
+#include "tlsbim/scene/floor_obstacles.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "tlsbim/common/pose.hpp"
-#include "tlsbim/simulators/building.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/building.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 
 namespace tlsbim::sim {
 namespace {

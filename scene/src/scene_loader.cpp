@@ -1,5 +1,5 @@
-#include "tlsbim/simulators/scene_loader.hpp"
-#include "tlsbim/simulators/scanner_profiles.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
+#include "tlsbim/scene/scanner_profiles.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -15,7 +15,7 @@
 #include "tlsbim/common/file_io.hpp"
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/common/yaml_map.hpp"
-#include "tlsbim/simulators/geometry2d.hpp"
+#include "tlsbim/scene/geometry2d.hpp"
 
 #ifndef TLSBIM_SCENE_DIR
 #define TLSBIM_SCENE_DIR ""

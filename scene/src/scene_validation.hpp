@@ -4,9 +4,9 @@
 #include <string>
 #include <vector>
 
-#include "tlsbim/simulators/floor_obstacles.hpp"
-#include "tlsbim/simulators/scene.hpp"
-#include "tlsbim/simulators/scene_loader.hpp"
+#include "tlsbim/scene/floor_obstacles.hpp"
+#include "tlsbim/scene/scene.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
 
 namespace tlsbim::sim {
 

@@ -1,6 +1,6 @@
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/scene.hpp"
 
-#include "tlsbim/simulators/geometry2d.hpp"
+#include "tlsbim/scene/geometry2d.hpp"
 
 namespace tlsbim::sim {
 

@@ -1,4 +1,4 @@
-#include "tlsbim/simulators/odometry.hpp"
+#include "tlsbim/scene/odometry.hpp"
 
 #include <cmath>
 

@@ -11,8 +11,8 @@
 
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/mesh.hpp"
-#include "tlsbim/simulators/building.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/building.hpp"
+#include "tlsbim/scene/scene.hpp"
 
 namespace tlsbim::sim {
 

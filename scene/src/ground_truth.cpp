@@ -1,12 +1,12 @@
-#include "tlsbim/simulators/ground_truth.hpp"
+#include "tlsbim/scene/ground_truth.hpp"
 
 #include <nlohmann/json.hpp>
 #include <set>
 
 #include "tlsbim/common/file_io.hpp"
 #include "tlsbim/common/pose.hpp"
-#include "tlsbim/simulators/geometry2d.hpp"
-#include "tlsbim/simulators/scene_mesh.hpp"
+#include "tlsbim/scene/geometry2d.hpp"
+#include "tlsbim/scene/scene_mesh.hpp"
 
 namespace tlsbim::sim {
 namespace {

@@ -1,4 +1,4 @@
-#include "tlsbim/simulators/geometry2d.hpp"
+#include "tlsbim/scene/geometry2d.hpp"
 
 #include <algorithm>
 #include <cmath>

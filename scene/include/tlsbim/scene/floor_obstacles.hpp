@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "tlsbim/simulators/geometry2d.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/geometry2d.hpp"
+#include "tlsbim/scene/scene.hpp"
 
 namespace tlsbim::sim {
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "tlsbim/common/error.hpp"
-#include "tlsbim/simulators/scene.hpp"
+#include "tlsbim/scene/scene.hpp"
 
 namespace tlsbim::sim {
 
