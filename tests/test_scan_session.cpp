@@ -295,16 +295,22 @@ TEST(ScanSession, KilledAtAnyMomentResumesWithNothingLostOrDuplicated) {
     std::vector<KillAt> kills;
   };
   std::vector<Scenario> scenarios;
-  for (std::uint64_t seed = 1; seed <= 4; ++seed) {  // two kills, each uniform within a session's time
+  // Three kills per seed, each uniform within 60 % of a session's time from the start of its
+  // run (a resumed run is shorter, so that most of them still hit).
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
     Rng rng(derive_seed(seed, 0xC4A5, 0));
     Scenario sc{"seed " + std::to_string(seed), {}};
-    for (int k = 0; k < 2; ++k) sc.kills.push_back({std::chrono::milliseconds(static_cast<long>(rng.uniform() * session_s * 1000.0)), ""});
+    for (int k = 0; k < 3; ++k) {
+      sc.kills.push_back({std::chrono::milliseconds(static_cast<long>(rng.uniform() * 0.6 * session_s * 1000.0)), ""});
+    }
     scenarios.push_back(sc);
   }
   // Steps a uniform moment seldom hits (the base's legs take most of the time).
   scenarios.push_back({"mid-scan", {{{}, "\"station\":1,\"step\":\"drive_done\""}}});
   scenarios.push_back({"mid-inventory", {{{}, "\"station\":1,\"step\":\"scan_done\""}}});
   scenarios.push_back({"twice mid-scan", {{{}, "\"station\":0,\"step\":\"drive_done\""}, {{}, "\"station\":2,\"step\":\"drive_done\""}}});
+  scenarios.push_back({"leaving a station", {{{}, "\"station\":0,\"step\":\"station_done\""}}});
+  int total_kills = 0;
 
   int index = 0;
   for (const Scenario& sc : scenarios) {
@@ -350,7 +356,11 @@ TEST(ScanSession, KilledAtAnyMomentResumesWithNothingLostOrDuplicated) {
       EXPECT_EQ(f.path().filename().string().find(".tmp."), std::string::npos) << f.path() << " left behind";
     }
     std::printf("%s: %d kill(s) (after: %s), resumed to 3/3 stations\n", sc.name.c_str(), kills, killed_after.c_str());
+    total_kills += kills;
   }
+  EXPECT_GE(total_kills, 20) << "kill points that hit a running session";
+  std::printf("%d kill points in %zu scenarios, each resumed to the uninterrupted session's stations and tags\n", total_kills,
+              scenarios.size());
   fs::remove_all(dir);
 }
 
