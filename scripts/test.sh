@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# Sets up, builds and runs the whole test suite (what .ci/run runs).
+# Sets up, builds and runs the whole test suite, then the device, codec and acquisition tests
+# under the sanitizers (what .ci/run runs).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup.sh"
 ctest --test-dir "${BUILD_DIR:-$root/build}" --output-on-failure --parallel "$(nproc)" --timeout 900
+# The device, codec and acquisition tests again under ASan + UBSan (docs/fuzzing.md).
+"$root/scripts/sanitize.sh"

@@ -100,7 +100,7 @@ set(TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS
   tags "tlsbim::acquisition"
   poses "tlsbim::evaluation"
   modbus_request "tlsbim::devices"
-  scene "tlsbim::simulators"
+  scene "tlsbim::scene"
   station_config "tlsbim::acquisition")
 while(TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS)
   list(POP_FRONT TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS target library)
