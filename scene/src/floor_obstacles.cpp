@@ -14,9 +14,9 @@ namespace {
 // The base's body reaches this high; a box whose bottom is above it (a shelf) does not stop it.
 constexpr double kBaseBodyHeight = 0.40;
 
-bool passable(const Opening& o) { return o.type == OpeningType::passage || (o.type == OpeningType::door && o.state == DoorState::open); }
-
 }  // namespace
+
+bool passable(const Opening& o) { return o.type == OpeningType::passage || (o.type == OpeningType::door && o.state == DoorState::open); }
 
 double signed_distance(const Footprint& f, const Eigen::Vector2d& p) {
   if (f.kind == Footprint::Kind::circle) return (p - f.center).norm() - f.radius;

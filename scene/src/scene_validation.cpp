@@ -256,6 +256,8 @@ class Validator {
   // may leave a room only through an open door or a passage, its centre line at least
   // kDoorwayClearance from the jambs; crossing a face anywhere else is driving through a wall.
   void check_plan_legs() const {
+    FloorObstacles solids = floor_obstacles(s_);
+    solids.walls.clear();  // walls are checked by their crossings, with the doorway clearance
     Eigen::Vector2d from(s_.robot.start.x(), s_.robot.start.y());
     std::string from_label = "robot.start";
     for (std::size_t i = 0; i < s_.stations.size(); ++i) {
@@ -265,11 +267,11 @@ class Validator {
       double first_t = 2.0, first_u = 0.0;
       for (const WallFace& w : walls_) {
         const auto crossing = crossing_of(from, to, w);
-        if (!crossing || passable(w, crossing->second) || crossing->first >= first_t) continue;
+        if (!crossing || passable_at(w, crossing->second) || crossing->first >= first_t) continue;
         first = &w;
         std::tie(first_t, first_u) = *crossing;
       }
-      if (first == nullptr) check_leg_against_solids(from, from_label, to, to_label, i);
+      if (first == nullptr) check_leg_against_solids(solids, from, from_label, to, to_label, i);
       if (first != nullptr) {
         const Eigen::Vector2d at = first->p0 + first_u * first->direction;
         fail(SceneErrc::bad_station, lines_.stations, i,
@@ -282,10 +284,8 @@ class Validator {
   }
 
   // Columns, furniture and boxes on the floor stop the base too (floor_obstacles.hpp).
-  void check_leg_against_solids(const Eigen::Vector2d& from, const std::string& from_label, const Eigen::Vector2d& to,
-                                const std::string& to_label, std::size_t i) const {
-    FloorObstacles solids = floor_obstacles(s_);
-    solids.walls.clear();
+  void check_leg_against_solids(const FloorObstacles& solids, const Eigen::Vector2d& from, const std::string& from_label,
+                                const Eigen::Vector2d& to, const std::string& to_label, std::size_t i) const {
     const double length = (to - from).norm();
     const int steps = std::max(1, static_cast<int>(std::ceil(length / 0.02)));
     for (int k = 0; k <= steps; ++k) {
@@ -311,11 +311,9 @@ class Validator {
     return std::make_pair(t, s * w.length);
   }
 
-  bool passable(const WallFace& w, double u) const {
+  bool passable_at(const WallFace& w, double u) const {
     return std::any_of(w.holes.begin(), w.holes.end(), [&](const WallHole& h) {
-      const Opening& o = s_.openings[static_cast<std::size_t>(h.opening)];
-      const bool open = o.type == OpeningType::passage || (o.type == OpeningType::door && o.state == DoorState::open);
-      return open && h.v0 <= 1e-6 && u >= h.u0 + kDoorwayClearance && u <= h.u1 - kDoorwayClearance;
+      return sim::passable(s_.openings[static_cast<std::size_t>(h.opening)]) && h.v0 <= 1e-6 && u >= h.u0 + kDoorwayClearance && u <= h.u1 - kDoorwayClearance;
     });
   }
 

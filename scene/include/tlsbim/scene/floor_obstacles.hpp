@@ -31,6 +31,9 @@ struct FloorObstacles {
   std::vector<Solid> solids;
 };
 
+// The base can drive through it: a passage, or a door that is open.
+bool passable(const Opening& opening);
+
 // `door_clearance`: an open door's hole is narrowed by this at both jambs.
 FloorObstacles floor_obstacles(const Scene& scene, double door_clearance = 0.0);
 
