@@ -146,6 +146,75 @@ class TlsUnitTest : public ::testing::Test {
   std::unique_ptr<TlsUnit> unit_;
 };
 
+// The unit over links its caller owns (tls_links.hpp), as the robot base takes its CAN channel:
+// a link that fails every third request on the wire (and closes, as a real one does) is
+// reconnected by the driver, and the scan comes through whole over the injected connector.
+class FlakyLink final : public ModbusLink {
+ public:
+  explicit FlakyLink(ModbusLink& real) : real_(real) {}
+  Status open() override { return real_.open(); }
+  bool is_open() const override { return real_.is_open() && !dropped_; }
+  Status read_input_registers(int first, std::span<std::uint16_t> out) override { return maybe([&] { return real_.read_input_registers(first, out); }); }
+  Status read_holding_registers(int first, std::span<std::uint16_t> out) override {
+    return maybe([&] { return real_.read_holding_registers(first, out); });
+  }
+  Status write_registers(int first, std::span<const std::uint16_t> values) override {
+    return maybe([&] { return real_.write_registers(first, values); });
+  }
+  Status write_coil(int address, bool on) override { return maybe([&] { return real_.write_coil(address, on); }); }
+  std::string endpoint() const override { return "flaky " + real_.endpoint(); }
+  int requests = 0, dropped = 0;
+
+ private:
+  template <class Op>
+  Status maybe(Op op) {
+    dropped_ = false;
+    if (++requests % 3 == 0) {
+      ++dropped;
+      dropped_ = true;  // as if the reply never came: the link is closed
+      return dev::device_error(dev::DeviceErrc::timeout, endpoint() + ": no reply");
+    }
+    return op();
+  }
+  ModbusLink& real_;
+  bool dropped_ = false;
+};
+
+class CountingConnector final : public StreamConnector {
+ public:
+  explicit CountingConnector(StreamConnector& real) : real_(real) {}
+  Result<TcpSocket> connect(std::uint16_t port, std::chrono::milliseconds timeout) override {
+    ++connects;
+    return real_.connect(port, timeout);
+  }
+  std::string host() const override { return real_.host(); }
+  int connects = 0;
+
+ private:
+  StreamConnector& real_;
+};
+
+TEST_F(TlsUnitTest, RunsOverLinksItsCallerOwnsAndReconnectsAFailingOne) {
+  const auto modbus = modbus_tcp_link("127.0.0.1", simulator_->modbus_port(), 1000ms, 500ms);
+  const auto stream = tcp_stream_connector("127.0.0.1");
+  FlakyLink flaky(*modbus);
+  CountingConnector counting(*stream);
+  TlsUnitConfig config;
+  config.reconnect_backoff = {1ms, 4ms};
+  const auto unit = TlsUnit::over(flaky, counting, config);
+  auto identity = unit->identify();
+  ASSERT_TRUE(identity.ok()) << identity.error().message;
+  ASSERT_TRUE(unit->set_program(kProgram).ok());
+  auto id = unit->start_scan();
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  auto cloud = unit->download(*id);
+  ASSERT_TRUE(cloud.ok()) << cloud.error().message;
+  EXPECT_EQ(cloud->size(), direct_scan(*id).size());
+  EXPECT_GT(flaky.dropped, 0);
+  EXPECT_EQ(unit->modbus_reconnects(), flaky.dropped) << "one reconnect per dropped request";
+  EXPECT_EQ(counting.connects, 1) << "the data stream went through the injected connector once";
+}
+
 TEST_F(TlsUnitTest, IdentifyProgramScanAndDownloadTheSameRayCastScan) {
   auto id = unit_->identify();
   ASSERT_TRUE(id.ok()) << id.error().message;

@@ -1,10 +1,6 @@
 #include "tlsbim/devices/tls/tls_unit.hpp"
 
-#include <modbus/modbus.h>
-
 #include <algorithm>
-#include <cerrno>
-#include <cstdio>
 #include <thread>
 #include <vector>
 
@@ -12,6 +8,7 @@
 #include "tlsbim/devices/tls/register_map.hpp"
 #include "tlsbim/devices/tls/stream_codec.hpp"
 #include "tlsbim/devices/tls/tcp_socket.hpp"
+#include "tlsbim/devices/tls/tls_links.hpp"
 
 namespace tlsbim::dev::tls {
 namespace {
@@ -21,45 +18,6 @@ using std::chrono::milliseconds;
 // 20 M points (~400 MB of cloud) is more than a full-dome scan at 0.05 deg; beyond that the
 // cloud grows block by block as the stream delivers.
 constexpr std::size_t kMaxPointsReservedAhead = 20000000;
-
-const char* exception_name(int code) {
-  switch (code) {
-    case MODBUS_EXCEPTION_ILLEGAL_FUNCTION: return "illegal function";
-    case MODBUS_EXCEPTION_ILLEGAL_DATA_ADDRESS: return "illegal data address";
-    case MODBUS_EXCEPTION_ILLEGAL_DATA_VALUE: return "illegal data value";
-    case MODBUS_EXCEPTION_SLAVE_OR_SERVER_FAILURE: return "server device failure";
-    case MODBUS_EXCEPTION_ACKNOWLEDGE: return "acknowledge";
-    case MODBUS_EXCEPTION_SLAVE_OR_SERVER_BUSY: return "server device busy";
-    case MODBUS_EXCEPTION_NEGATIVE_ACKNOWLEDGE: return "negative acknowledge";
-    case MODBUS_EXCEPTION_MEMORY_PARITY: return "memory parity error";
-    case MODBUS_EXCEPTION_GATEWAY_PATH: return "gateway path unavailable";
-    case MODBUS_EXCEPTION_GATEWAY_TARGET: return "gateway target failed to respond";
-    default: return "unknown exception";
-  }
-}
-
-// The Modbus exception code carried by a libmodbus errno, or 0 for other failures.
-int exception_code(int e) {
-  const int code = e - MODBUS_ENOBASE;
-  return code >= MODBUS_EXCEPTION_ILLEGAL_FUNCTION && code <= MODBUS_EXCEPTION_GATEWAY_TARGET ? code : 0;
-}
-
-DeviceErrc exception_errc(int code) {
-  if (code == MODBUS_EXCEPTION_SLAVE_OR_SERVER_BUSY) return DeviceErrc::busy;
-  if (code == MODBUS_EXCEPTION_SLAVE_OR_SERVER_FAILURE) return DeviceErrc::device_fault;
-  return DeviceErrc::protocol;
-}
-
-DeviceErrc link_errc(int e) {
-  if (e == ETIMEDOUT) return DeviceErrc::timeout;
-  if (e == ECONNRESET || e == EPIPE || e == ECONNREFUSED || e == EBADF || e == ENOTCONN) return DeviceErrc::disconnected;
-  if (e >= EMBBADCRC && e <= EMBBADSLAVE) return DeviceErrc::protocol;
-  return DeviceErrc::io;
-}
-
-std::string range(int first, int count) {
-  return std::to_string(first) + ".." + std::to_string(first + count - 1);
-}
 
 Error refusal_error(std::uint32_t reason, std::uint32_t scan_id) {
   const std::string scan = "scan " + std::to_string(scan_id);
@@ -73,32 +31,15 @@ Error refusal_error(std::uint32_t reason, std::uint32_t scan_id) {
   return device_error(DeviceErrc::protocol, "TLS data stream: refused with unknown reason " + std::to_string(reason));
 }
 
-class ModbusTlsUnit final : public TlsUnit {
+// The unit over its two links, which it holds by reference (owned by the caller, or by
+// OwningTlsUnit below).
+class ModbusTlsUnit : public TlsUnit {
  public:
-  ModbusTlsUnit(std::string host, std::uint16_t port, const TlsUnitConfig& config)
-      : host_(std::move(host)), port_(port), config_(config) {}
-  ~ModbusTlsUnit() override { close_link(); }
-
-  Status open_link() {
-    close_link();
-    const std::string service = std::to_string(port_);
-    ctx_ = modbus_new_tcp_pi(host_.c_str(), service.c_str());
-    if (ctx_ == nullptr) return device_error(DeviceErrc::io, where() + ": cannot create a Modbus context");
-    set_timeout(config_.connect_timeout);
-    if (modbus_connect(ctx_) != 0) {
-      const int e = errno;
-      close_link();
-      return device_error(link_errc(e), where() + ": Modbus connect failed: " + modbus_strerror(e));
-    }
-    set_timeout(config_.response_timeout);
-    return {};
-  }
+  ModbusTlsUnit(ModbusLink& link, StreamConnector& stream, const TlsUnitConfig& config) : link_(link), stream_(stream), config_(config) {}
 
   Result<TlsIdentity> identify() override {
     reg::IdentityRegisters r{};
-    if (auto st = call("reading identity registers " + range(reg::kVendor, reg::kIdentityCount),
-                       [&](modbus_t* c) { return modbus_read_input_registers(c, reg::kVendor, reg::kIdentityCount, r.data()); });
-        !st)
+    if (auto st = call([&](ModbusLink& l) { return l.read_input_registers(reg::kVendor, r); }); !st)
       return st.error();
     return reg::decode_identity(r);
   }
@@ -106,21 +47,18 @@ class ModbusTlsUnit final : public TlsUnit {
   Status set_program(const TlsProgram& program) override {
     if (auto st = reg::validate_program(program); !st) return st;
     const reg::ProgramRegisters r = reg::encode_program(program);
-    return call("writing program registers " + range(0, reg::kProgramCount),
-                [&](modbus_t* c) { return modbus_write_registers(c, 0, reg::kProgramCount, r.data()); });
+    return call([&](ModbusLink& l) { return l.write_registers(0, r); });
   }
 
   Result<TlsProgram> program() override {
     reg::ProgramRegisters r{};
-    if (auto st = call("reading program registers " + range(0, reg::kProgramCount),
-                       [&](modbus_t* c) { return modbus_read_registers(c, 0, reg::kProgramCount, r.data()); });
-        !st)
+    if (auto st = call([&](ModbusLink& l) { return l.read_holding_registers(0, r); }); !st)
       return st.error();
     return reg::decode_program(r);
   }
 
   Result<std::uint16_t> start_scan() override {
-    if (auto st = call("writing the start coil", [&](modbus_t* c) { return modbus_write_bit(c, reg::kStartCoil, 1); }); !st)
+    if (auto st = call([&](ModbusLink& l) { return l.write_coil(reg::kStartCoil, true); }); !st)
       return st.error();
     auto s = status();
     if (!s) return s.error();
@@ -128,23 +66,19 @@ class ModbusTlsUnit final : public TlsUnit {
   }
 
   Status abort() override {
-    return call("writing the abort coil", [&](modbus_t* c) { return modbus_write_bit(c, reg::kAbortCoil, 1); });
+    return call([&](ModbusLink& l) { return l.write_coil(reg::kAbortCoil, true); });
   }
 
   Result<TlsStatus> status() override {
     reg::StatusRegisters r{};
-    if (auto st = call("reading status registers " + range(reg::kState, reg::kStatusCount),
-                       [&](modbus_t* c) { return modbus_read_input_registers(c, reg::kState, reg::kStatusCount, r.data()); });
-        !st)
+    if (auto st = call([&](ModbusLink& l) { return l.read_input_registers(reg::kState, r); }); !st)
       return st.error();
     return reg::decode_status(r);
   }
 
   Result<TlsCompensator> compensator() override {
     reg::CompensatorRegisters r{};
-    if (auto st = call("reading compensator registers " + range(reg::kCompensator, reg::kCompensatorCount),
-                       [&](modbus_t* c) { return modbus_read_input_registers(c, reg::kCompensator, reg::kCompensatorCount, r.data()); });
-        !st)
+    if (auto st = call([&](ModbusLink& l) { return l.read_input_registers(reg::kCompensator, r); }); !st)
       return st.error();
     return reg::decode_compensator(r);
   }
@@ -186,55 +120,35 @@ class ModbusTlsUnit final : public TlsUnit {
   int stream_resumes() const override { return resumes_; }
 
  private:
-  std::string where() const { return "TLS unit " + host_ + ":" + std::to_string(port_); }
-
-  void set_timeout(milliseconds t) {
-    const auto ms = static_cast<std::uint32_t>(std::max<long long>(t.count(), 1));
-    modbus_set_response_timeout(ctx_, ms / 1000, (ms % 1000) * 1000);
-  }
-
-  void close_link() {
-    if (ctx_ == nullptr) return;
-    modbus_close(ctx_);
-    modbus_free(ctx_);
-    ctx_ = nullptr;
-  }
+  std::string where() const { return "TLS unit " + link_.endpoint(); }
 
   // Runs one Modbus request; on a link failure reconnects with doubling back-off and
   // retries, at most max_reconnects times. Exception responses are returned at once.
   template <class Op>
-  Status call(const std::string& what, Op op) {
-    Error last = device_error(DeviceErrc::disconnected, where() + ": not connected");
+  Status call(Op op) {
+    Error last = device_error(DeviceErrc::disconnected, link_.endpoint() + ": not connected");
     for (int attempt = 0; attempt <= config_.max_reconnects; ++attempt) {
       if (attempt > 0) {
         std::this_thread::sleep_for(config_.reconnect_backoff.delay(attempt));
         ++reconnects_;
       }
-      if (ctx_ == nullptr) {
-        if (auto st = open_link(); !st) {
+      if (!link_.is_open()) {
+        if (auto st = link_.open(); !st) {
           last = st.error();
           continue;
         }
       }
-      errno = 0;
-      if (op(ctx_) != -1) return {};
-      const int e = errno;
-      if (const int code = exception_code(e); code != 0) {
-        char hex[8];
-        std::snprintf(hex, sizeof hex, "0x%02X", code);
-        return device_error(exception_errc(code), where() + ": " + what + ": Modbus exception " + hex + " (" +
-                                                      exception_name(code) + ")");
-      }
-      last = device_error(link_errc(e), where() + ": " + what + ": " + modbus_strerror(e));
-      close_link();
+      Status done = op(link_);
+      if (done) return {};
+      if (link_.is_open()) return Error{done.error().code, "TLS unit " + done.error().message};  // an exception response
+      last = done.error();
     }
-    return Error{last.code, last.message + " (after " + std::to_string(config_.max_reconnects) + " reconnects)"};
+    return Error{last.code, "TLS unit " + last.message + " (after " + std::to_string(config_.max_reconnects) + " reconnects)"};
   }
 
-  std::string host_;
-  std::uint16_t port_;
+  ModbusLink& link_;
+  StreamConnector& stream_;
   TlsUnitConfig config_;
-  modbus_t* ctx_ = nullptr;
   int reconnects_ = 0;
   int resumes_ = 0;
 };
@@ -247,7 +161,7 @@ Result<PointCloud> ModbusTlsUnit::download(std::uint32_t scan_id) {
   // The unit's count is a hint, not a promise: reserve at most kMaxPointsReservedAhead and let the
   // cloud grow with what the stream delivers (a corrupt 2^32 - 1 would otherwise ask for ~68 GB).
   if (st->scan_id == scan_id && st->state != TlsState::scanning) cloud.reserve(std::min<std::size_t>(st->point_count, kMaxPointsReservedAhead));
-  const std::string stream = "TLS data stream " + host_ + ":" + std::to_string(st->data_port);
+  const std::string stream = "TLS data stream " + stream_.host() + ":" + std::to_string(st->data_port);
   TcpSocket socket;
   std::uint32_t next = 0;
   int failures = 0;
@@ -266,7 +180,7 @@ Result<PointCloud> ModbusTlsUnit::download(std::uint32_t scan_id) {
         std::this_thread::sleep_for(config_.reconnect_backoff.delay(failures));
         ++resumes_;
       }
-      auto connected = TcpSocket::connect(host_, st->data_port, config_.connect_timeout);
+      auto connected = stream_.connect(st->data_port, config_.connect_timeout);
       if (!connected) {
         fail(connected.error());
         continue;
@@ -313,13 +227,27 @@ Result<PointCloud> ModbusTlsUnit::download(std::uint32_t scan_id) {
   return cloud;
 }
 
+// A unit that owns its links: they are bases, constructed before the unit and destroyed after.
+struct OwnedLinks {
+  std::unique_ptr<ModbusLink> modbus;
+  std::unique_ptr<StreamConnector> stream;
+};
+
+class OwningTlsUnit final : private OwnedLinks, public ModbusTlsUnit {
+ public:
+  OwningTlsUnit(OwnedLinks links, const TlsUnitConfig& config) : OwnedLinks(std::move(links)), ModbusTlsUnit(*modbus, *stream, config) {}
+};
+
 }  // namespace
 
-Result<std::unique_ptr<TlsUnit>> TlsUnit::connect(const std::string& host, std::uint16_t modbus_port,
-                                                  const TlsUnitConfig& config) {
-  auto unit = std::make_unique<ModbusTlsUnit>(host, modbus_port, config);
-  if (auto st = unit->open_link(); !st) return st.error();
-  return std::unique_ptr<TlsUnit>(std::move(unit));
+std::unique_ptr<TlsUnit> TlsUnit::over(ModbusLink& modbus, StreamConnector& stream, const TlsUnitConfig& config) {
+  return std::make_unique<ModbusTlsUnit>(modbus, stream, config);
+}
+
+Result<std::unique_ptr<TlsUnit>> TlsUnit::connect(const std::string& host, std::uint16_t modbus_port, const TlsUnitConfig& config) {
+  OwnedLinks links{modbus_tcp_link(host, modbus_port, config.connect_timeout, config.response_timeout), tcp_stream_connector(host)};
+  if (Status st = links.modbus->open(); !st) return Error{st.error().code, "TLS unit " + st.error().message};
+  return std::unique_ptr<TlsUnit>(std::make_unique<OwningTlsUnit>(std::move(links), config));
 }
 
 }  // namespace tlsbim::dev::tls

@@ -12,6 +12,7 @@
 #include "tlsbim/common/backoff.hpp"
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/point_cloud.hpp"
+#include "tlsbim/devices/tls/tls_links.hpp"
 #include "tlsbim/devices/tls/tls_types.hpp"
 
 namespace tlsbim::dev::tls {
@@ -28,6 +29,9 @@ struct TlsUnitConfig {
 
 class TlsUnit {
  public:
+  // Over links the caller owns (tls_links.hpp), like the robot base over its CAN channel.
+  static std::unique_ptr<TlsUnit> over(ModbusLink& modbus, StreamConnector& stream, const TlsUnitConfig& config = {});
+  // Over Modbus TCP to host:port and the data stream to the port the unit names; connects.
   static Result<std::unique_ptr<TlsUnit>> connect(const std::string& host, std::uint16_t modbus_port,
                                                   const TlsUnitConfig& config = {});
   virtual ~TlsUnit() = default;
