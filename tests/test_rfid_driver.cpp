@@ -268,5 +268,31 @@ TEST(RfidTcp, RefusedConnectionIsNotAvailable) {
   EXPECT_EQ(t.error().code, make_error_code(DeviceErrc::not_available)) << t.error().message;
 }
 
+// The transport's back-off between reconnect attempts waits on the clock it is given: on a
+// virtual one a reader that went away costs exactly the policy's delays (100 + 200 ms for
+// three attempts) and no wall-clock time.
+TEST(RfidTcp, ReconnectBackOffWaitsOnTheInjectedClock) {
+  sim::WorldState world;
+  sim::RfidSimulatorConfig cfg;
+  cfg.serve_pty = false;
+  auto s = sim::RfidSimulator::start(rfid_test::scene(), world, cfg);
+  ASSERT_TRUE(s.ok());
+  VirtualClock clock;
+  dev::rfid::TcpConfig tc;
+  tc.port = (*s)->tcp_port();
+  tc.reconnect_attempts = 3;
+  tc.reconnect_backoff = {std::chrono::milliseconds(100), std::chrono::milliseconds(1000)};
+  tc.clock = &clock;
+  auto t = dev::rfid::TcpTransport::connect(tc);
+  ASSERT_TRUE(t.ok()) << t.error().message;
+  EXPECT_EQ(clock.elapsed(), Clock::duration::zero());
+  s->reset();  // the reader goes away
+  auto request = dev::rfid::encode_frame(dev::rfid::make_reader_info_request(dev::rfid::kBroadcastAddress, (*t)->frame_kind()));
+  ASSERT_TRUE(request.ok());
+  auto answer = (*t)->transact(*request, std::chrono::milliseconds(300));
+  ASSERT_FALSE(answer.ok());
+  EXPECT_EQ(clock.elapsed(), std::chrono::milliseconds(300)) << answer.error().message;
+}
+
 }  // namespace
 }  // namespace tlsbim

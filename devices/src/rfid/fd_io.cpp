@@ -1,6 +1,7 @@
 #include "fd_io.hpp"
 
 #include <poll.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -37,7 +38,10 @@ std::string errno_text(int err) { return std::strerror(err); }
 Status write_all(int fd, std::span<const std::uint8_t> bytes, Clock::time_point deadline, const std::string& endpoint) {
   std::size_t done = 0;
   while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    // A socket whose peer went away must give EPIPE, not SIGPIPE (which kills the process):
+    // send() with MSG_NOSIGNAL; a tty or pty is not a socket and takes write().
+    ssize_t n = ::send(fd, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL);
+    if (n < 0 && errno == ENOTSOCK) n = ::write(fd, bytes.data() + done, bytes.size() - done);
     if (n > 0) {
       done += static_cast<std::size_t>(n);
       continue;

@@ -91,7 +91,7 @@ Status TcpTransport::open_socket() {
 Status TcpTransport::reconnect() {
   Status st = open_socket();
   for (int attempt = 1; !st && attempt < config_.reconnect_attempts; ++attempt) {
-    std::this_thread::sleep_for(config_.reconnect_backoff.delay(attempt));  // between connection attempts, not a race guard
+    clock_.sleep_for(config_.reconnect_backoff.delay(attempt));  // between connection attempts, not a race guard
     st = open_socket();
   }
   return st;

@@ -13,7 +13,6 @@
 namespace tlsbim::dev::tls {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 // 20 M points (~400 MB of cloud) is more than a full-dome scan at 0.05 deg; beyond that the
 // cloud grows block by block as the stream delivers.
@@ -35,7 +34,8 @@ Error refusal_error(std::uint32_t reason, std::uint32_t scan_id) {
 // OwningTlsUnit below).
 class ModbusTlsUnit : public TlsUnit {
  public:
-  ModbusTlsUnit(ModbusLink& link, StreamConnector& stream, const TlsUnitConfig& config) : link_(link), stream_(stream), config_(config) {}
+  ModbusTlsUnit(ModbusLink& link, StreamConnector& stream, const TlsUnitConfig& config)
+      : link_(link), stream_(stream), config_(config), clock_(config.clock ? *config.clock : steady_) {}
 
   Result<TlsIdentity> identify() override {
     reg::IdentityRegisters r{};
@@ -96,7 +96,7 @@ class ModbusTlsUnit : public TlsUnit {
   }
 
   Result<TlsStatus> wait_until_scanned(milliseconds timeout) override {
-    const auto deadline = Clock::now() + timeout;
+    const auto deadline = clock_.now() + timeout;
     for (;;) {
       auto s = status();
       if (!s) return s.error();
@@ -106,11 +106,11 @@ class ModbusTlsUnit : public TlsUnit {
                                                             std::string(error_code_name(s->error_code)));
         return s;
       }
-      const auto now = Clock::now();
+      const auto now = clock_.now();
       if (now >= deadline)
         return device_error(DeviceErrc::timeout, where() + ": still scanning (" + std::to_string(s->progress_pct) +
                                                      " %) after " + std::to_string(timeout.count()) + " ms");
-      std::this_thread::sleep_for(std::min<Clock::duration>(config_.poll_interval, deadline - now));
+      clock_.sleep_for(std::min<Clock::duration>(config_.poll_interval, deadline - now));
     }
   }
 
@@ -129,7 +129,7 @@ class ModbusTlsUnit : public TlsUnit {
     Error last = device_error(DeviceErrc::disconnected, link_.endpoint() + ": not connected");
     for (int attempt = 0; attempt <= config_.max_reconnects; ++attempt) {
       if (attempt > 0) {
-        std::this_thread::sleep_for(config_.reconnect_backoff.delay(attempt));
+        clock_.sleep_for(config_.reconnect_backoff.delay(attempt));
         ++reconnects_;
       }
       if (!link_.is_open()) {
@@ -149,6 +149,8 @@ class ModbusTlsUnit : public TlsUnit {
   ModbusLink& link_;
   StreamConnector& stream_;
   TlsUnitConfig config_;
+  SteadyClock steady_;
+  Clock& clock_;
   int reconnects_ = 0;
   int resumes_ = 0;
 };
@@ -177,7 +179,7 @@ Result<PointCloud> ModbusTlsUnit::download(std::uint32_t scan_id) {
       if (failures > config_.max_stream_retries)
         return Error{last.code, last.message + " (gave up after " + std::to_string(config_.max_stream_retries) + " resumes)"};
       if (failures > 0) {
-        std::this_thread::sleep_for(config_.reconnect_backoff.delay(failures));
+        clock_.sleep_for(config_.reconnect_backoff.delay(failures));
         ++resumes_;
       }
       auto connected = stream_.connect(st->data_port, config_.connect_timeout);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "tlsbim/common/backoff.hpp"
+#include "tlsbim/common/clock.hpp"
 #include "tlsbim/devices/rfid/rfid_transport.hpp"
 
 namespace tlsbim::dev::rfid {
@@ -21,6 +22,7 @@ struct TcpConfig {
   int keepalive_idle_s = 5, keepalive_interval_s = 2, keepalive_count = 3;
   int reconnect_attempts = 3;                     // per transact, after the link dropped
   Backoff reconnect_backoff{std::chrono::milliseconds(100), std::chrono::milliseconds(1000)};  // before each further attempt
+  Clock* clock = nullptr;  // the back-off's waits (not the socket's own); null: the host's steady clock
 };
 
 class TcpTransport final : public RfidTransport {
@@ -37,11 +39,13 @@ class TcpTransport final : public RfidTransport {
   std::string endpoint() const override;
 
  private:
-  explicit TcpTransport(TcpConfig config) : config_(std::move(config)) {}
+  explicit TcpTransport(TcpConfig config) : config_(std::move(config)), clock_(config_.clock ? *config_.clock : steady_) {}
   Status open_socket();
   Status reconnect();
   void close_socket();
   TcpConfig config_;
+  SteadyClock steady_;
+  Clock& clock_;
   int fd_ = -1;
 };
 

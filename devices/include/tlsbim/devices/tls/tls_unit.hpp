@@ -10,6 +10,7 @@
 #include <string>
 
 #include "tlsbim/common/backoff.hpp"
+#include "tlsbim/common/clock.hpp"
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/point_cloud.hpp"
 #include "tlsbim/devices/tls/tls_links.hpp"
@@ -25,6 +26,7 @@ struct TlsUnitConfig {
   int max_reconnects = 4;                           // Modbus reconnects per request
   Backoff reconnect_backoff{std::chrono::milliseconds(20), std::chrono::milliseconds(500)};  // before each reconnect
   int max_stream_retries = 4;                       // data reconnects without a good block between
+  Clock* clock = nullptr;  // status polling and back-off (not the socket's own waits); null: the host's
 };
 
 class TlsUnit {
