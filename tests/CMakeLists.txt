@@ -101,7 +101,8 @@ set(TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS
   poses "tlsbim::evaluation"
   modbus_request "tlsbim::devices"
   scene "tlsbim::scene"
-  station_config "tlsbim::acquisition")
+  station_config "tlsbim::acquisition"
+  rfid_responder "tlsbim::simulators")
 while(TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS)
   list(POP_FRONT TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS target library)
   string(TOUPPER ${target} define)

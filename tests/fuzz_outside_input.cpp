@@ -25,6 +25,9 @@
 #include "tlsbim/scene/scene_loader.hpp"
 #elif TLSBIM_FUZZ_STATION_CONFIG
 #include "tlsbim/acquisition/station_config.hpp"
+#elif TLSBIM_FUZZ_RFID_RESPONDER
+#include "tlsbim/simulators/rfid/iso_host_responder.hpp"
+#include "tlsbim/simulators/rfid/rfid_simulator.hpp"
 #else
 #error "define one TLSBIM_FUZZ_<TARGET>"
 #endif
@@ -91,6 +94,23 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }();
   (void)made;
   (void)acq::load_station_config(write("station.yaml", data, size));
+#elif TLSBIM_FUZZ_RFID_RESPONDER
+  // A client's bytes to the simulated reader: every answer is a whole frame that decodes, and
+  // the buffer keeps at most one incomplete frame. Twenty tags, so that inventories page.
+  namespace rfid = dev::rfid;
+  sim::IsoHostResponder responder(0x00, sim::RfidSimulatorConfig{}.info, 8, [] {
+    std::vector<rfid::Transponder> tags(20);
+    for (std::size_t i = 0; i < tags.size(); ++i) {
+      tags[i].id = rfid::Bytes(12, static_cast<std::uint8_t>(i));
+      tags[i].antennas.push_back({1, static_cast<std::uint8_t>(40 + i)});
+    }
+    return tags;
+  });
+  rfid::Bytes in(data, data + size);
+  for (const rfid::Bytes& answer : responder.serve(in)) {
+    if (!rfid::decode_frame(answer)) __builtin_trap();
+  }
+  if (in.size() > size) __builtin_trap();
 #endif
   return 0;
 }

@@ -16,6 +16,7 @@
 #include "tlsbim/devices/rfid/serial_transport.hpp"
 #include "tlsbim/devices/rfid/tcp_transport.hpp"
 #include "tlsbim/devices/rfid/usb_transport.hpp"
+#include "tlsbim/simulators/rfid/iso_host_responder.hpp"
 #include "tlsbim/simulators/rfid/rfid_simulator.hpp"
 
 namespace tlsbim {
@@ -292,6 +293,49 @@ TEST(RfidTcp, ReconnectBackOffWaitsOnTheInjectedClock) {
   auto answer = (*t)->transact(*request, std::chrono::milliseconds(300));
   ASSERT_FALSE(answer.ok());
   EXPECT_EQ(clock.elapsed(), std::chrono::milliseconds(300)) << answer.error().message;
+}
+
+// The simulated reader's protocol side without I/O, byte for byte: 20 tags page out as 8, 8
+// and 4 data sets (0x94 "more data" twice); a frame with a broken CRC and one for another
+// address get no answer; an incomplete frame waits in the buffer.
+TEST(IsoHostResponder, PagesAnInventoryAndStaysSilentOnBrokenFrames) {
+  namespace rfid = dev::rfid;
+  sim::IsoHostResponder responder(0x00, sim::RfidSimulatorConfig{}.info, 8, [] {
+    std::vector<rfid::Transponder> tags(20);
+    for (std::size_t i = 0; i < tags.size(); ++i) {
+      tags[i].id = rfid::Bytes(12, static_cast<std::uint8_t>(i));
+      tags[i].antennas.push_back({1, 50});
+    }
+    return tags;
+  });
+  const auto bytes = [](const rfid::Frame& f) { return *rfid::encode_frame(f); };
+  rfid::Bytes in = bytes(rfid::make_inventory_request({false, 0x01}, rfid::kBroadcastAddress, rfid::FrameKind::advanced));
+  for (bool more : {true, true}) {
+    const rfid::Bytes next = bytes(rfid::make_inventory_request({more, 0x01}, rfid::kBroadcastAddress, rfid::FrameKind::advanced));
+    in.insert(in.end(), next.begin(), next.end());
+  }
+  const auto answers = responder.serve(in);
+  ASSERT_EQ(answers.size(), 3u);
+  EXPECT_TRUE(in.empty());
+  const std::vector<std::pair<std::size_t, std::uint8_t>> expected = {{8, rfid::status::more_data}, {8, rfid::status::more_data}, {4, rfid::status::ok}};
+  for (std::size_t k = 0; k < answers.size(); ++k) {
+    auto frame = rfid::decode_frame(answers[k]);
+    ASSERT_TRUE(frame.ok()) << frame.error().message;
+    auto page = rfid::parse_inventory_response(*frame, true);
+    ASSERT_TRUE(page.ok()) << page.error().message;
+    EXPECT_EQ(page->transponders.size(), expected[k].first) << "page " << k;
+    EXPECT_EQ(page->status, expected[k].second) << "page " << k;
+  }
+  rfid::Bytes broken = bytes(rfid::make_reader_info_request(rfid::kBroadcastAddress, rfid::FrameKind::standard));
+  broken.back() ^= 0xFF;  // CRC
+  const rfid::Bytes elsewhere = bytes(rfid::make_reader_info_request(0x07, rfid::FrameKind::standard));
+  broken.insert(broken.end(), elsewhere.begin(), elsewhere.end());
+  const rfid::Bytes whole = bytes(rfid::make_reader_info_request(0x00, rfid::FrameKind::standard));
+  broken.insert(broken.end(), whole.begin(), whole.end() - 1);  // all but its last byte
+  EXPECT_TRUE(responder.serve(broken).empty());
+  EXPECT_EQ(broken.size(), whole.size() - 1) << "the incomplete frame waits";
+  broken.push_back(whole.back());
+  EXPECT_EQ(responder.serve(broken).size(), 1u);
 }
 
 }  // namespace

@@ -14,11 +14,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <deque>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
 
+#include "tlsbim/simulators/rfid/iso_host_responder.hpp"
 #include "tlsbim/common/random.hpp"
 #include "tlsbim/devices/device_error.hpp"
 
@@ -53,7 +54,9 @@ void write_fully(int fd, const rfid::Bytes& bytes, std::chrono::milliseconds bud
   const auto until = Clock::now() + budget;
   std::size_t done = 0;
   while (done < bytes.size() && Clock::now() < until) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    // A client that went away gives EPIPE, not SIGPIPE (which would kill the simulator's host).
+    ssize_t n = ::send(fd, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL);
+    if (n < 0 && errno == ENOTSOCK) n = ::write(fd, bytes.data() + done, bytes.size() - done);
     if (n > 0) {
       done += static_cast<std::size_t>(n);
     } else if (n < 0 && (errno == EAGAIN || errno == EINTR)) {
@@ -70,7 +73,7 @@ struct Link {
   bool pty = false;
   rfid::Bytes in;
   Clock::time_point last_rx{};
-  std::deque<rfid::Transponder> pending;  // data sets still to page out after 0x94
+  std::unique_ptr<IsoHostResponder> responder;  // its own paging state (0x94 more data)
 };
 
 }  // namespace
@@ -99,8 +102,7 @@ struct RfidSimulator::Impl {
   }
   void on_readable(Link& link);
   void serve(Link& link);
-  rfid::Bytes answer(const rfid::Frame& request, Link& link);
-  rfid::Bytes inventory(const rfid::Frame& request, Link& link);
+  std::unique_ptr<IsoHostResponder> responder();
   void send(Link& link, const rfid::Bytes& frame);
 
   const WorldState& world;
@@ -138,6 +140,7 @@ Status RfidSimulator::Impl::open_pty() {
   ::fcntl(master, F_SETFD, FD_CLOEXEC);
   pty_link.fd = master;
   pty_link.pty = true;
+  pty_link.responder = responder();
   return {};
 }
 
@@ -170,7 +173,7 @@ void RfidSimulator::Impl::run() {
     if (master >= 0 && (fds[k++].revents & POLLIN)) on_readable(pty_link);
     if (listener >= 0 && (fds[k++].revents & POLLIN)) {
       const int fd = ::accept4(listener, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
-      if (fd >= 0) clients.push_back(Link{fd, false, {}, Clock::now(), {}});
+      if (fd >= 0) clients.push_back(Link{fd, false, {}, Clock::now(), responder()});
     }
     for (std::size_t i = 0; i < clients.size() && k < fds.size(); ++i, ++k) {
       if (fds[k].revents != 0) on_readable(clients[i]);
@@ -206,64 +209,18 @@ void RfidSimulator::Impl::on_readable(Link& link) {
 }
 
 void RfidSimulator::Impl::serve(Link& link) {
-  while (!link.in.empty() && link.fd >= 0) {
-    const auto declared = rfid::declared_frame_size(link.in);
-    if (!declared) return;  // advanced header incomplete
-    const bool advanced = link.in[0] == rfid::kStx;
-    if (*declared < (advanced ? rfid::kMinAdvancedFrame : rfid::kMinStandardFrame)) {
-      link.in.clear();  // not a frame start: a real reader stays silent and resynchronises
-      return;
-    }
-    if (link.in.size() < *declared) return;
-    const auto bytes = std::span<const std::uint8_t>(link.in).first(*declared);
-    auto request = rfid::decode_frame(bytes);
-    link.in.erase(link.in.begin(), link.in.begin() + static_cast<std::ptrdiff_t>(*declared));
-    if (!request) continue;  // broken request: no answer (ISO-Host: no reply on a frame failure)
-    if (request->address != rfid::kBroadcastAddress && request->address != config.address) continue;
-    rfid::Frame reply{request->kind, config.address, request->command, answer(*request, link)};
-    auto encoded = rfid::encode_frame(reply);
-    if (encoded) send(link, *encoded);
+  for (const rfid::Bytes& answer : link.responder->serve(link.in)) {
+    if (link.fd < 0) return;  // a fault closed the link
+    send(link, answer);
   }
 }
 
-rfid::Bytes RfidSimulator::Impl::answer(const rfid::Frame& request, Link& link) {
-  const auto& p = request.payload;
-  if (request.command == rfid::kCmdReaderInfo) {
-    if (p.size() != 1) return {rfid::status::length_error};
-    if (p[0] != 0x00) return {rfid::status::parameter_range};
-    return rfid::encode_reader_info_payload(config.info);
-  }
-  if (request.command == rfid::kCmdIsoHost) {
-    if (p.empty()) return {rfid::status::length_error};
-    if (p[0] == rfid::kIsoInventory) return inventory(request, link);
-    return {rfid::status::command_not_available};
-  }
-  return {rfid::status::unknown_command};
-}
-
-rfid::Bytes RfidSimulator::Impl::inventory(const rfid::Frame& request, Link& link) {
-  const auto& p = request.payload;
-  if (p.size() < 2) return {rfid::status::length_error};
-  const std::uint8_t mode = p[1];
-  const bool with_antenna = (mode & rfid::kModeAntenna) != 0;
-  if (p.size() != (with_antenna ? 3u : 2u)) return {rfid::status::length_error};
-  if ((mode & rfid::kModeMore) == 0) {
-    link.pending.clear();
-    for (const auto& o : field.read(world.T_world_base(), rounds++)) link.pending.push_back(to_transponder(o));
-  }
-  rfid::InventoryPage page;
-  if (link.pending.empty()) return {rfid::status::no_transponder};
-  const std::size_t limit = request.kind == rfid::FrameKind::standard ? rfid::kMaxStandardFrame : rfid::kMaxAdvancedFrame;
-  while (!link.pending.empty() && page.transponders.size() < std::max<std::size_t>(1, config.page_size)) {
-    page.transponders.push_back(link.pending.front());
-    if (page.transponders.size() > 1 && rfid::kMinAdvancedFrame + rfid::encode_inventory_payload(page, with_antenna).size() > limit) {
-      page.transponders.pop_back();
-      break;
-    }
-    link.pending.pop_front();
-  }
-  page.status = link.pending.empty() ? rfid::status::ok : rfid::status::more_data;
-  return rfid::encode_inventory_payload(page, with_antenna);
+std::unique_ptr<IsoHostResponder> RfidSimulator::Impl::responder() {
+  return std::make_unique<IsoHostResponder>(config.address, config.info, config.page_size, [this] {
+    std::vector<rfid::Transponder> tags;
+    for (const auto& o : field.read(world.T_world_base(), rounds++)) tags.push_back(to_transponder(o));
+    return tags;
+  });
 }
 
 void RfidSimulator::Impl::send(Link& link, const rfid::Bytes& frame) {
