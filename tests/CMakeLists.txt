@@ -138,6 +138,12 @@ tlsbim_test(test_scan_session
   DEPS tlsbim::acquisition tlsbim::simulators tlsbim::devices tlsbim::common)
 add_dependencies(test_scan_session tlsbim)
 
+# Issue 15: the same scenarios in this process on one VirtualClock, through apps/'s device
+# factory and scan localiser (compiled in: apps/ is one executable).
+tlsbim_test(test_session_virtual_time
+  SOURCES test_session_virtual_time.cpp ../apps/src/device_factory.cpp ../apps/src/station_from_scene.cpp ../apps/src/scan_localiser.cpp
+  DEPS tlsbim::acquisition tlsbim::simulators tlsbim::devices tlsbim::registration tlsbim::scene tlsbim::common)
+
 # Issue 11: scan files in (PCD, PLY, PTX, XYZ, E57) and E57 out; PCL writes the files of
 # "another writer", web-e57 (npm, under node; scripts/setup.sh installs it into
 # build/npm) reads ours. The E57 tests fail, not skip, when node or web-e57 is missing.

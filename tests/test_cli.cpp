@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_run.hpp"
+#include "session_checks.hpp"
 #include "export_checks.hpp"
 #include "tlsbim/acquisition/session.hpp"
 #include "tlsbim/common/file_io.hpp"
@@ -153,7 +154,7 @@ TEST(Cli, DemoWritesTheSessionLayout) {
   ASSERT_EQ(devices.size(), 3u);
   EXPECT_NE(devices["tls"].find("SimTLS-360"), std::string::npos) << devices["tls"];
   EXPECT_NE(devices["rfid"].find("FEIG ISO-Host reader"), std::string::npos) << devices["rfid"];
-  EXPECT_NE(devices["robot"].find("vcan:"), std::string::npos) << devices["robot"];
+  EXPECT_NE(devices["robot"].find("mem:robot"), std::string::npos) << devices["robot"];  // the in-process bus
   EXPECT_TRUE(fs::is_regular_file(out / "session" / "journal.jsonl"));
   EXPECT_TRUE(fs::is_regular_file(out / "session" / acq::tag_file_name(1)));
   EXPECT_NE(r.output.find("2/2 stations through the devices"), std::string::npos) << r.output;
@@ -205,6 +206,23 @@ TEST(Cli, DemoWritesTheSessionLayout) {
   EXPECT_EQ(metrics.value()["registration"]["registered"], 2);
   EXPECT_TRUE(metrics.value()["timing_s"].contains("structure"));
   EXPECT_TRUE(fs::is_regular_file(out / "error_maps" / "room-1_w0.png"));
+  {
+    // One virtual clock for simulators, drivers and session: the same seed, the same run —
+    // the same scans byte for byte and the same metrics, all but the stages' wall times.
+    const fs::path twin = fresh_dir("demo-twin");
+    const CliRun second = run("--quiet demo --scene " + kBoxRoom + " --out " + twin.string());
+    ASSERT_EQ(second.exit_code, 0) << second.output;
+    for (const char* scan : {"000.pcd", "001.pcd"}) {
+      EXPECT_EQ(test::file_bytes(out / "session" / "scans" / scan), test::file_bytes(twin / "session" / "scans" / scan)) << scan;
+    }
+    auto twin_metrics = read_json(twin / "metrics.json");
+    ASSERT_TRUE(twin_metrics.ok());
+    nlohmann::json a = metrics.value(), b = twin_metrics.value();
+    a.erase("timing_s");
+    b.erase("timing_s");
+    EXPECT_EQ(a, b) << "metrics.json differs between two demos of seed 11";
+    fs::remove_all(twin);
+  }
   // Re-running one stage alone, as a user would with other parameters.
   const CliRun remodel = run("--quiet model " + out.string());
   EXPECT_EQ(remodel.exit_code, 0) << remodel.output;

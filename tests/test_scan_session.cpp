@@ -1,7 +1,9 @@
 // The scanning session end to end through the devices: `tlsbim scan` (the real drivers and
 // the orchestrator, in a child process as a user runs it) against the device simulators of
 // tests/data/station-room.yaml, served by this process on loopback and UNIX endpoints. Each
-// scenario gets fresh simulators, so that its robot starts at the scene's start pose.
+// scenario gets fresh simulators, so that its robot starts at the scene's start pose. The
+// e-stop, obstruction and failing-station scenarios run in-process on the virtual clock
+// (test_session_virtual_time.cpp), deterministic and in a fraction of the time.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <fcntl.h>
@@ -20,12 +22,12 @@
 #include <thread>
 
 #include "cli_run.hpp"
+#include "session_checks.hpp"
 #include "tlsbim/acquisition/journal.hpp"
 #include "tlsbim/acquisition/session.hpp"
 #include "tlsbim/common/pcd_io.hpp"
 #include "tlsbim/common/random.hpp"
 #include "tlsbim/scene/scene_loader.hpp"
-#include "tlsbim/scene/floor_obstacles.hpp"
 #include "tlsbim/simulators/site_simulators.hpp"
 
 namespace tlsbim {
@@ -33,12 +35,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using test::run;
+using namespace test;
 
-const std::string kScene = std::string(TLSBIM_TEST_DATA) + "/station-room.yaml";
-const std::set<std::string> kTags = {"E2801170000002A1000000A1", "E2801170000002A1000000A2", "E2801170000002A1000000A3"};
-// The station-room plan's end-point drift under the scene's odometry model: median 0.11 m,
-// 99.9 % of 20 000 simulated drives within 0.42 m (turn, scale and heading errors per leg).
-constexpr double kDriftBound = 0.45;
 constexpr double kTimeScale = 10.0;  // the base's 500 ms watchdog is 50 ms of wall time
 
 fs::path fresh_dir(const std::string& name) {
@@ -74,62 +72,6 @@ struct Site {
 
 std::string scan_args(const Site& site, const fs::path& session, bool resume = false) {
   return "--quiet scan --config " + site.config.string() + " --out " + session.string() + (resume ? " --resume" : "");
-}
-
-std::map<int, acq::StationRecord> stations_of(const fs::path& session) {
-  auto m = acq::read_session(session);
-  EXPECT_TRUE(m) << m.error().message;
-  std::map<int, acq::StationRecord> by_index;
-  if (!m) return by_index;
-  for (const auto& s : m->stations) {
-    EXPECT_FALSE(by_index.count(s.index)) << "station " << s.index << " listed twice";
-    by_index[s.index] = s;
-  }
-  return by_index;
-}
-
-std::set<std::string> tags_of(const acq::StationRecord& s) {
-  std::set<std::string> tags;
-  for (const auto& r : s.tag_reads) tags.insert(r.tag);
-  return tags;
-}
-
-std::string file_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// The checks every finished session passes: every station done once, its scan complete and
-// of the size listed, all three tags read, the odometry prior near the planned station.
-void expect_complete(const fs::path& session) {
-  const auto stations = stations_of(session);
-  ASSERT_EQ(stations.size(), 3u);
-  const std::vector<Eigen::Vector2d> plan = {{2.0, 1.2}, {3.8, 1.5}, {1.2, 1.9}};
-  for (const auto& [i, s] : stations) {
-    SCOPED_TRACE("station " + std::to_string(i));
-    EXPECT_EQ(s.status, "done");
-    auto cloud = read_pcd(session / s.scan_file);
-    ASSERT_TRUE(cloud) << cloud.error().message;
-    EXPECT_EQ(cloud->size(), s.points);
-    EXPECT_GT(s.points, 20000u);  // about 54 k rays at 1 deg, most inside the closed room
-    EXPECT_EQ(tags_of(s), kTags);
-    // Tolerance: 2 cm controller tolerance plus 2 % / 1 deg per m odometry drift over < 8 m.
-    const Eigen::Vector3d t = s.T_world_scan_odometry.translation();
-    EXPECT_LT((t.head<2>() - plan[static_cast<std::size_t>(i)]).norm(), 0.05);
-    EXPECT_NEAR(t.z(), 1.20, 1e-6);
-    // Tag reads are stored once: the station's tags file and its record agree.
-    std::ifstream tags(session / acq::tag_file_name(i));
-    EXPECT_TRUE(tags.good()) << acq::tag_file_name(i);
-  }
-  auto journal = acq::Journal::open(session / "journal.jsonl");
-  ASSERT_TRUE(journal) << journal.error().message;
-  for (int i = 0; i < 3; ++i) {
-    int done = 0;
-    for (const auto& e : journal->entries()) done += (e.step == acq::Step::station_done && e.station == i) ? 1 : 0;
-    EXPECT_EQ(done, 1) << "station " << i << " finished " << done << " times";
-  }
 }
 
 TEST(ScanSession, ThreeStationsThroughTheSimulators) {
@@ -410,33 +352,6 @@ TEST(ScanSession, TagReadsOfAFailedInventoryAreKept) {
   fs::remove_all(dir);
 }
 
-TEST(ScanSession, AStationThatStillFailsIsRecordedAndTheSessionGoesOn) {
-  const fs::path dir = fresh_dir("fail");
-  sim::SiteFaults faults;
-  faults.tls.exception_input_register = 100;  // the state register answers with an exception, always
-  Site site = Site::start(dir, faults);
-  const auto r = run("scan --config " + site.config.string() + " --out " + (dir / "session").string());
-  EXPECT_EQ(r.exit_code, 3) << r.output;
-  EXPECT_NE(r.output.find("3 stations: 0 done, 3 failed"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("failed: 3"), std::string::npos) << r.output;
-  const auto stations = stations_of(dir / "session");
-  ASSERT_EQ(stations.size(), 3u);
-  for (const auto& [i, s] : stations) {
-    EXPECT_EQ(s.status, "failed");
-    EXPECT_NE(s.failure.find("exception"), std::string::npos) << s.failure;
-  }
-  // The base still drove the whole plan: by its odometry it reached the last station (within
-  // the controller's tolerance), and truly stands there up to the odometry's drift.
-  auto journal = acq::Journal::open(dir / "session" / "journal.jsonl");
-  ASSERT_TRUE(journal) << journal.error().message;
-  const acq::JournalEntry* arrived = journal->find(acq::Step::drive_done, 2);
-  ASSERT_NE(arrived, nullptr);
-  EXPECT_LT((arrived->T_world_base->translation().head<2>() - Eigen::Vector2d(1.2, 1.9)).norm(), 0.05);
-  const Eigen::Vector3d truth = site.simulators->world().T_world_base().translation();
-  EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 1.9)).norm(), kDriftBound);
-  fs::remove_all(dir);
-}
-
 TEST(ScanSession, AScanThatStallsTimesOutAndIsAbortedWithinTheLimit) {
   const fs::path dir = fresh_dir("stall");
   sim::SiteFaults faults;
@@ -451,84 +366,6 @@ TEST(ScanSession, AScanThatStallsTimesOutAndIsAbortedWithinTheLimit) {
   EXPECT_NE(r.output.find("not finished within 0.5 s; aborted"), std::string::npos) << r.output;
   // 3 stations x 2 tries x 0.5 s, plus driving: far from the 5 s a silent stream would take each.
   EXPECT_LT(seconds, 20.0);
-  fs::remove_all(dir);
-}
-
-TEST(ScanSession, AnEstopPausesTheSessionUntilReleased) {
-  const fs::path dir = fresh_dir("estop");
-  Site site = Site::start(dir);
-  const fs::path session = dir / "session";
-  // Engage the e-stop once station 1 is finished, release it a second later.
-  std::atomic<bool> stop{false};
-  std::thread operator_thread([&] {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (!stop && std::chrono::steady_clock::now() < deadline) {
-      std::ifstream journal(session / "journal.jsonl");
-      const std::string text((std::istreambuf_iterator<char>(journal)), std::istreambuf_iterator<char>());
-      if (text.find("\"step\":\"station_done\"") != std::string::npos) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    site.simulators->robot().set_estop(true);
-    std::this_thread::sleep_for(std::chrono::seconds(1));  // the operator's hand on the button
-    site.simulators->robot().set_estop(false);
-  });
-  const auto r = run("scan --config " + site.config.string() + " --out " + session.string());
-  stop = true;
-  operator_thread.join();
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("paused: 1"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("emergency stop engaged"), std::string::npos) << r.output;
-  expect_complete(session);
-  fs::remove_all(dir);
-}
-
-// Someone steps into the base's path between stations 1 and 2 and away once the base has
-// stopped and backed off (issue 15: the base stops at obstacles): the drive fails as
-// obstructed, the session backs off, places the base again by a scan and drives the leg
-// again; every station is done.
-TEST(ScanSession, AnObstructedDriveBacksOffRelocalisesAndDrivesAgain) {
-  const fs::path dir = fresh_dir("obstructed");
-  Site site = Site::start(dir);
-  auto scene = sim::load_scene(kScene);
-  ASSERT_TRUE(scene) << scene.error().message;
-  const sim::FloorObstacles plain = sim::floor_obstacles(*scene);
-  auto with_person = std::make_shared<sim::FloorObstacles>(plain);
-  with_person->solids.push_back({"a person", sim::Footprint::circle({2.9, 1.35}, 0.20)});  // halfway from station 1 to 2
-  sim::RobotSimulator& base = site.simulators->robot();
-  const fs::path session = dir / "session";
-  std::atomic<bool> stop{false};
-  std::atomic<bool> stepped_away{false};
-  std::thread person([&] {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    const auto wait = [&](const std::function<bool()>& until) {
-      while (!stop && !until() && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    };
-    wait([&] {
-      std::ifstream journal(session / "journal.jsonl");
-      const std::string text((std::istreambuf_iterator<char>(journal)), std::istreambuf_iterator<char>());
-      return text.find("\"step\":\"station_done\"") != std::string::npos;
-    });
-    base.set_obstacles(with_person);
-    wait([&] { return base.stats().collisions > 0; });
-    const Eigen::Vector2d contact = site.simulators->world().T_world_base().translation().head<2>();
-    wait([&] { return (site.simulators->world().T_world_base().translation().head<2>() - contact).norm() > 0.2; });  // it backed off
-    base.set_obstacles(std::make_shared<sim::FloorObstacles>(plain));
-    stepped_away = true;
-  });
-  const auto r = run("scan --config " + site.config.string() + " --out " + session.string());
-  stop = true;
-  person.join();
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_TRUE(stepped_away.load());
-  EXPECT_EQ(base.stats().last_contact, "a person");
-  EXPECT_NE(r.output.find("the wheels did not turn: obstructed at odometry"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("backed off 0.3 m, placed again by a scan"), std::string::npos) << r.output;
-  expect_complete(session);
-  auto journal = acq::Journal::open(session / "journal.jsonl");
-  ASSERT_TRUE(journal) << journal.error().message;
-  const acq::JournalEntry* retry = journal->find(acq::Step::retry, 1);
-  ASSERT_NE(retry, nullptr);
-  EXPECT_NE(retry->detail.find("obstructed"), std::string::npos) << retry->detail;
   fs::remove_all(dir);
 }
 

@@ -82,7 +82,7 @@ void BaseTracker::start_keeper() {
     std::lock_guard lock(mutex_);
     keeper_stop_ = false;
   }
-  keeper_ = std::thread([this] { keep_anchor_fresh(); });
+  keeper_.start(clock_, [this] { keep_anchor_fresh(); });
 }
 
 void BaseTracker::stop_keeper() {
@@ -91,7 +91,7 @@ void BaseTracker::stop_keeper() {
     keeper_stop_ = true;
   }
   keeper_wake_.notify_all();
-  if (keeper_.joinable()) keeper_.join();
+  keeper_.join();
 }
 
 void BaseTracker::keep_anchor_fresh() {
@@ -105,7 +105,7 @@ void BaseTracker::keep_anchor_fresh() {
     {
       std::unique_lock lock(mutex_);
       // No base (between a drop and the next connect): wait for one, or the stop.
-      keeper_wake_.wait_for(lock, milliseconds(20), [&] { return keeper_stop_ || (base_ && anchor_has_travel_); });
+      clock_.wait_for(lock, keeper_wake_, milliseconds(20), [&] { return keeper_stop_ || (base_ && anchor_has_travel_); });
       if (keeper_stop_) return;
       base = base_;
     }

@@ -2,8 +2,8 @@
 // odometry frame placed in the world by an anchor (odometry_anchor.hpp), and a keeper thread
 // that rewrites the anchor file whenever the wheels moved, so that a killed run resumes from
 // where the base stood. Thread-safe; only the session thread connects, drops and places. The
-// keeper waits on the base's own updates (wait_for_state), not on a clock: it has nothing to
-// write until the wheels turn.
+// keeper waits on the base's own updates (wait_for_state): it has nothing to write until the
+// wheels turn; it takes part in the session's clock (a ParticipantThread).
 #pragma once
 
 #include <atomic>
@@ -15,12 +15,14 @@
 
 #include "tlsbim/acquisition/odometry_anchor.hpp"
 #include "tlsbim/acquisition/station_devices.hpp"
+#include "tlsbim/common/clock.hpp"
 
 namespace tlsbim::acq {
 
 class BaseTracker {
  public:
-  BaseTracker(StationDevices& devices, const std::filesystem::path& anchor_file) : devices_(devices), anchor_file_(anchor_file) {}
+  BaseTracker(StationDevices& devices, Clock& clock, const std::filesystem::path& anchor_file)
+      : devices_(devices), clock_(clock), anchor_file_(anchor_file) {}
   ~BaseTracker() { stop_keeper(); }
   BaseTracker(const BaseTracker&) = delete;
   BaseTracker& operator=(const BaseTracker&) = delete;
@@ -42,13 +44,14 @@ class BaseTracker {
   void keep_anchor_fresh();
 
   StationDevices& devices_;
+  Clock& clock_;
   mutable std::mutex mutex_;
   std::shared_ptr<dev::MobileBase> base_;  // shared with the keeper while it waits on the base
   Pose T_world_odom_ = Pose::Identity();
   OdometryAnchor anchor_;
   bool anchor_has_travel_ = false;  // anchor_.odometer is the base's (not a default)
   AnchorFile anchor_file_;
-  std::thread keeper_;
+  ParticipantThread keeper_;
   bool keeper_stop_ = false;  // guarded by mutex_
   std::condition_variable keeper_wake_;
 };

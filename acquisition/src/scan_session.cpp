@@ -82,6 +82,7 @@ Result<ScanSessionSummary> run_scan_session(const StationConfig& config, const f
   if (!journal) return std::move(journal).error();
   SteadyClock steady;
   Clock& clock = options.clock ? *options.clock : steady;
+  const auto participant = clock.participate();  // this thread drives, scans and stores
   // The session clock starts at the first run's session_started (count = its Unix time in ms).
   double epoch_s = clock.unix_seconds();
   for (const auto& e : journal->entries()) {

@@ -3,8 +3,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
-#include <thread>
+#include <mutex>
 
 #include "tlsbim/common/log.hpp"
 #include "tlsbim/devices/device_error.hpp"
@@ -19,6 +20,8 @@ struct ScanWatch {
   std::atomic<bool> downloaded{false};
   std::atomic<bool> timed_out{false};
   std::atomic<double> scan_end_s{-1.0};  // when the unit left `scanning`, from the start
+  std::mutex mutex;
+  std::condition_variable changed;  // downloaded
 };
 
 }  // namespace
@@ -75,7 +78,7 @@ Result<ScanOutcome> StationScanner::scan(const std::string& label, ProgressRepor
   // second link watches meanwhile (the driver serves one caller at a time); without it there
   // is only no progress display and no scan timeout beyond the stream's own.
   ScanWatch watch;
-  std::thread watcher([&] {
+  ParticipantThread watcher(clock_, [&] {
     auto link = devices_.open_scanner();
     while (!watch.downloaded.load()) {
       if (link) {
@@ -89,12 +92,17 @@ Result<ScanOutcome> StationScanner::scan(const std::string& label, ProgressRepor
         }
       }
       if (progress) progress->set_label(status_label());
-      clock_.sleep_for(milliseconds(50));  // the unit's registers, polled
+      std::unique_lock lock(watch.mutex);  // the unit's registers, polled; done once downloaded
+      clock_.wait_for(lock, watch.changed, milliseconds(50), [&] { return watch.downloaded.load(); });
     }
   });
   auto cloud = unit.download(id.value());
   const double total_s = clock_.seconds_since(t0);
-  watch.downloaded = true;
+  {
+    std::lock_guard lock(watch.mutex);
+    watch.downloaded = true;
+  }
+  watch.changed.notify_all();
   watcher.join();
   if (watch.timed_out.load()) {
     return dev::device_error(dev::DeviceErrc::timeout, where() + ": scan " + std::to_string(id.value()) + " not finished within " +

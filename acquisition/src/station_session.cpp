@@ -17,7 +17,7 @@ std::string station_label(int index, std::size_t n) {
 StationSession::StationSession(const StationConfig& config, const fs::path& dir, const ScanSessionOptions& options,
                                StationDevices& devices, Clock& clock, SessionWriter& writer, Journal& journal, double epoch_s)
     : config_(config), options_(options), clock_(clock), writer_(writer), journal_(journal), epoch_s_(epoch_s),
-      tracker_(devices, dir / "robot_pose.json"), scanner_(devices, clock, config),
+      tracker_(devices, clock, dir / "robot_pose.json"), scanner_(devices, clock, config),
       inventory_(
           devices, clock, config, [this](const std::string& what, int retry, const Error& why) { note_retry(what, retry, why); },
           [this] { return session_time_s(); }) {}

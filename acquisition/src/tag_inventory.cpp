@@ -45,7 +45,7 @@ void TagInventory::start(std::string label) {
     stop_ = false;
     failure_.reset();
   }
-  thread_ = std::thread([this, label = std::move(label)] { run_rounds(label); });
+  thread_.start(clock_, [this, label = std::move(label)] { run_rounds(label); });
 }
 
 InventoryOutcome TagInventory::finish() {
@@ -55,7 +55,7 @@ InventoryOutcome TagInventory::finish() {
     stop_ = true;
   }
   changed_.notify_all();
-  thread_.join();
+  thread_.join();  // on the clock: the rounds still owed (rounds_min) may need time to pass
   std::lock_guard lock(mutex_);
   return {reads_, failure_};
 }

@@ -58,7 +58,7 @@ class TagInventory {
   int rounds_ = 0;
   bool stop_ = false;
   std::optional<Error> failure_;
-  std::thread thread_;
+  ParticipantThread thread_;
 };
 
 std::size_t distinct_tags(const std::vector<TagRead>& reads);

@@ -41,7 +41,10 @@ struct DemoOptions {
   std::optional<std::uint64_t> seed;
   bool overwrite = false;
   std::optional<double> step_deg;
-  double time_scale = 20.0;          // simulated robot seconds per wall second
+  // Given: the simulators and drivers run on the host's clock, the robot this many times
+  // faster, over the hub's socket bus. Not given: all on one virtual clock (deterministic:
+  // the same seed gives the same session), unless a CAN fault needs the socket bus.
+  std::optional<double> time_scale;
   std::vector<std::string> faults;   // "device.key[=value]", as for tlsbim sim
 };
 
@@ -126,10 +129,6 @@ struct SimOptions {
 
 int run_sim(const GlobalOptions& global, const SimOptions& options);
 int run_scan(const GlobalOptions& global, const ScanOptions& options);
-
-// Fills what a station config leaves out (plan, start, scanner program, T_base_scanner) from
-// the scene in its scene_file; a config without one must list them itself.
-Status complete_from_scene(acq::StationConfig& config);
 
 int run_scenes(const GlobalOptions& global);
 int run_check_scene(const GlobalOptions& global, const std::string& file);

@@ -12,6 +12,7 @@
 
 #include "commands.hpp"
 #include "device_factory.hpp"
+#include "station_from_scene.hpp"
 #include "tlsbim/fmdb/database.hpp"
 #include "scan_localiser.hpp"
 #include "tlsbim/acquisition/scan_session.hpp"
@@ -63,11 +64,19 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   // The simulators, on a bus socket in a short temporary path (AF_UNIX paths are short).
   sim::SiteSimulatorsConfig site_config;
   site_config.dir = fs::temp_directory_path() / ("tlsbim-demo-" + std::to_string(::getpid()));
-  site_config.time_scale = options.time_scale;
   site_config.threads = global.threads;
   for (const auto& spec : options.faults) {
     if (Status s = sim::apply_fault_spec(spec, site_config.faults); !s) return fail(s.error());
   }
+  // One virtual clock for the simulators, the drivers and the session, the base on a bus in
+  // this process: the same seed gives the same session, as fast as the machine computes it.
+  const bool wall_clock = options.time_scale.has_value() || site_config.faults.can.any();
+  const double time_scale = options.time_scale.value_or(20.0);
+  VirtualClock virtual_clock;
+  Clock* clock = wall_clock ? nullptr : &virtual_clock;
+  site_config.time_scale = time_scale;
+  site_config.clock = clock;
+  site_config.in_process_bus = !wall_clock;
   std::error_code ec;
   fs::create_directories(site_config.dir, ec);
   if (ec) return fail(site_config.dir.string() + ": cannot create: " + ec.message());
@@ -84,8 +93,9 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   acq::StationConfig config;
   config.file = "(demo of " + scene->name + ")";
   config.scene_file = fs::absolute(path.value()).string();
-  config.robot.can_bus = site.value()->can_bus();
-  config.robot.time_scale = options.time_scale;
+  auto& simulators = *site.value();
+  config.robot.can_bus = simulators.can_bus();
+  config.robot.time_scale = wall_clock ? time_scale : 1.0;
   config.rfid.serial = site.value()->rfid_pty();
   config.tls.modbus_port = site.value()->tls_modbus_port();
   if (Status s = complete_from_scene(config); !s) return fail(s.error());
@@ -101,6 +111,7 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   const Pose T_base_scanner = sim::T_base_scanner_true(scene->scanner);
   acq::ScanSessionOptions session_options;
   session_options.quiet = global.quiet;
+  session_options.clock = clock;
   ScanLocaliserConfig localiser_config;
   localiser_config.threads = global.threads;
   ScanLocaliser localiser(localiser_config);
@@ -108,9 +119,13 @@ int run_demo(const GlobalOptions& global, const DemoOptions& options) {
   session_options.on_step = [&](const acq::JournalEntry& e) {
     if (e.step == acq::Step::drive_done) T_world_scan_true[e.station] = site.value()->world().T_world_base() * T_base_scanner;
   };
-  spdlog::info("scene '{}': {} stations; simulators on {} (CAN), {} (RFID), Modbus port {}; robot time x{}", scene->name,
-               config.plan.size(), config.robot.can_bus, config.rfid.serial, config.tls.modbus_port, options.time_scale);
-  const auto devices = make_station_devices(config);
+  spdlog::info("scene '{}': {} stations; simulators on {} (CAN), {} (RFID), Modbus port {}; {}", scene->name, config.plan.size(),
+               config.robot.can_bus, config.rfid.serial, config.tls.modbus_port,
+               wall_clock ? "wall clock, robot time x" + std::to_string(time_scale) : std::string("virtual clock"));
+  DeviceWiring wiring;
+  wiring.clock = clock;
+  if (!wall_clock) wiring.open_can_bus = [&] { return simulators.robot_bus_node("driver"); };
+  const auto devices = make_station_devices(config, wiring);
   auto session = acq::run_scan_session(config, session_dir, *devices, session_options);
   if (!session) return fail(session.error());
   const double acquisition_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -30,20 +30,23 @@ struct OwningRfidReader final : private TransportHolder<dev::rfid::RfidTransport
 
 class ConfiguredDevices final : public acq::StationDevices {
  public:
-  explicit ConfiguredDevices(const acq::StationConfig& config) : config_(config) {}
+  ConfiguredDevices(const acq::StationConfig& config, DeviceWiring wiring) : config_(config), wiring_(std::move(wiring)) {}
 
   Result<std::unique_ptr<dev::MobileBase>> open_base() override {
     auto channel = open_can();
     if (!channel) return std::move(channel).error();
     dev::RobotBaseConfig rc;
-    rc.time_scale = config_.robot.time_scale;
+    rc.time_scale = wiring_.clock ? 1.0 : config_.robot.time_scale;  // an injected clock is the base's time
+    rc.clock = wiring_.clock;
     rc.max_linear_speed = config_.max_linear_speed;
     rc.max_angular_speed = config_.max_angular_speed;
     return std::unique_ptr<dev::MobileBase>(std::make_unique<OwningRobotBase>(std::move(channel).value(), rc));
   }
 
   Result<std::unique_ptr<dev::tls::TlsUnit>> open_scanner() override {
-    return dev::tls::TlsUnit::connect(config_.tls.host, config_.tls.modbus_port);
+    dev::tls::TlsUnitConfig tc;
+    tc.clock = wiring_.clock;
+    return dev::tls::TlsUnit::connect(config_.tls.host, config_.tls.modbus_port, tc);
   }
 
   Result<std::unique_ptr<dev::rfid::TagReader>> open_tag_reader() override {
@@ -54,6 +57,7 @@ class ConfiguredDevices final : public acq::StationDevices {
 
  private:
   Result<std::unique_ptr<dev::CanChannel>> open_can() const {
+    if (wiring_.open_can_bus) return wiring_.open_can_bus();
     if (!config_.robot.can_bus.empty()) {
       auto c = dev::VirtualCanChannel::connect(config_.robot.can_bus);
       if (!c) return std::move(c).error();
@@ -79,6 +83,7 @@ class ConfiguredDevices final : public acq::StationDevices {
       dev::rfid::TcpConfig tc;
       tc.host = config_.rfid.tcp_host;
       tc.port = config_.rfid.tcp_port;
+      tc.clock = wiring_.clock;
       auto t = dev::rfid::TcpTransport::connect(tc);
       if (!t) return std::move(t).error();
       return std::unique_ptr<dev::rfid::RfidTransport>(std::move(t).value());
@@ -89,12 +94,13 @@ class ConfiguredDevices final : public acq::StationDevices {
   }
 
   const acq::StationConfig& config_;
+  DeviceWiring wiring_;
 };
 
 }  // namespace
 
-std::unique_ptr<acq::StationDevices> make_station_devices(const acq::StationConfig& config) {
-  return std::make_unique<ConfiguredDevices>(config);
+std::unique_ptr<acq::StationDevices> make_station_devices(const acq::StationConfig& config, DeviceWiring wiring) {
+  return std::make_unique<ConfiguredDevices>(config, std::move(wiring));
 }
 
 }  // namespace tlsbim::app

@@ -42,8 +42,9 @@ int main(int argc, char** argv) {
   demo_cmd->add_option("--step", demo.step_deg, "Angular step in degrees, horizontal and vertical (default: the scene's scanner)")
       ->check(CLI::Range(0.01, 45.0));
   demo_cmd->add_flag("--overwrite", demo.overwrite, "Replace a session already stored in the output directory");
-  demo_cmd->add_option("--time-scale", demo.time_scale, "Simulated robot seconds per wall second")
-      ->capture_default_str()->check(CLI::Range(0.1, 100.0));
+  demo_cmd->add_option("--time-scale", demo.time_scale,
+                       "Run on the wall clock, the robot this many times faster (default: one virtual clock, the same seed giving the same session)")
+      ->check(CLI::Range(0.1, 100.0));
   demo_cmd->add_option("--fault", demo.faults, "Inject a device fault, device.key[=value] (repeatable; see docs/cli/sim.md)");
 
   ScanOptions scan_session;

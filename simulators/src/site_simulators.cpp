@@ -57,7 +57,9 @@ struct SiteSimulators::Impl {
   TriangleMesh mesh_world;
   std::unique_ptr<WorldState> world;
   std::unique_ptr<dev::VirtualCanHub> hub;
-  std::unique_ptr<dev::VirtualCanChannel> robot_node;
+  std::unique_ptr<dev::MemoryCanBus> memory_bus;
+  std::string can_bus;  // the hub's path, or empty
+  std::unique_ptr<dev::CanChannel> robot_node;
   std::unique_ptr<RobotSimulator> robot;
   std::unique_ptr<RfidSimulator> rfid;
   std::unique_ptr<TlsUnitSimulator> tls;
@@ -71,6 +73,7 @@ SiteSimulators::~SiteSimulators() {
   impl_->robot.reset();  // before its bus node and the hub
   impl_->robot_node.reset();
   impl_->hub.reset();  // removes the socket
+  impl_->memory_bus.reset();
 }
 
 Result<std::unique_ptr<SiteSimulators>> SiteSimulators::start(const Scene& scene, const std::filesystem::path& scene_file,
@@ -85,18 +88,29 @@ Result<std::unique_ptr<SiteSimulators>> SiteSimulators::start(const Scene& scene
   const double floor = start_room >= 0 ? scene.rooms[static_cast<std::size_t>(start_room)].floor : 0.0;
   impl->world = std::make_unique<WorldState>(pose_from_xyz_yaw(start.x(), start.y(), floor, deg_to_rad(start.z())));
 
-  dev::VirtualCanHubConfig hub_config;
-  hub_config.path = (config.dir / "can.sock").string();
-  hub_config.faults = config.faults.can;
-  auto hub = dev::VirtualCanHub::start(hub_config);
-  if (!hub) return std::move(hub).error();
-  impl->hub = std::move(hub).value();
-  auto node = dev::VirtualCanChannel::connect(hub_config.path);
-  if (!node) return std::move(node).error();
-  impl->robot_node = std::move(node).value();
+  if (config.in_process_bus) {
+    if (config.faults.can.any()) {
+      return make_error(Errc::invalid_argument, "CAN faults (can.*) need the hub's socket bus, not the in-process one");
+    }
+    impl->memory_bus = std::make_unique<dev::MemoryCanBus>("robot");
+    impl->robot_node = impl->memory_bus->attach("base");
+    impl->can_bus = "mem:robot";  // for the record: no other process can reach it
+  } else {
+    dev::VirtualCanHubConfig hub_config;
+    hub_config.path = (config.dir / "can.sock").string();
+    hub_config.faults = config.faults.can;
+    auto hub = dev::VirtualCanHub::start(hub_config);
+    if (!hub) return std::move(hub).error();
+    impl->hub = std::move(hub).value();
+    impl->can_bus = hub_config.path;
+    auto node = dev::VirtualCanChannel::connect(hub_config.path);
+    if (!node) return std::move(node).error();
+    impl->robot_node = std::move(node).value();
+  }
   RobotSimulatorConfig robot_config;
   robot_config.model = scene.robot;
-  robot_config.time_scale = config.time_scale;
+  robot_config.time_scale = config.clock ? 1.0 : config.time_scale;  // virtual time needs no speed-up
+  robot_config.clock = config.clock;
   robot_config.seed = scene.seed;
   if (config.obstacles) robot_config.obstacles = std::make_shared<const FloorObstacles>(floor_obstacles(scene));
   impl->robot = std::make_unique<RobotSimulator>(*impl->robot_node, *impl->world, robot_config);
@@ -112,6 +126,7 @@ Result<std::unique_ptr<SiteSimulators>> SiteSimulators::start(const Scene& scene
   tls_config.seed = scene.seed;
   tls_config.threads = config.threads;
   tls_config.faults = config.faults.tls;
+  tls_config.clock = config.clock;
   impl->mesh_world = build_scene_mesh(scene);
   auto tls = TlsUnitSimulator::start(impl->mesh_world, *impl->world, tls_config);
   if (!tls) return std::move(tls).error();
@@ -122,7 +137,7 @@ Result<std::unique_ptr<SiteSimulators>> SiteSimulators::start(const Scene& scene
 std::string SiteSimulators::endpoints_yaml() const {
   std::ostringstream y;
   y << "scene: " << impl_->scene_name << "\nscene_file: " << impl_->scene_file.string() << "\n";
-  y << "robot:\n  can_bus: " << impl_->hub->path() << "\n  time_scale: " << impl_->time_scale << "\n";
+  y << "robot:\n  can_bus: " << impl_->can_bus << "\n  time_scale: " << impl_->time_scale << "\n";
   y << "rfid:\n  pty: " << impl_->rfid->pty_path() << "\n  tcp: {host: 127.0.0.1, port: " << impl_->rfid->tcp_port() << "}\n";
   // The program that scans as the simulated head was set up (the scene's profile or --scanner-profile).
   y << "scanner: {horizontal_step_deg: " << impl_->scanner.horizontal_step_deg << ", vertical_step_deg: " << impl_->scanner.vertical_step_deg
@@ -132,7 +147,14 @@ std::string SiteSimulators::endpoints_yaml() const {
   return y.str();
 }
 
-const std::string& SiteSimulators::can_bus() const { return impl_->hub->path(); }
+const std::string& SiteSimulators::can_bus() const { return impl_->can_bus; }
+
+Result<std::unique_ptr<dev::CanChannel>> SiteSimulators::robot_bus_node(const std::string& name) {
+  if (impl_->memory_bus) return impl_->memory_bus->attach(name);
+  auto node = dev::VirtualCanChannel::connect(impl_->can_bus);
+  if (!node) return std::move(node).error();
+  return std::unique_ptr<dev::CanChannel>(std::move(node).value());
+}
 const std::string& SiteSimulators::rfid_pty() const { return impl_->rfid->pty_path(); }
 std::uint16_t SiteSimulators::rfid_tcp_port() const { return impl_->rfid->tcp_port(); }
 std::uint16_t SiteSimulators::tls_modbus_port() const { return impl_->tls->modbus_port(); }

@@ -15,7 +15,7 @@
 namespace tlsbim::dev {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+constexpr int kMaxFramesPerTick = 512;  // a flood on the bus cannot starve the command stream
 
 struct Goal {
   double x = 0.0, y = 0.0, yaw = 0.0;
@@ -56,6 +56,8 @@ std::string describe_errors(std::uint16_t bits) {
 struct RobotBase::Impl {
   CanChannel& channel;
   RobotBaseConfig config;
+  SteadyClock steady;
+  Clock& clock;
 
   mutable std::mutex mutex;
   mutable std::condition_variable changed;
@@ -81,11 +83,11 @@ struct RobotBase::Impl {
   bool base_restarted = false;         // a fresh 0x211 showed the base out of CAN mode
   std::optional<agx::Odometry> held_odometry;  // latest 0x311 while resyncing
   Clock::time_point last_resync_request{};
+  Clock::time_point next_attempt_at{};  // while reconnecting: when the next reconnect() is due
 
-  std::thread receiver;
-  std::thread commander;
+  std::unique_ptr<Ticker> ticker;
 
-  Impl(CanChannel& c, RobotBaseConfig cfg) : channel(c), config(cfg) {}
+  Impl(CanChannel& c, RobotBaseConfig cfg) : channel(c), config(cfg), clock(cfg.clock ? *cfg.clock : steady) {}
 
   Clock::duration scaled(std::chrono::milliseconds d) const {
     const double s = std::max(config.time_scale, 1e-6);
@@ -109,14 +111,17 @@ struct RobotBase::Impl {
     return fresh_system_state && state.system.control_mode == agx::ControlMode::can_command;
   }
 
-  void receive_loop();
-  void command_loop();
+  void tick();
+  void take_frames();
+  std::size_t next_frames(std::array<can_frame, 2>& frames);  // under the lock: what this tick sends
   void handle(const can_frame& f);
   void integrate(const agx::Odometry& o);
   agx::MotionCommand control();
   bool stalled(double linear_mps, const Eigen::Vector2d& at, double distance_left);  // under the lock
   std::optional<Error> fault_locked(Clock::time_point now) const;
-  bool recover(const Error& cause);  // receive thread; false: gave up or stopping
+  void lose_link_locked(const Error& cause);  // the channel failed: start (or go on with) an outage
+  void schedule_attempt_locked(Clock::time_point now);
+  void attempt_reconnect(std::unique_lock<std::mutex>& lock);  // when the next attempt is due
   void resync_locked();              // on each 0x211 while resyncing
   void give_up_locked(const std::string& detail);
   std::string resync_text() const;
@@ -154,7 +159,7 @@ void RobotBase::Impl::handle(const can_frame& f) {
     if (auto m = agx::decode_system_state(f)) {
       state.system = *m;
       state.has_system_state = true;
-      last_system_state = Clock::now();
+      last_system_state = clock.now();
       if (state.link == RobotLink::resyncing) resync_locked();
     } else {
       ++state.bad_frames;
@@ -212,7 +217,7 @@ void RobotBase::Impl::resync_locked() {
 
 void RobotBase::Impl::give_up_locked(const std::string& detail) {
   state.link = RobotLink::lost;
-  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - lost_at).count();
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(clock.now() - lost_at).count();
   link_error = device_error(DeviceErrc::disconnected,
                             who() + ": bus lost, gave up after " + attempts_text(state.reconnect_attempts) +
                                 " to reconnect in " + std::to_string(ms) + " ms" + detail + " (cause: " + loss_cause +
@@ -220,12 +225,11 @@ void RobotBase::Impl::give_up_locked(const std::string& detail) {
   changed.notify_all();
 }
 
-bool RobotBase::Impl::recover(const Error& cause) {
-  std::unique_lock lock(mutex);
-  if (stopping) return false;
+void RobotBase::Impl::lose_link_locked(const Error& cause) {
+  const auto now = clock.now();
   if (state.link == RobotLink::up) {
     // A new outage. One lost again while re-syncing goes on with its attempts and budget.
-    lost_at = Clock::now();
+    lost_at = now;
     loss_cause = cause.message;
     last_attempt_error.clear();
     errors_before_loss = state.system.error_code;
@@ -233,71 +237,90 @@ bool RobotBase::Impl::recover(const Error& cause) {
     state.reconnect_attempts = 0;
   }
   state.link = RobotLink::reconnecting;
-  for (;;) {
-    const int attempt = state.reconnect_attempts + 1;
-    const auto now = Clock::now();
-    const auto give_up = lost_at + config.reconnect_timeout;
-    if ((config.max_reconnect_attempts > 0 && state.reconnect_attempts >= config.max_reconnect_attempts) ||
-        now >= give_up) {
-      give_up_locked(last_attempt_error.empty() ? "" : " (last attempt: " + last_attempt_error + ")");
-      return false;
-    }
-    link_error = device_error(DeviceErrc::disconnected,
-                              who() + ": bus lost, reconnecting (attempt " + std::to_string(attempt) +
-                                  "; cause: " + loss_cause +
-                                  (last_attempt_error.empty() ? "" : "; last attempt: " + last_attempt_error) + ")");
-    changed.notify_all();
-    // The last wait is cut to the budget, so the final attempt falls on its end.
-    const auto wait = std::min<Clock::duration>(backoff(attempt), give_up - now);
-    if (changed.wait_for(lock, wait, [&] { return stopping; })) return false;
-    state.reconnect_attempts = attempt;
-    lock.unlock();
-    const Status reconnected = channel.reconnect();
-    lock.lock();
-    if (stopping) return false;
-    if (!reconnected) {
-      last_attempt_error = reconnected.error().message;
-      continue;
-    }
-    ++state.reconnects;
-    state.link = RobotLink::resyncing;
-    reconnected_at = Clock::now();
-    fresh_system_state = false;
-    held_odometry.reset();
-    last_resync_request = {};  // the first request right after the first fresh 0x211
-    link_error = device_error(DeviceErrc::disconnected, resync_text());
-    changed.notify_all();
-    return true;
-  }
+  schedule_attempt_locked(now);
 }
 
-void RobotBase::Impl::receive_loop() {
-  for (;;) {
-    {
-      std::lock_guard lock(mutex);
-      if (stopping) return;
-      if (state.link == RobotLink::resyncing && Clock::now() >= resync_deadline()) {
-        const std::string why = !fresh_system_state ? "no 0x211 since the reconnect"
-                                : !base_in_can_mode() ? "0x211 does not show CAN command mode (0x01) after 0x421"
-                                                      : "0x441 did not clear the command timeout (0x0200)";
-        give_up_locked(": the bus came back but the base did not confirm (" + why + ")");
-        return;
-      }
-    }
-    auto frame = channel.receive(config.io_timeout);
+// The next attempt, or the end when the budget is spent. The last wait is cut to the budget,
+// so the final attempt falls on its end.
+void RobotBase::Impl::schedule_attempt_locked(Clock::time_point now) {
+  const auto give_up = lost_at + config.reconnect_timeout;
+  if ((config.max_reconnect_attempts > 0 && state.reconnect_attempts >= config.max_reconnect_attempts) || now >= give_up) {
+    give_up_locked(last_attempt_error.empty() ? "" : " (last attempt: " + last_attempt_error + ")");
+    return;
+  }
+  const int attempt = state.reconnect_attempts + 1;
+  link_error = device_error(DeviceErrc::disconnected,
+                            who() + ": bus lost, reconnecting (attempt " + std::to_string(attempt) + "; cause: " + loss_cause +
+                                (last_attempt_error.empty() ? "" : "; last attempt: " + last_attempt_error) + ")");
+  next_attempt_at = now + std::min<Clock::duration>(backoff(attempt), give_up - now);
+  changed.notify_all();
+}
+
+void RobotBase::Impl::attempt_reconnect(std::unique_lock<std::mutex>& lock) {
+  if (clock.now() < next_attempt_at) return;
+  ++state.reconnect_attempts;
+  lock.unlock();
+  const Status reconnected = channel.reconnect();
+  lock.lock();
+  if (stopping || state.link != RobotLink::reconnecting) return;
+  if (!reconnected) {
+    last_attempt_error = reconnected.error().message;
+    schedule_attempt_locked(clock.now());
+    return;
+  }
+  ++state.reconnects;
+  state.link = RobotLink::resyncing;
+  reconnected_at = clock.now();
+  fresh_system_state = false;
+  held_odometry.reset();
+  last_resync_request = {};  // the first request right after the first fresh 0x211
+  link_error = device_error(DeviceErrc::disconnected, resync_text());
+  changed.notify_all();
+}
+
+void RobotBase::Impl::take_frames() {
+  for (int n = 0; n < kMaxFramesPerTick; ++n) {
+    auto frame = channel.receive(std::chrono::milliseconds(0));
     if (frame) {
       handle(*frame);
       continue;
     }
     const auto code = frame.error().code;
-    if (code == DeviceErrc::timeout) continue;
+    if (code == DeviceErrc::timeout) return;  // nothing more this tick
+    std::lock_guard lock(mutex);
     if (code == DeviceErrc::bad_frame || code == DeviceErrc::device_fault) {
-      std::lock_guard lock(mutex);
       ++state.bad_frames;  // garbage on the bus or a bus error frame: keep listening
       changed.notify_all();
       continue;
     }
-    if (!recover(frame.error())) return;  // disconnected, io: the channel itself failed
+    lose_link_locked(frame.error());  // disconnected, io: the channel itself failed
+    return;
+  }
+}
+
+void RobotBase::Impl::tick() {
+  std::unique_lock lock(mutex);
+  if (stopping || state.link == RobotLink::lost) return;
+  if (state.link == RobotLink::reconnecting) {
+    attempt_reconnect(lock);
+    if (state.link != RobotLink::resyncing) return;  // no channel to send on yet
+  }
+  lock.unlock();
+  take_frames();
+  lock.lock();
+  if (state.link == RobotLink::resyncing && clock.now() >= resync_deadline()) {
+    const std::string why = !fresh_system_state ? "no 0x211 since the reconnect"
+                            : !base_in_can_mode() ? "0x211 does not show CAN command mode (0x01) after 0x421"
+                                                  : "0x441 did not clear the command timeout (0x0200)";
+    give_up_locked(": the bus came back but the base did not confirm (" + why + ")");
+    return;
+  }
+  if (!enabled || paused.load() || state.link == RobotLink::reconnecting || state.link == RobotLink::lost) return;
+  std::array<can_frame, 2> frames{};
+  const std::size_t count = next_frames(frames);
+  lock.unlock();
+  for (std::size_t i = 0; i < count; ++i) {
+    (void)channel.send(frames[i], config.io_timeout);  // a lost frame is re-sent next period
   }
 }
 
@@ -325,7 +348,7 @@ std::optional<Error> RobotBase::Impl::fault_locked(Clock::time_point now) const 
 // Watches for a base that is commanded forward and does not move; drops the goal with the
 // reason when it has stood for stall_after. True when it did.
 bool RobotBase::Impl::stalled(double linear_mps, const Eigen::Vector2d& at, double distance_left) {
-  const auto now = Clock::now();
+  const auto now = clock.now();
   if (std::abs(linear_mps) < 0.05) {
     stall_since.reset();
     return false;
@@ -379,51 +402,34 @@ agx::MotionCommand RobotBase::Impl::control() {
   return cmd;
 }
 
-void RobotBase::Impl::command_loop() {
-  auto next = Clock::now();
-  std::unique_lock lock(mutex);
-  for (;;) {
-    next += scaled(config.command_period);
-    const auto now = Clock::now();
-    if (next < now) next = now;  // fell behind: do not burst
-    changed.wait_until(lock, next, [&] { return stopping; });
-    if (stopping) return;
-    if (!enabled || paused.load()) continue;
-    if (state.link == RobotLink::reconnecting || state.link == RobotLink::lost) continue;  // no channel to send on
-    std::array<can_frame, 2> frames{};
-    std::size_t count = 0;
-    if (state.link == RobotLink::resyncing) {
-      // Re-sync: ask again (every 100 ms, like enable()) for what the outage took, and feed
-      // the watchdog with zero until the base confirms; the goal resumes after that. No 0x421
-      // before the first fresh 0x211: the mode that one shows tells a restarted base from
-      // one that kept power, and an early 0x421 would hide a restart.
-      const auto at = Clock::now();
-      if (fresh_system_state && at - last_resync_request >= scaled(std::chrono::milliseconds(100))) {
-        last_resync_request = at;
-        if (!base_in_can_mode()) {
-          frames[count++] = agx::encode(agx::ControlModeRequest{agx::ControlMode::can_command});
-        } else if (outage_tripped_watchdog()) {
-          frames[count++] = agx::encode(agx::ErrorClear{0x00});
-        }
+std::size_t RobotBase::Impl::next_frames(std::array<can_frame, 2>& frames) {
+  std::size_t count = 0;
+  if (state.link == RobotLink::resyncing) {
+    // Re-sync: ask again (every 100 ms, like enable()) for what the outage took, and feed
+    // the watchdog with zero until the base confirms; the goal resumes after that. No 0x421
+    // before the first fresh 0x211: the mode that one shows tells a restarted base from
+    // one that kept power, and an early 0x421 would hide a restart.
+    const auto at = clock.now();
+    if (fresh_system_state && at - last_resync_request >= scaled(std::chrono::milliseconds(100))) {
+      last_resync_request = at;
+      if (!base_in_can_mode()) {
+        frames[count++] = agx::encode(agx::ControlModeRequest{agx::ControlMode::can_command});
+      } else if (outage_tripped_watchdog()) {
+        frames[count++] = agx::encode(agx::ErrorClear{0x00});
       }
-      frames[count++] = agx::encode(agx::MotionCommand{});
-    } else {
-      agx::MotionCommand cmd{};
-      if (!fault_locked(Clock::now())) cmd = control();
-      frames[count++] = agx::encode(cmd);
     }
-    lock.unlock();
-    for (std::size_t i = 0; i < count; ++i) {
-      (void)channel.send(frames[i], config.io_timeout);  // a lost frame is re-sent next period
-    }
-    lock.lock();
+    frames[count++] = agx::encode(agx::MotionCommand{});
+    return count;
   }
+  agx::MotionCommand cmd{};
+  if (!fault_locked(clock.now())) cmd = control();
+  frames[count++] = agx::encode(cmd);
+  return count;
 }
 
 RobotBase::RobotBase(CanChannel& channel, RobotBaseConfig config)
     : impl_(std::make_unique<Impl>(channel, config)) {
-  impl_->receiver = std::thread([this] { impl_->receive_loop(); });
-  impl_->commander = std::thread([this] { impl_->command_loop(); });
+  impl_->ticker = impl_->clock.every(impl_->scaled(impl_->config.command_period), [this] { impl_->tick(); });
 }
 
 RobotBase::~RobotBase() {
@@ -434,13 +440,13 @@ RobotBase::~RobotBase() {
     was_enabled = impl_->enabled;
   }
   impl_->changed.notify_all();
-  impl_->commander.join();
-  impl_->receiver.join();
+  impl_->ticker.reset();
   if (was_enabled) (void)impl_->channel.send(agx::encode(agx::MotionCommand{}), impl_->config.io_timeout);
 }
 
 Status RobotBase::enable() {
-  const auto deadline = Clock::now() + impl_->scaled(impl_->config.enable_timeout);
+  Clock& clock = impl_->clock;
+  const auto deadline = clock.now() + impl_->scaled(impl_->config.enable_timeout);
   const auto resend = impl_->scaled(std::chrono::milliseconds(100));
   std::optional<Error> send_error;
   for (;;) {
@@ -452,8 +458,8 @@ Status RobotBase::enable() {
       send_error = Error{s.error().code, impl_->who() + ": enable: " + s.error().message};
     }
     std::unique_lock lock(impl_->mutex);
-    const auto until = std::min(deadline, Clock::now() + resend);
-    const bool confirmed = impl_->changed.wait_until(lock, until, [&] {
+    const auto until = std::min(deadline, clock.now() + resend);
+    const bool confirmed = clock.wait_for(lock, impl_->changed, until - clock.now(), [&] {
       return impl_->state.link == RobotLink::lost ||
              (impl_->state.link == RobotLink::up && impl_->state.has_system_state &&
               impl_->state.system.control_mode == agx::ControlMode::can_command);
@@ -463,7 +469,7 @@ Status RobotBase::enable() {
       impl_->enabled = true;
       return {};
     }
-    if (Clock::now() >= deadline) {
+    if (clock.now() >= deadline) {
       const std::string within = std::to_string(impl_->config.enable_timeout.count()) + " ms";
       if (impl_->link_error) {
         return Error{impl_->link_error->code, impl_->link_error->message + "; enable: not confirmed within " + within};
@@ -486,7 +492,7 @@ Status RobotBase::drive_to(double x, double y, double yaw_rad) {
   if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(yaw_rad)) {
     return make_error(Errc::invalid_argument, impl_->who() + ": drive_to: goal is not finite");
   }
-  if (auto fault = impl_->fault_locked(Clock::now())) return *fault;
+  if (auto fault = impl_->fault_locked(impl_->clock.now())) return *fault;
   impl_->goal = Goal{x, y, wrap_angle(yaw_rad), false};
   impl_->goal_error.reset();
   impl_->stall_since.reset();
@@ -495,11 +501,12 @@ Status RobotBase::drive_to(double x, double y, double yaw_rad) {
 }
 
 Status RobotBase::wait_until_reached(std::chrono::milliseconds timeout) {
-  const auto deadline = Clock::now() + impl_->scaled(timeout);
+  Clock& clock = impl_->clock;
+  const auto deadline = clock.now() + impl_->scaled(timeout);
   const auto poll = impl_->scaled(std::chrono::milliseconds(20));  // re-check staleness
   std::unique_lock lock(impl_->mutex);
   for (;;) {
-    const auto now = Clock::now();
+    const auto now = clock.now();
     // While the link recovers the goal stands: an outage the budget covers is no failure.
     const bool recovering = impl_->recovering();
     if (!recovering) {
@@ -522,7 +529,10 @@ Status RobotBase::wait_until_reached(std::chrono::milliseconds timeout) {
       if (recovering) return Error{impl_->link_error->code, impl_->link_error->message + "; " + within};
       return device_error(DeviceErrc::timeout, impl_->who() + ": " + within);
     }
-    impl_->changed.wait_until(lock, std::min(deadline, now + poll));
+    const bool had_goal = impl_->goal.has_value();
+    const auto link = impl_->state.link;
+    clock.wait_for(lock, impl_->changed, std::min(deadline, now + poll) - now,
+                   [&] { return impl_->goal.has_value() != had_goal || impl_->state.link != link; });
   }
 }
 
@@ -553,14 +563,14 @@ RobotBaseState RobotBase::state() const {
 
 Status RobotBase::health() const {
   std::lock_guard lock(impl_->mutex);
-  if (auto fault = impl_->fault_locked(Clock::now())) return *fault;
+  if (auto fault = impl_->fault_locked(impl_->clock.now())) return *fault;
   return {};
 }
 
 bool RobotBase::wait_for_state(const std::function<bool(const RobotBaseState&)>& pred,
                                std::chrono::milliseconds timeout) const {
   std::unique_lock lock(impl_->mutex);
-  return impl_->changed.wait_for(lock, timeout, [&] { return pred(impl_->state); });
+  return impl_->clock.wait_for(lock, impl_->changed, timeout, [&] { return pred(impl_->state); });
 }
 
 void RobotBase::pause_command_stream(bool paused) { impl_->paused.store(paused); }

@@ -3,12 +3,9 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <condition_variable>
 #include <mutex>
 #include <numbers>
-#include <thread>
 #include <vector>
 
 #include "tlsbim/common/random.hpp"
@@ -17,8 +14,8 @@
 namespace tlsbim::sim {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 namespace agx = dev::agx;
+constexpr int kMaxFramesPerStep = 256;  // a flood on the bus cannot stall the physics
 
 double approach(double value, double target, double max_step) {
   return value + std::clamp(target - value, -max_step, max_step);
@@ -34,10 +31,10 @@ struct RobotSimulator::Impl {
   dev::CanChannel& channel;
   WorldState& world;
   RobotSimulatorConfig config;
+  SteadyClock steady;
+  Clock& clock;
 
   mutable std::mutex mutex;
-  std::condition_variable wake;
-  bool stopping = false;
 
   // Guarded by mutex.
   agx::SystemState system;
@@ -50,7 +47,7 @@ struct RobotSimulator::Impl {
   double x = 0.0, y = 0.0, yaw = 0.0;      // true pose
   RobotSimulatorStats stats;
 
-  // Step thread only.
+  // Tick only.
   Rng rng;
   // Odometry error of the current leg (motion between two stops), drawn when the base starts
   // moving: the scene's drift is per leg (σ = distance_pct % of the leg, σ = yaw_deg_per_m ×
@@ -68,11 +65,14 @@ struct RobotSimulator::Impl {
   std::uint8_t count = 0;
   std::int64_t step = 0;
 
-  std::thread stepper;
-  std::thread receiver;
+  // Tick only: the bus outage being recovered from.
+  int reconnect_attempt = 0;
+  Clock::time_point next_reconnect{};
+
+  std::unique_ptr<Ticker> ticker;
 
   Impl(dev::CanChannel& c, WorldState& wo, const RobotSimulatorConfig& cfg)
-      : channel(c), world(wo), config(cfg), rng(derive_seed(cfg.seed, 0x5C0u)) {
+      : channel(c), world(wo), config(cfg), clock(cfg.clock ? *cfg.clock : steady), rng(derive_seed(cfg.seed, 0x5C0u)) {
     x = cfg.model.start.x();
     y = cfg.model.start.y();
     yaw = wrap_angle(deg_to_rad(cfg.model.start.z()));
@@ -82,9 +82,9 @@ struct RobotSimulator::Impl {
     world.set_T_world_base(pose_from_xyz_yaw(x, y, 0.0, yaw));
   }
 
-  void receive_loop();
-  bool reconnect();  // receive thread; false when stopping
-  void step_loop();
+  void tick();
+  void take_frames();
+  void reconnect();
   void handle(const can_frame& f);
   std::vector<can_frame> advance(double dt);  // under the lock; frames to publish
   bool blocked(double nx, double ny);          // under the lock
@@ -127,36 +127,33 @@ void RobotSimulator::Impl::handle(const can_frame& f) {
   }
 }
 
-void RobotSimulator::Impl::receive_loop() {
-  for (;;) {
-    {
-      std::lock_guard lock(mutex);
-      if (stopping) return;
-    }
-    auto f = channel.receive(std::chrono::milliseconds(20));
+void RobotSimulator::Impl::take_frames() {
+  for (int n = 0; n < kMaxFramesPerStep; ++n) {
+    auto f = channel.receive(std::chrono::milliseconds(0));
     if (f) {
       handle(*f);
+      reconnect_attempt = 0;
     } else if (f.error().code == dev::DeviceErrc::bad_frame) {
       std::lock_guard lock(mutex);
       ++stats.bad_frames;
-    } else if (f.error().code != dev::DeviceErrc::timeout) {
-      if (!reconnect()) return;  // the bus is gone: get back on it
+    } else {
+      if (f.error().code != dev::DeviceErrc::timeout) reconnect();  // the bus is gone: get back on it
+      return;
     }
   }
 }
 
-bool RobotSimulator::Impl::reconnect() {
-  std::unique_lock lock(mutex);
-  for (int attempt = 1;; ++attempt) {
-    if (wake.wait_for(lock, config.reconnect_backoff.delay(attempt), [&] { return stopping; })) return false;
-    lock.unlock();
-    const Status s = channel.reconnect();
-    lock.lock();
-    if (s) {
-      ++stats.reconnects;
-      return true;
-    }
+void RobotSimulator::Impl::reconnect() {
+  const auto now = clock.now();
+  if (now < next_reconnect) return;
+  ++reconnect_attempt;
+  if (channel.reconnect()) {
+    std::lock_guard lock(mutex);
+    ++stats.reconnects;
+    reconnect_attempt = 0;
+    return;
   }
+  next_reconnect = now + config.reconnect_backoff.delay(reconnect_attempt);
 }
 
 constexpr double kContactRelease = 0.01;  // m off an obstacle before a touch counts as a new contact
@@ -207,7 +204,9 @@ std::vector<can_frame> RobotSimulator::Impl::advance(double dt) {
   double ds_wheel = 0.5 * (dl + dr);
   const double dyaw_wheel = (dr - dl) / config.track_width;
   const double step_noise = 0.25 * config.model.odometry_drift.distance_pct / 100.0;
-  double ds = ds_wheel * (1.0 - config.wheel_slip + scale_bias + step_noise * rng.normal());
+  // Drawn only while the wheels turn: standing still (however long) leaves the sequence as
+  // it is, so the same seed drives the same legs whatever the waits between them.
+  double ds = ds_wheel == 0.0 ? 0.0 : ds_wheel * (1.0 - config.wheel_slip + scale_bias + step_noise * rng.normal());
   const double dyaw = dyaw_wheel * (1.0 + turn_bias) + std::abs(ds_wheel) * yaw_bias;
   const double mid = yaw + 0.5 * dyaw;
   if (blocked(x + ds * std::cos(mid), y + ds * std::sin(mid))) {
@@ -258,39 +257,24 @@ std::vector<can_frame> RobotSimulator::Impl::advance(double dt) {
   return out;
 }
 
-void RobotSimulator::Impl::step_loop() {
-  const double dt = 1.0 / config.update_hz;
-  const auto period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(dt / std::max(config.time_scale, 1e-6)));
-  auto next = Clock::now();
-  std::unique_lock lock(mutex);
-  for (;;) {
-    next += period;
-    if (Clock::now() - next > 10 * period) next = Clock::now();  // far behind: do not race to catch up
-    wake.wait_until(lock, next, [&] { return stopping; });
-    if (stopping) return;
-    auto frames = advance(dt);
-    lock.unlock();
-    for (const auto& f : frames) (void)channel.send(f, std::chrono::milliseconds(10));
-    lock.lock();
+void RobotSimulator::Impl::tick() {
+  take_frames();
+  std::vector<can_frame> frames;
+  {
+    std::lock_guard lock(mutex);
+    frames = advance(1.0 / config.update_hz);
   }
+  for (const auto& f : frames) (void)channel.send(f, std::chrono::milliseconds(10));
 }
 
 RobotSimulator::RobotSimulator(dev::CanChannel& channel, WorldState& world, RobotSimulatorConfig config)
     : impl_(std::make_unique<Impl>(channel, world, config)) {
-  impl_->receiver = std::thread([this] { impl_->receive_loop(); });
-  impl_->stepper = std::thread([this] { impl_->step_loop(); });
+  const double period_s = 1.0 / (impl_->config.update_hz * std::max(impl_->config.time_scale, 1e-6));
+  impl_->ticker = impl_->clock.every(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_s)),
+                                     [this] { impl_->tick(); });
 }
 
-RobotSimulator::~RobotSimulator() {
-  {
-    std::lock_guard lock(impl_->mutex);
-    impl_->stopping = true;
-  }
-  impl_->wake.notify_all();
-  impl_->stepper.join();
-  impl_->receiver.join();
-}
+RobotSimulator::~RobotSimulator() { impl_->ticker.reset(); }
 
 void RobotSimulator::set_estop(bool engaged) {
   std::lock_guard lock(impl_->mutex);

@@ -121,6 +121,10 @@ class TlsUnitSimulatorImpl final : public TlsUnitSimulator {
   std::shared_ptr<const PointCloud> cloud_;
   std::size_t points_ready_ = 0;
   bool ready_ = false, aborted_ = false;  // ready_: every row cast, block_count final
+  std::unique_ptr<ClockScope> scan_hold_;  // while the current scan is cast
+  void hold_time_locked() {
+    if (config_.clock && !scan_hold_) scan_hold_ = config_.clock->hold();
+  }
   std::atomic<std::uint64_t> blocks_sent_{0};
 
   TcpSocket modbus_listener_, data_listener_;
@@ -168,6 +172,7 @@ void TlsUnitSimulatorImpl::stop() {
   if (stopping_.exchange(true)) return;
   {
     std::lock_guard lock(mutex_);
+    scan_hold_.reset();
     changed_.notify_all();
   }
   {
@@ -332,6 +337,7 @@ std::uint8_t TlsUnitSimulatorImpl::start_scan_locked() {
   points_ready_ = 0;
   ready_ = false;
   aborted_ = false;
+  hold_time_locked();
   publish_locked();
   changed_.notify_all();
   const std::uint64_t seed = unit_scan_seed(config_.seed, status_.scan_id);
@@ -352,6 +358,7 @@ void TlsUnitSimulatorImpl::abort_locked() {
   status_.progress_pct = 0.0;
   status_.point_count = 0;
   status_.block_count = 0;
+  scan_hold_.reset();
   publish_locked();
   changed_.notify_all();
 }
@@ -367,6 +374,7 @@ void TlsUnitSimulatorImpl::run_scan(std::uint32_t generation, ScannerModel model
     status_.state = TlsState::error;
     status_.error_code = TlsErrorCode::simulation_failed;
     publish_locked();
+    scan_hold_.reset();
     changed_.notify_all();
     return;
   }
@@ -408,10 +416,15 @@ void TlsUnitSimulatorImpl::run_scan(std::uint32_t generation, ScannerModel model
     changed_.notify_all();
     // A stalled head: holding this call holds back every later row (the simulator hands rows
     // out one call at a time), so the scan stays incomplete until the fault is lifted.
-    changed_.wait(lock, [&] {
+    const auto head_moves = [&] {
       const int hold = faults_.hold_scan_after_rows;
       return stopping_ || generation != generation_ || hold < 0 || rows_done < static_cast<std::size_t>(hold);
-    });
+    };
+    if (!head_moves()) {
+      scan_hold_.reset();  // a hung head takes time: the client's timeout must run out
+      changed_.wait(lock, head_moves);
+      if (!stopping_ && generation == generation_) hold_time_locked();
+    }
   };
   PointCloud cloud = simulator.scan(T_world_scanner, options);
   std::lock_guard lock(mutex_);
@@ -426,6 +439,7 @@ void TlsUnitSimulatorImpl::run_scan(std::uint32_t generation, ScannerModel model
   status_.point_count = static_cast<std::uint32_t>(points_ready_);
   status_.block_count = static_cast<std::uint32_t>((points_ready_ + per_block - 1) / per_block);
   publish_locked();
+  scan_hold_.reset();  // the scan is done at this simulated moment
   changed_.notify_all();
 }
 

@@ -12,6 +12,7 @@
 
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/mesh.hpp"
+#include "tlsbim/devices/can/memory_can_bus.hpp"
 #include "tlsbim/devices/can/virtual_can_hub.hpp"
 #include "tlsbim/simulators/rfid/rfid_simulator.hpp"
 #include "tlsbim/simulators/robot/robot_simulator.hpp"
@@ -40,6 +41,12 @@ struct SiteSimulatorsConfig {
   // load, and the school demo then lost up to 11 of 30 stations even with the session's
   // back-off-and-relocalise recovery; tests turn it on (RobotSimulator::set_obstacles).
   bool obstacles = false;
+  // Every simulator's time (the robot's steps, the TLS unit's holds); null: the host's steady
+  // clock. With a VirtualClock, set in_process_bus too, so that the driver shares the base's
+  // bus without a socket between them (robot_bus_node) and the pair runs in lockstep.
+  Clock* clock = nullptr;
+  // The base on a MemoryCanBus in this process instead of the hub's socket (no CAN faults).
+  bool in_process_bus = false;
 };
 
 class SiteSimulators {
@@ -53,7 +60,9 @@ class SiteSimulators {
   // The endpoints as YAML (scene, scene_file, robot, rfid, tls), a valid station config.
   std::string endpoints_yaml() const;
 
-  const std::string& can_bus() const;
+  const std::string& can_bus() const;  // the hub's socket path; "mem:robot" with in_process_bus
+  // A node on the base's bus for a driver in this process (the memory bus, or the hub's).
+  Result<std::unique_ptr<dev::CanChannel>> robot_bus_node(const std::string& name);
   const std::string& rfid_pty() const;
   std::uint16_t rfid_tcp_port() const;
   std::uint16_t tls_modbus_port() const;

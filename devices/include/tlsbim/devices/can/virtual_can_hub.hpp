@@ -20,6 +20,7 @@ struct CanFaults {
   std::chrono::microseconds delay{0};       // added to every frame ...
   std::chrono::microseconds delay_jitter{0};  // ... plus uniform [0, jitter)
   std::uint64_t seed = 1;
+  bool any() const { return drop_probability > 0.0 || delay.count() > 0 || delay_jitter.count() > 0; }
 };
 
 struct VirtualCanHubConfig {

@@ -1,12 +1,13 @@
 // The AgileX robot base over CAN (protocol V2). enable() switches the base to CAN command
-// mode (0x421) and waits until 0x211 confirms it; from then on a thread streams 0x111 at
-// 50 Hz (zero when idle) so that the base's 500 ms watchdog stays quiet. drive_to() sets a
+// mode (0x421) and waits until 0x211 confirms it; from then on a tick of the injected Clock
+// streams 0x111 at 50 Hz (zero when idle) so that the base's 500 ms watchdog stays quiet; the
+// same tick first takes the frames that arrived since the last one. drive_to() sets a
 // goal in the odometry frame (the pose at the first 0x311), which a closed-loop controller on
 // the odometry integrated from 0x311 reaches under the speed limits; wait_until_reached()
 // returns when it is there, or the first fault: stale feedback (no 0x211 for 500 ms), e-stop,
 // error bits (0x0200 watchdog), a lost link, or the deadline.
 //
-// A lost channel (hub restarted, interface down) is not final: the receive thread calls
+// A lost channel (hub restarted, interface down) is not final: the tick calls
 // channel.reconnect() with bounded exponential back-off, then re-syncs with the base (0x421
 // again if it had been enabled, 0x441 when the outage alone tripped its 0x0200 watchdog) and
 // resumes the goal. While that runs every call reports DeviceErrc::disconnected naming the
@@ -21,6 +22,7 @@
 #include <optional>
 
 #include "tlsbim/common/backoff.hpp"
+#include "tlsbim/common/clock.hpp"
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/devices/can/can_channel.hpp"
@@ -47,11 +49,12 @@ struct RobotBaseConfig {
   std::chrono::milliseconds stall_after{2000};
   double stall_travel = 0.01;  // m
   double time_scale = 1.0;  // > 1: the base's clock runs faster (a simulator's time scale)
+  Clock* clock = nullptr;   // every wait, time stamp and the command tick; null: the host's
   // Reconnect after a lost channel: attempt n waits reconnect_backoff.delay(n)
   // (common/backoff.hpp) before it. The driver gives up (RobotLink::lost) when reconnect_timeout has
   // passed since the loss without the base confirming again (once the channel is back the
   // base always gets at least enable_timeout), or after max_reconnect_attempts failed
-  // attempts (0: only the timeout bounds them). Wall clock, not scaled by time_scale: a hub
+  // attempts (0: only the timeout bounds them). On `clock`, not scaled by time_scale: a hub
   // or an interface comes back on the host's clock, not the base's.
   Backoff reconnect_backoff{std::chrono::milliseconds(20), std::chrono::milliseconds(1000)};
   std::chrono::milliseconds reconnect_timeout{10000};
@@ -61,7 +64,7 @@ struct RobotBaseConfig {
 class RobotBase : public MobileBase {
  public:
   explicit RobotBase(CanChannel& channel, RobotBaseConfig config = {});
-  ~RobotBase() override;  // streams one zero command and stops its threads
+  ~RobotBase() override;  // stops its tick and sends one zero command
   RobotBase(const RobotBase&) = delete;
   RobotBase& operator=(const RobotBase&) = delete;
 

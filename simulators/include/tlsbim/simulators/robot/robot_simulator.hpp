@@ -1,12 +1,14 @@
 // The AgileX base as a real peer on a CAN channel (usually a VirtualCanChannel node): it
 // answers protocol V2 exactly as docs/devices/robot-can.md describes. Differential-drive
-// kinematics integrated on its own thread at a fixed step (sim time; time_scale > 1 runs it
-// faster than the wall clock), wheel slip and odometry drift (RobotModel::odometry_drift,
+// kinematics integrated at a fixed step, one tick of the injected Clock (sim time; on the
+// steady clock time_scale > 1 runs it faster than the wall), wheel slip and odometry drift (RobotModel::odometry_drift,
 // seeded), acceleration limits, battery drain, the 500 ms command watchdog (stops the base,
 // sets error bit 0x0200 until 0x441), e-stop injection. The true pose goes to WorldState.
-// When the virtual bus goes away (hub restarted) the base keeps moving and stepping, and its
-// receive thread calls channel.reconnect() with back-off until it is on the bus again: the
-// wheel counters, pose and error bits go on as a powered base's would.
+// Each step first takes the frames that arrived since the last one (a base's controller reads
+// its CAN mailbox once per control cycle), then integrates and publishes. When the bus goes
+// away (hub restarted) the base keeps moving and stepping, and calls channel.reconnect() with
+// back-off until it is on the bus again: the wheel counters, pose and error bits go on as a
+// powered base's would.
 #pragma once
 
 #include <chrono>
@@ -15,6 +17,7 @@
 #include <string>
 
 #include "tlsbim/common/backoff.hpp"
+#include "tlsbim/common/clock.hpp"
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/devices/can/can_channel.hpp"
 #include "tlsbim/devices/robot/agilex_codec.hpp"
@@ -41,10 +44,11 @@ struct RobotSimulatorConfig {
   double battery_full_v = 26.4;
   double battery_drain_v_per_hour = 0.6;  // idle
   double battery_drain_v_per_km = 1.0;    // extra, driving
-  double time_scale = 1.0;            // sim seconds per wall second
+  double time_scale = 1.0;            // sim seconds per second of `clock`
+  Clock* clock = nullptr;             // what steps the base; null: the host's steady clock
   std::uint64_t seed = 1;
-  // Back on the bus after the channel failed: reconnect() after reconnect_backoff.delay(n),
-  // until it works or the simulator stops. Wall clock.
+  // Back on the bus after the channel failed: reconnect() after reconnect_backoff.delay(n) of
+  // `clock` (not scaled), until it works or the simulator stops.
   Backoff reconnect_backoff{std::chrono::milliseconds(20), std::chrono::milliseconds(200)};
   // What the base cannot drive through (floor_obstacles.hpp); none: an open floor. A step that
   // would bring the base's collision disc into one is not taken: the body stops (speed 0, the
@@ -65,7 +69,7 @@ struct RobotSimulatorStats {
 
 class RobotSimulator {
  public:
-  // Starts both threads; the true pose is written to `world` on every step.
+  // Starts stepping; the true pose is written to `world` on every step.
   RobotSimulator(dev::CanChannel& channel, WorldState& world, RobotSimulatorConfig config = {});
   ~RobotSimulator();
   RobotSimulator(const RobotSimulator&) = delete;

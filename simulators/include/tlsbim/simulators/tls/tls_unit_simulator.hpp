@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 
+#include "tlsbim/common/clock.hpp"
 #include "tlsbim/common/error.hpp"
 #include "tlsbim/common/mesh.hpp"
 #include "tlsbim/devices/tls/tls_types.hpp"
@@ -43,6 +44,9 @@ struct TlsUnitSimulatorConfig {
   std::uint16_t points_per_block = 4096;
   dev::tls::TlsIdentity identity{"tlsbim", "SimTLS-360", "SIM-0001", 1, 2, 0, 1};
   TlsFaults faults;
+  // A virtual clock stands still while a scan is cast (Clock::hold), so that the scan ends at
+  // the same simulated moment however long the ray casting takes; null: no holds.
+  Clock* clock = nullptr;
 };
 
 // Every scan its own noise, as a real head's: scan id n (1, 2, ... as start_scan numbers them)

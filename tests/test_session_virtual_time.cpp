@@ -1,0 +1,251 @@
+// The scanning session in this process on one VirtualClock (issue 15): the simulators of
+// tests/data/station-room.yaml, the real drivers from apps/'s device factory (the base on an
+// in-process CAN bus, the RFID reader on a pty, the TLS unit on Modbus TCP and its data port)
+// and the orchestrator all wait on the same clock. Time moves only while every participant
+// waits, so the scenarios take the machine's compute time, not the robot's driving time, and
+// the same seed gives the same session, byte for byte. The operator's e-stop and a person
+// stepping into the base's path act at simulated moments (ticks of the clock), not at
+// wall-clock ones. test_scan_session.cpp runs the same kind of scenarios as a user does, over
+// the CLI and the wall clock.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+
+#include "../apps/src/device_factory.hpp"
+#include "../apps/src/scan_localiser.hpp"
+#include "../apps/src/station_from_scene.hpp"
+#include "session_checks.hpp"
+#include "tlsbim/acquisition/scan_session.hpp"
+#include "tlsbim/common/clock.hpp"
+#include "tlsbim/scene/floor_obstacles.hpp"
+#include "tlsbim/scene/scene_loader.hpp"
+#include "tlsbim/simulators/site_simulators.hpp"
+
+namespace tlsbim {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace test;
+using std::chrono::milliseconds;
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("tlsbim-vt-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// A site on its own virtual clock, and one session run against it.
+struct VirtualSite {
+  VirtualClock clock;
+  std::unique_ptr<sim::SiteSimulators> simulators;
+  acq::StationConfig config;
+
+  explicit VirtualSite(const fs::path& dir, const sim::SiteFaults& faults = {}) {
+    auto scene = sim::load_scene(kScene);
+    EXPECT_TRUE(scene) << scene.error().message;
+    sim::SiteSimulatorsConfig c;
+    c.dir = dir;
+    c.threads = 2;
+    c.faults = faults;
+    c.clock = &clock;
+    c.in_process_bus = true;
+    c.obstacles = true;  // the base stops at walls and furniture
+    auto s = sim::SiteSimulators::start(*scene, kScene, c);
+    EXPECT_TRUE(s) << s.error().message;
+    simulators = std::move(s).value();
+    std::ofstream(dir / "station.yaml") << simulators->endpoints_yaml()
+                                        << "retries: {attempts: 3, backoff_initial_s: 0.05, backoff_max_s: 0.2}\n"
+                                        << "timeouts: {estop_wait_s: 20}\n";
+    auto loaded = acq::load_station_config(dir / "station.yaml");
+    EXPECT_TRUE(loaded) << loaded.error().message;
+    config = std::move(loaded).value();
+    const Status completed = app::complete_from_scene(config);
+    EXPECT_TRUE(completed.ok()) << completed.error().message;
+  }
+
+  Result<acq::ScanSessionSummary> run(const fs::path& session, std::function<void(const acq::JournalEntry&)> on_step = {}) {
+    app::DeviceWiring wiring;
+    wiring.clock = &clock;
+    wiring.open_can_bus = [this] { return simulators->robot_bus_node("driver"); };
+    const auto devices = app::make_station_devices(config, wiring);
+    app::ScanLocaliserConfig lc;
+    lc.threads = 2;
+    app::ScanLocaliser localiser(lc);
+    acq::ScanSessionOptions options;
+    options.quiet = true;
+    options.clock = &clock;
+    options.on_step = std::move(on_step);
+    options.localise = [&](int station, const PointCloud& cloud, const Pose& prior) { return localiser.place(station, cloud, prior); };
+    return acq::run_scan_session(config, session, *devices, options);
+  }
+};
+
+double wall_seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+TEST(VirtualTimeSession, TheSameSeedGivesTheSameSessionByteForByte) {
+  const fs::path dir = fresh_dir("same");
+  struct Run {
+    std::map<int, acq::StationRecord> stations;
+    Pose T_world_base_true;
+    double simulated_s = 0.0;
+  };
+  std::vector<Run> runs;
+  for (int k = 0; k < 2; ++k) {
+    const fs::path site_dir = dir / ("site" + std::to_string(k));
+    fs::create_directories(site_dir);
+    VirtualSite site(site_dir);
+    const auto t0 = std::chrono::steady_clock::now();
+    auto summary = site.run(site_dir / "session");
+    ASSERT_TRUE(summary) << summary.error().message;
+    EXPECT_EQ(summary->done, 3u);
+    EXPECT_EQ(summary->failed, 0u);
+    expect_complete(site_dir / "session");
+    runs.push_back({stations_of(site_dir / "session"), site.simulators->world().T_world_base(),
+                    std::chrono::duration<double>(site.clock.elapsed()).count()});
+    std::printf("run %d: %.1f s simulated in %.2f s of wall time\n", k, runs.back().simulated_s, wall_seconds_since(t0));
+  }
+  EXPECT_GT(runs[0].simulated_s, 10.0) << "three legs of about 2 m at 0.5 m/s at the most";
+  EXPECT_EQ(runs[0].simulated_s, runs[1].simulated_s);
+  EXPECT_TRUE(runs[0].T_world_base_true.isApprox(runs[1].T_world_base_true, 0.0)) << "the base stops at the same spot";
+  for (int i = 0; i < 3; ++i) {
+    SCOPED_TRACE("station " + std::to_string(i));
+    const auto& a = runs[0].stations.at(i);
+    const auto& b = runs[1].stations.at(i);
+    EXPECT_TRUE(a.T_world_scan_odometry.isApprox(b.T_world_scan_odometry, 0.0));
+    EXPECT_EQ(file_bytes(dir / "site0" / "session" / a.scan_file), file_bytes(dir / "site1" / "session" / b.scan_file));
+    EXPECT_EQ(file_bytes(dir / "site0" / "session" / acq::tag_file_name(i)),
+              file_bytes(dir / "site1" / "session" / acq::tag_file_name(i)));
+  }
+  fs::remove_all(dir);
+}
+
+// The operator presses the e-stop as station 1 is finished and releases it 1.5 simulated
+// seconds later: the session pauses, then finishes every station.
+TEST(VirtualTimeSession, AnEstopPausesTheSessionUntilReleased) {
+  const fs::path dir = fresh_dir("estop");
+  VirtualSite site(dir);
+  std::optional<Clock::time_point> pressed;
+  std::mutex m;
+  const auto hand = site.clock.every(milliseconds(100), [&] {
+    std::lock_guard lock(m);
+    if (pressed && site.clock.now() - *pressed >= milliseconds(1500)) {
+      site.simulators->robot().set_estop(false);
+      pressed.reset();
+    }
+  });
+  bool once = false;
+  auto summary = site.run(dir / "session", [&](const acq::JournalEntry& e) {
+    std::lock_guard lock(m);
+    if (e.step != acq::Step::station_done || once) return;
+    once = true;
+    site.simulators->robot().set_estop(true);
+    pressed = site.clock.now();
+  });
+  ASSERT_TRUE(summary) << summary.error().message;
+  EXPECT_EQ(summary->done, 3u);
+  ASSERT_EQ(summary->pauses.size(), 1u);
+  EXPECT_NE(summary->pauses[0].find("emergency stop engaged"), std::string::npos) << summary->pauses[0];
+  expect_complete(dir / "session");
+  fs::remove_all(dir);
+}
+
+// Someone steps into the base's path halfway from station 1 to 2 and away once it has backed
+// off: the drive fails as obstructed, the session backs off, places the base by a scan and
+// drives the leg again.
+TEST(VirtualTimeSession, AnObstructedDriveBacksOffRelocalisesAndDrivesAgain) {
+  const fs::path dir = fresh_dir("obstructed");
+  VirtualSite site(dir);
+  auto scene = sim::load_scene(kScene);
+  ASSERT_TRUE(scene) << scene.error().message;
+  const auto plain = std::make_shared<const sim::FloorObstacles>(sim::floor_obstacles(*scene));
+  auto with_person = std::make_shared<sim::FloorObstacles>(*plain);
+  with_person->solids.push_back({"a person", sim::Footprint::circle({2.9, 1.35}, 0.20)});
+  sim::RobotSimulator& base = site.simulators->robot();
+  std::mutex m;
+  bool in_the_way = false, stepped_away = false;
+  std::optional<Eigen::Vector2d> contact;
+  const auto person = site.clock.every(milliseconds(50), [&] {
+    std::lock_guard lock(m);
+    if (!in_the_way || stepped_away) return;
+    const Eigen::Vector2d at = site.simulators->world().T_world_base().translation().head<2>();
+    if (!contact && base.stats().collisions > 0) contact = at;
+    if (contact && (at - *contact).norm() > 0.2) {  // it backed off
+      base.set_obstacles(plain);
+      stepped_away = true;
+    }
+  });
+  auto summary = site.run(dir / "session", [&](const acq::JournalEntry& e) {
+    std::lock_guard lock(m);
+    if (e.step != acq::Step::station_done || in_the_way) return;
+    base.set_obstacles(with_person);
+    in_the_way = true;
+  });
+  ASSERT_TRUE(summary) << summary.error().message;
+  EXPECT_TRUE(stepped_away);
+  EXPECT_EQ(base.stats().last_contact, "a person");
+  EXPECT_EQ(summary->done, 3u);
+  expect_complete(dir / "session");
+  auto journal = acq::Journal::open(dir / "session" / "journal.jsonl");
+  ASSERT_TRUE(journal) << journal.error().message;
+  const acq::JournalEntry* retry = journal->find(acq::Step::retry, 1);
+  ASSERT_NE(retry, nullptr);
+  EXPECT_NE(retry->detail.find("obstructed"), std::string::npos) << retry->detail;
+  fs::remove_all(dir);
+}
+
+// Cut data streams and broken RFID answers are retried; a station whose scanner keeps failing
+// is recorded as failed and the session goes on.
+TEST(VirtualTimeSession, DeviceFaultsAreRetriedAndAFailingStationIsRecorded) {
+  {
+    const fs::path dir = fresh_dir("faults");
+    sim::SiteFaults faults;
+    faults.tls.cut_stream_after_blocks = 0;
+    faults.tls.cut_stream_times = 6;
+    faults.rfid.clean_first = 2;
+    faults.rfid.garbage_next = 4;
+    VirtualSite site(dir, faults);
+    auto summary = site.run(dir / "session");
+    ASSERT_TRUE(summary) << summary.error().message;
+    EXPECT_EQ(summary->done, 3u);
+    EXPECT_GE(summary->retries.size(), 2u);
+    expect_complete(dir / "session");
+    fs::remove_all(dir);
+  }
+  {
+    const fs::path dir = fresh_dir("failing");
+    sim::SiteFaults faults;
+    faults.tls.exception_input_register = 100;  // the state register answers with an exception, always
+    VirtualSite site(dir, faults);
+    auto summary = site.run(dir / "session");
+    ASSERT_TRUE(summary) << summary.error().message;
+    EXPECT_EQ(summary->done, 0u);
+    EXPECT_EQ(summary->failed, 3u);
+    const auto stations = stations_of(dir / "session");
+    ASSERT_EQ(stations.size(), 3u);
+    for (const auto& [i, s] : stations) {
+      EXPECT_EQ(s.status, "failed");
+      EXPECT_NE(s.failure.find("exception"), std::string::npos) << s.failure;
+    }
+    // The base still drove the whole plan: by its odometry it reached the last station (within
+    // the controller's tolerance), and truly stands there up to the odometry's drift.
+    auto journal = acq::Journal::open(dir / "session" / "journal.jsonl");
+    ASSERT_TRUE(journal) << journal.error().message;
+    const acq::JournalEntry* arrived = journal->find(acq::Step::drive_done, 2);
+    ASSERT_NE(arrived, nullptr);
+    EXPECT_LT((arrived->T_world_base->translation().head<2>() - Eigen::Vector2d(1.2, 1.9)).norm(), 0.05);
+    const Eigen::Vector3d truth = site.simulators->world().T_world_base().translation();
+    EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 1.9)).norm(), kDriftBound);
+    fs::remove_all(dir);
+  }
+}
+
+}  // namespace
+}  // namespace tlsbim
