@@ -102,7 +102,10 @@ set(TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS
   modbus_request "tlsbim::devices"
   scene "tlsbim::scene"
   station_config "tlsbim::acquisition"
-  rfid_responder "tlsbim::simulators")
+  rfid_responder "tlsbim::simulators"
+  robot_simulator "tlsbim::simulators"
+  can_hub "tlsbim::devices"
+  tls_stream_server "tlsbim::simulators")
 while(TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS)
   list(POP_FRONT TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS target library)
   string(TOUPPER ${target} define)

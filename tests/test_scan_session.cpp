@@ -239,7 +239,9 @@ TEST(ScanSession, KilledAtAnyMomentResumesWithNothingLostOrDuplicated) {
   std::vector<Scenario> scenarios;
   // Three kills per seed, each uniform within 60 % of a session's time from the start of its
   // run (a resumed run is shorter, so that most of them still hit).
-  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+  // (Twenty-odd stops at random steps run on the virtual clock in test_session_virtual_time.cpp;
+  // here the kills are real, at wall-clock moments, inside writes too.)
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     Rng rng(derive_seed(seed, 0xC4A5, 0));
     Scenario sc{"seed " + std::to_string(seed), {}};
     for (int k = 0; k < 3; ++k) {
@@ -300,7 +302,7 @@ TEST(ScanSession, KilledAtAnyMomentResumesWithNothingLostOrDuplicated) {
     std::printf("%s: %d kill(s) (after: %s), resumed to 3/3 stations\n", sc.name.c_str(), kills, killed_after.c_str());
     total_kills += kills;
   }
-  EXPECT_GE(total_kills, 20) << "kill points that hit a running session";
+  EXPECT_GE(total_kills, 8) << "kill points that hit a running session";
   std::printf("%d kill points in %zu scenarios, each resumed to the uninterrupted session's stations and tags\n", total_kills,
               scenarios.size());
   fs::remove_all(dir);

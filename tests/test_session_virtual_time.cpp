@@ -22,6 +22,7 @@
 #include "session_checks.hpp"
 #include "tlsbim/acquisition/scan_session.hpp"
 #include "tlsbim/common/clock.hpp"
+#include "tlsbim/common/random.hpp"
 #include "tlsbim/scene/floor_obstacles.hpp"
 #include "tlsbim/scene/scene_loader.hpp"
 #include "tlsbim/simulators/site_simulators.hpp"
@@ -49,13 +50,13 @@ struct VirtualSite {
   explicit VirtualSite(const fs::path& dir, const sim::SiteFaults& faults = {}) {
     auto scene = sim::load_scene(kScene);
     EXPECT_TRUE(scene) << scene.error().message;
+    fs::create_directories(dir);
     sim::SiteSimulatorsConfig c;
     c.dir = dir;
     c.threads = 2;
     c.faults = faults;
     c.clock = &clock;
     c.in_process_bus = true;
-    c.obstacles = true;  // the base stops at walls and furniture
     auto s = sim::SiteSimulators::start(*scene, kScene, c);
     EXPECT_TRUE(s) << s.error().message;
     simulators = std::move(s).value();
@@ -69,7 +70,8 @@ struct VirtualSite {
     EXPECT_TRUE(completed.ok()) << completed.error().message;
   }
 
-  Result<acq::ScanSessionSummary> run(const fs::path& session, std::function<void(const acq::JournalEntry&)> on_step = {}) {
+  Result<acq::ScanSessionSummary> run(const fs::path& session, std::function<void(const acq::JournalEntry&)> on_step = {},
+                                      bool resume = false) {
     app::DeviceWiring wiring;
     wiring.clock = &clock;
     wiring.open_can_bus = [this] { return simulators->robot_bus_node("driver"); };
@@ -79,6 +81,7 @@ struct VirtualSite {
     app::ScanLocaliser localiser(lc);
     acq::ScanSessionOptions options;
     options.quiet = true;
+    options.resume = resume;
     options.clock = &clock;
     options.on_step = std::move(on_step);
     options.localise = [&](int station, const PointCloud& cloud, const Pose& prior) { return localiser.place(station, cloud, prior); };
@@ -245,6 +248,68 @@ TEST(VirtualTimeSession, DeviceFaultsAreRetriedAndAFailingStationIsRecorded) {
     EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 1.9)).norm(), kDriftBound);
     fs::remove_all(dir);
   }
+}
+
+// The session stops dead after a random journaled step — the moment a kill lands between two
+// writes — three times per seed, and each time resumes on the same site: every run ends
+// with the stations and tags of an uninterrupted session, and nothing finished before a stop
+// changes. (test_scan_session.cpp kills `tlsbim scan` with SIGKILL at wall-clock moments,
+// inside writes too.)
+struct Stopped {};
+
+TEST(VirtualTimeSession, StoppedAfterRandomStepsResumesToTheUninterruptedStations) {
+  const fs::path dir = fresh_dir("stops");
+  std::map<int, acq::StationRecord> reference;
+  std::size_t steps = 0;
+  {
+    VirtualSite site(dir / "reference");
+    auto summary = site.run(dir / "reference" / "session", [&](const acq::JournalEntry&) { ++steps; });
+    ASSERT_TRUE(summary) << summary.error().message;
+    reference = stations_of(dir / "reference" / "session");
+  }
+  ASSERT_GT(steps, 10u);
+  int stops = 0;
+  for (std::uint64_t seed = 1; seed <= 7; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    Rng rng(derive_seed(seed, 0xC4A5, 1));
+    const fs::path site_dir = dir / ("seed" + std::to_string(seed));
+    VirtualSite site(site_dir);
+    const fs::path session = site_dir / "session";
+    std::map<fs::path, std::string> finished;
+    bool resume = false;
+    for (int k = 0; k < 3; ++k) {
+      // Uniform within 60 % of a whole session's steps: a resumed run has fewer.
+      const std::size_t stop_after = 1 + static_cast<std::size_t>(rng.uniform() * 0.6 * static_cast<double>(steps));
+      std::size_t seen = 0;
+      try {
+        auto summary = site.run(session, [&](const acq::JournalEntry&) {
+          if (++seen == stop_after) throw Stopped{};
+        }, resume);
+        ASSERT_TRUE(summary) << summary.error().message;
+        break;  // it finished before the stop
+      } catch (const Stopped&) {
+        ++stops;
+      }
+      resume = true;
+      for (const char* sub : {"scans", "tags"}) {
+        std::error_code ec;
+        for (const auto& f : fs::directory_iterator(session / sub, ec)) finished.emplace(f.path(), file_bytes(f.path()));
+      }
+    }
+    auto summary = site.run(session, {}, resume);
+    ASSERT_TRUE(summary) << summary.error().message;
+    expect_complete(session);
+    for (const auto& [path, bytes] : finished) EXPECT_EQ(file_bytes(path), bytes) << path << " changed after the stop";
+    const auto resumed = stations_of(session);
+    ASSERT_EQ(resumed.size(), reference.size());
+    for (const auto& [i, s] : resumed) {
+      EXPECT_EQ(tags_of(s), tags_of(reference.at(i))) << "station " << i;
+      EXPECT_NEAR(static_cast<double>(s.points), static_cast<double>(reference.at(i).points), 0.02 * static_cast<double>(reference.at(i).points));
+    }
+  }
+  EXPECT_GE(stops, 20) << "stops that hit a running session";
+  std::printf("%d stops in 7 seeds, each resumed to the uninterrupted session's stations and tags\n", stops);
+  fs::remove_all(dir);
 }
 
 }  // namespace

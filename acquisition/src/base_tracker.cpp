@@ -69,9 +69,12 @@ Pose BaseTracker::T_world_odom() const {
 
 Status BaseTracker::place(const Pose& T_world_base) {
   std::lock_guard lock(mutex_);
-  if (!base_) return {};
+  // Not placed is not "placed": the caller must not journal a pose that was never applied.
+  if (!base_) return make_error(Errc::invalid_argument, "placing the base: no base connected");
   const dev::RobotBaseState s = base_->state();
-  if (!s.odometer) return {};
+  if (!s.odometer) {
+    return dev::device_error(dev::DeviceErrc::timeout, base_->endpoint() + ": placing the base: no odometry (0x311) received yet");
+  }
   T_world_odom_ = T_world_base * s.T_odom_base.inverse();
   anchor_ = {T_world_base, *s.odometer};
   return anchor_file_.write(anchor_);

@@ -36,7 +36,9 @@ class BaseTracker {
   dev::MobileBase* base() const;  // null until connected
   Pose T_world_base_now() const;
   Pose T_world_odom() const;
-  Status place(const Pose& T_world_base);  // the base stands at T_world_base now
+  // The base stands at T_world_base now: odometry continues from there (and the anchor file
+  // says so); an error when there is no base or no odometry to anchor to.
+  Status place(const Pose& T_world_base);
   void start_keeper();
   void stop_keeper();
 

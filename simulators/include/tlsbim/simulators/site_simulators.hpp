@@ -36,11 +36,10 @@ struct SiteSimulatorsConfig {
   double time_scale = 1.0;    // robot simulation seconds per wall second
   int threads = 0;            // ray-casting threads of the TLS unit, 0 = all cores
   SiteFaults faults;
-  // The base stops at walls and furniture (floor_obstacles.hpp). Off by default: on the wall
-  // clock a long leg's odometry drift (0.45 m over 7 m at 1 deg/m) sometimes meets a wall under
-  // load, and the school demo then lost up to 11 of 30 stations even with the session's
-  // back-off-and-relocalise recovery; tests turn it on (RobotSimulator::set_obstacles).
-  bool obstacles = false;
+  // The base stops at walls and furniture (floor_obstacles.hpp): a drive into one fails as
+  // obstructed, which the session recovers from (back off, place by a scan, drive again).
+  // Off: an open floor (the base drives through walls), for tests of something else.
+  bool obstacles = true;
   // Every simulator's time (the robot's steps, the TLS unit's holds); null: the host's steady
   // clock. With a VirtualClock, set in_process_bus too, so that the driver shares the base's
   // bus without a socket between them (robot_bus_node) and the pair runs in lockstep.
