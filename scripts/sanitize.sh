@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# AddressSanitizer + UndefinedBehaviorSanitizer over the device, protocol-codec and
-# acquisition tests (issue 15): builds only their test programs in build-asan (the "asan"
-# preset of CMakePresets.json, gcc as it is) and runs them; any finding fails the run.
-# The CLI and scan-session tests need the whole pipeline built sanitized (about 6.7 times
-# slower to run): `cmake --preset asan && cmake --build build-asan && ctest --preset asan`.
+# AddressSanitizer + UndefinedBehaviorSanitizer over the device, protocol-codec, acquisition
+# and scan-session tests (issue 15): builds only their test programs in build-asan (the
+# "asan" preset of CMakePresets.json, gcc as it is) and runs them; any finding fails the run.
+# The sessions are the in-process ones on the virtual clock (test_session_virtual_time: the
+# simulators, the real drivers, the orchestrator and the scan localiser). The CLI tests need
+# the whole pipeline built sanitized (about 6.7 times slower to run):
+# `cmake --preset asan && cmake --build build-asan && ctest --preset asan`.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${ASAN_BUILD_DIR:-$root/build-asan}"
@@ -11,12 +13,12 @@ build="${ASAN_BUILD_DIR:-$root/build-asan}"
 # same test time, and still file:line in every report.
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -g1" -DCMAKE_C_FLAGS="-O1 -g1" \
   -DTLSBIM_SANITIZE=ON -DTLSBIM_BUILD_BENCH=OFF > /dev/null
-targets=(test_devices_can test_rfid test_rfid_usb test_devices_robot test_devices_tls test_acquisition)
+targets=(test_devices_can test_rfid test_rfid_usb test_devices_robot test_devices_tls test_acquisition test_session_virtual_time)
 cmake --build "$build" --parallel "$(nproc)" --target "${targets[@]}"
 suites="CanChannel|SocketCan|VirtualCanChannel|VirtualCanHub|RfidCodec|RfidCommands|RfidCrc|RfidDriver|RfidField|RfidSerial|RfidTcp"
 suites+="|RfidUsb|RfidUsbEmulated|AgilexCodec|RobotOverCan|ModbusRequest|TlsModbusConformance|TlsRegisterMap|TlsStreamCodec"
 suites+="|TlsUnitTest|Cases/StationConfigErrors|FailureClass|Journal|OdometryAnchor|SessionLock|StationConfig|VirtualClock|WithRetries"
-suites+="|IsoHostResponder"
+suites+="|IsoHostResponder|VirtualTimeSession"
 # umockdev's LD_PRELOAD comes before libasan in test_rfid_usb: the link-order check is off.
 export ASAN_OPTIONS="verify_asan_link_order=0:detect_leaks=1:abort_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
