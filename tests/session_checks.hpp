@@ -4,6 +4,7 @@
 #pragma once
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -20,6 +21,14 @@
 namespace tlsbim::test {
 
 namespace fs = std::filesystem;
+
+// An empty directory of this process's own under the temporary directory.
+inline fs::path fresh_session_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / (name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
 
 inline const std::string kScene = std::string(TLSBIM_TEST_DATA) + "/station-room.yaml";
 inline const std::set<std::string> kTags = {"E2801170000002A1000000A1", "E2801170000002A1000000A2", "E2801170000002A1000000A3"};

@@ -39,12 +39,7 @@ using namespace test;
 
 constexpr double kTimeScale = 10.0;  // the base's 500 ms watchdog is 50 ms of wall time
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("tlsbim-scan-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path fresh_dir(const std::string& name) { return fresh_session_dir("tlsbim-scan-" + name); }
 
 // The simulators of the scene and a station config naming them (the YAML tlsbim sim prints).
 struct Site {

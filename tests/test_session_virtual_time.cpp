@@ -34,12 +34,7 @@ namespace fs = std::filesystem;
 using namespace test;
 using std::chrono::milliseconds;
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("tlsbim-vt-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path fresh_dir(const std::string& name) { return fresh_session_dir("tlsbim-vt-" + name); }
 
 // A site on its own virtual clock, and one session run against it.
 struct VirtualSite {

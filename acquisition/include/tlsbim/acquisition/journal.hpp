@@ -33,7 +33,7 @@ enum class Step {
 struct JournalEntry {
   Step step = Step::session_started;
   int station = -1;
-  double time_s = 0.0;      // seconds since the session was created (wall clock)
+  double time_s = 0.0;      // seconds since the session was created (on the session's clock)
   std::size_t count = 0;
   std::string detail;
   std::optional<Pose> T_world_base;  // drive_done

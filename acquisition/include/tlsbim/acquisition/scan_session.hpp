@@ -41,7 +41,9 @@ struct ScanSessionSummary {
   std::vector<std::string> failures;  // "station 3: <why>"
   std::vector<std::string> pauses;    // "station 1: e-stop engaged, paused 4.2 s"
   std::size_t points = 0, tag_reads = 0, distinct_tags = 0;  // of the stations this run finished
-  double seconds = 0.0;        // wall clock of this run
+  // On the session's clock (ScanSessionOptions::clock): simulated seconds on a VirtualClock,
+  // where computing (localising) takes none.
+  double seconds = 0.0;        // this run
   double drive_seconds = 0.0;  // waiting on the base (driving, settling)
   double scan_seconds = 0.0;   // waiting on the scanner (start coil until the unit leaves scanning)
   double transfer_seconds = 0.0;  // downloading scans (the part after the last row)
