@@ -202,11 +202,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 #elif TLSBIM_FUZZ_CAN_HUB
   // Datagrams from a node, each a length byte and that many bytes: whatever they are, the hub
   // forwards or drops them and stays up; a good frame sent after them still gets through.
+  // The listener reads as it goes (a node that never reads fills its socket, and the hub then
+  // drops frames for it, as a bus drops them for a controller in overrun).
   HubAndNodes& h = hub_and_nodes();
   for (std::size_t at = 0; at < size;) {
     const std::size_t n = std::min<std::size_t>(data[at], size - at - 1);
     (void)h.sender->send_raw(data + at + 1, n, std::chrono::milliseconds(10));
     at += 1 + n;
+    for (;;) {
+      auto f = h.listener->receive(std::chrono::milliseconds(0));
+      if (!f && f.error().code == dev::DeviceErrc::timeout) break;
+    }
   }
   const can_frame probe = dev::make_can_frame(0x7AB, reinterpret_cast<const unsigned char*>("probe"), 5);
   if (!h.sender->send(probe, std::chrono::milliseconds(100))) __builtin_trap();

@@ -53,7 +53,9 @@ class MemoryCanNode final : public CanChannel {
 
   Result<can_frame> receive(std::chrono::milliseconds timeout) override {
     std::unique_lock lock(bus_->mutex);
-    if (!bus_->arrived.wait_for(lock, timeout, [&] { return !node_->queue.empty(); })) {
+    const auto arrived = [&] { return !node_->queue.empty(); };
+    // A tick polls with no timeout: answer at once, without a timed wait's system call.
+    if (timeout.count() <= 0 ? !arrived() : !bus_->arrived.wait_for(lock, timeout, arrived)) {
       return device_error(DeviceErrc::timeout, name() + ": no frame within " + std::to_string(timeout.count()) + " ms");
     }
     const can_frame frame = node_->queue.front();
