@@ -92,4 +92,20 @@ inline void expect_complete(const fs::path& session) {
   }
 }
 
+// A session resumed after interruptions: complete, every file finished before an interruption
+// unchanged, and the stations, tags and (from nearly the same poses) nearly the same point
+// counts of the uninterrupted `reference`.
+inline void expect_resumed_like(const fs::path& session, const std::map<int, acq::StationRecord>& reference,
+                                const std::map<fs::path, std::string>& finished_before) {
+  expect_complete(session);
+  for (const auto& [path, bytes] : finished_before) EXPECT_EQ(file_bytes(path), bytes) << path << " changed after an interruption";
+  const auto resumed = stations_of(session);
+  ASSERT_EQ(resumed.size(), reference.size());
+  for (const auto& [i, s] : resumed) {
+    EXPECT_EQ(tags_of(s), tags_of(reference.at(i))) << "station " << i;
+    EXPECT_NEAR(static_cast<double>(s.points), static_cast<double>(reference.at(i).points), 0.02 * static_cast<double>(reference.at(i).points))
+        << "station " << i;
+  }
+}
+
 }  // namespace tlsbim::test

@@ -280,16 +280,7 @@ TEST(ScanSession, KilledAtAnyMomentResumesWithNothingLostOrDuplicated) {
     }
     const auto r = run(scan_args(site, session, resume));
     ASSERT_EQ(r.exit_code, 0) << r.output;
-    expect_complete(session);
-    for (const auto& [path, bytes] : finished) EXPECT_EQ(file_bytes(path), bytes) << path << " changed after the kill";
-    // The same stations, tags and (from nearly the same poses) nearly the same scans.
-    const auto resumed = stations_of(session);
-    ASSERT_EQ(resumed.size(), reference.size());
-    for (const auto& [i, s] : resumed) {
-      EXPECT_EQ(tags_of(s), tags_of(reference.at(i))) << "station " << i;
-      EXPECT_NEAR(static_cast<double>(s.points), static_cast<double>(reference.at(i).points), 0.02 * static_cast<double>(reference.at(i).points))
-          << "station " << i;
-    }
+    expect_resumed_like(session, reference, finished);
     std::error_code ec;
     for (const auto& f : fs::recursive_directory_iterator(session, ec)) {
       EXPECT_EQ(f.path().filename().string().find(".tmp."), std::string::npos) << f.path() << " left behind";

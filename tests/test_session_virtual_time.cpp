@@ -293,14 +293,7 @@ TEST(VirtualTimeSession, StoppedAfterRandomStepsResumesToTheUninterruptedStation
     }
     auto summary = site.run(session, {}, resume);
     ASSERT_TRUE(summary) << summary.error().message;
-    expect_complete(session);
-    for (const auto& [path, bytes] : finished) EXPECT_EQ(file_bytes(path), bytes) << path << " changed after the stop";
-    const auto resumed = stations_of(session);
-    ASSERT_EQ(resumed.size(), reference.size());
-    for (const auto& [i, s] : resumed) {
-      EXPECT_EQ(tags_of(s), tags_of(reference.at(i))) << "station " << i;
-      EXPECT_NEAR(static_cast<double>(s.points), static_cast<double>(reference.at(i).points), 0.02 * static_cast<double>(reference.at(i).points));
-    }
+    expect_resumed_like(session, reference, finished);
   }
   EXPECT_GE(stops, 20) << "stops that hit a running session";
   std::printf("%d stops in 7 seeds, each resumed to the uninterrupted session's stations and tags\n", stops);
