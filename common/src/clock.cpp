@@ -288,9 +288,7 @@ Clock::time_point VirtualClock::now() const { return time_point(elapsed()); }
 
 double VirtualClock::unix_seconds() const { return unix_start_s_ + std::chrono::duration<double>(elapsed()).count(); }
 
-void VirtualClock::sleep_for(duration d) { advance(d); }
-
-void VirtualClock::advance(duration d) {
+void VirtualClock::sleep_for(duration d) {
   if (d <= duration::zero()) return;
   block(elapsed() + d, nullptr);
 }

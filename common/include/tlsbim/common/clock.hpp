@@ -116,7 +116,6 @@ class VirtualClock final : public Clock {
   std::unique_ptr<ClockScope> participate(std::uint64_t ticket = 0) override;
   std::uint64_t expect_participant() override;
   std::unique_ptr<ClockScope> hold() override;
-  void advance(duration d);  // as a sleep of d
   duration elapsed() const;
 
   struct State;

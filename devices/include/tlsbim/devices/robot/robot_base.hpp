@@ -42,7 +42,7 @@ struct RobotBaseConfig {
   std::chrono::milliseconds command_period{20};  // 0x111 stream, 50 Hz
   std::chrono::milliseconds stale_after{500};    // no 0x211 for this long: feedback stale
   std::chrono::milliseconds enable_timeout{1000};
-  std::chrono::milliseconds io_timeout{50};      // each send / receive wait
+  std::chrono::milliseconds io_timeout{50};      // each send (the tick takes received frames without waiting)
   // Commanded forward at >= 0.05 m/s for stall_after (base time) while odometry shows less than
   // stall_travel: the goal fails as obstructed (something stands in the way; retrying the same
   // straight leg would meet it again).
