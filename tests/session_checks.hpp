@@ -50,7 +50,7 @@ inline std::map<int, acq::StationRecord> stations_of(const fs::path& session) {
 
 inline std::set<std::string> tags_of(const acq::StationRecord& s) {
   std::set<std::string> tags;
-  for (const auto& r : s.tag_reads) tags.insert(r.tag);
+  for (const auto& r : s.tag_reads) tags.insert(r.id);
   return tags;
 }
 

@@ -177,5 +177,47 @@ TEST(SessionManifest, PointsAreVerifiedAndDuplicateIndicesRefused) {
   refused([](nlohmann::json& j) { j = nlohmann::json::array(); }, "session.json: expected an object, found array");
 }
 
+// One tag-read type from the driver to the files (issue 15): every field comes back as written,
+// in tags/NNN.json and in session.json; a read that lost its RSSI is refused by name.
+TEST(SessionManifest, TagReadsComeBackFieldForField) {
+  const fs::path dir = temp_dir("tags");
+  acq::SessionManifest manifest;
+  manifest.scene = "own site";
+  auto writer = acq::SessionWriter::create(dir / "s", manifest);
+  ASSERT_TRUE(writer.ok()) << writer.error().message;
+  const std::vector<acq::TagRead> reads = {
+      {.id = "E2801160600002084E1B2C3D", .tr_type = 0x84, .rssi_dbm = -61.0, .antenna = 2, .time_s = 12.5},
+      {.id = "3000ABCD", .tr_type = 0x03, .rssi_dbm = -48.0, .antenna = 0, .time_s = 13.0}};
+  ASSERT_TRUE(writer->write_tags(0, reads).ok());
+  const PointCloud scan = room_scan(1.0, 300);
+  ASSERT_TRUE(writer->write_scan(0, scan).ok());
+  acq::StationRecord record;
+  record.index = 0;
+  record.scan_file = "scans/000.pcd";
+  record.points = scan.size();
+  record.tag_reads = reads;
+  ASSERT_TRUE(writer->put_station(record).ok());
+  auto from_tags = writer->read_tags(0);
+  ASSERT_TRUE(from_tags.ok()) << from_tags.error().message;
+  auto from_manifest = acq::read_session(dir / "s");
+  ASSERT_TRUE(from_manifest.ok()) << from_manifest.error().message;
+  for (const auto* back : {&*from_tags, &from_manifest->stations.at(0).tag_reads}) {
+    ASSERT_EQ(back->size(), reads.size());
+    for (std::size_t k = 0; k < reads.size(); ++k) {
+      EXPECT_EQ((*back)[k].id, reads[k].id);
+      EXPECT_EQ((*back)[k].tr_type, reads[k].tr_type);
+      EXPECT_EQ((*back)[k].rssi_dbm, reads[k].rssi_dbm);
+      EXPECT_EQ((*back)[k].antenna, reads[k].antenna);
+      EXPECT_EQ((*back)[k].time_s, reads[k].time_s);
+    }
+  }
+  std::vector<acq::TagRead> no_rssi = reads;
+  no_rssi[1].rssi_dbm.reset();
+  ASSERT_TRUE(writer->write_tags(1, no_rssi).ok());
+  auto refused = writer->read_tags(1);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("tag_reads[1].rssi_dbm: missing"), std::string::npos) << refused.error().message;
+}
+
 }  // namespace
 }  // namespace tlsbim

@@ -17,6 +17,18 @@ using nlohmann::json;
 
 constexpr const char* kManifest = "session.json";
 
+// The session keeps only reads with an RSSI (TagInventory discards a round without), so the
+// files always carry one.
+json tag_reads_json(const std::vector<TagRead>& reads) {
+  json list = json::array();
+  for (const auto& r : reads) {
+    json read = {{"tag", r.id}, {"tr_type", r.tr_type}, {"antenna", r.antenna}, {"time_s", r.time_s}};
+    if (r.rssi_dbm) read["rssi_dbm"] = *r.rssi_dbm;  // never absent here; if it were, reading says "missing"
+    list.push_back(std::move(read));
+  }
+  return list;
+}
+
 json to_json(const SessionManifest& m) {
   json plan = json::array();
   for (const auto& p : m.plan) {
@@ -25,10 +37,7 @@ json to_json(const SessionManifest& m) {
   json stations = json::array();
   for (const auto& s : m.stations) {
     const Eigen::Vector3d t = s.T_world_scan_odometry.translation();
-    json reads = json::array();
-    for (const auto& r : s.tag_reads) {
-      reads.push_back({{"tag", r.tag}, {"rssi_dbm", r.rssi_dbm}, {"antenna", r.antenna}, {"time_s", r.time_s}});
-    }
+    const json reads = tag_reads_json(s.tag_reads);
     stations.push_back({{"index", s.index},
                         {"status", s.status},
                         {"scan", s.scan_file},
@@ -70,14 +79,20 @@ Result<TagRead> tag_read_of(const json& j, const std::string& where) {
   auto f = JsonFields::of(j, where);
   if (!f) return std::move(f).error();
   auto tag = f->string("tag");
+  auto tr_type = f->integer_or("tr_type", 0, 0, 255);
   auto rssi = f->number("rssi_dbm");
-  auto antenna = f->integer_or("antenna", 1, 1, 64);
+  auto antenna = f->integer_or("antenna", 0, 0, 64);
   auto time_s = f->number_or("time_s", 0.0);
   if (!tag) return std::move(tag).error();
+  if (!tr_type) return std::move(tr_type).error();
   if (!rssi) return std::move(rssi).error();
   if (!antenna) return std::move(antenna).error();
   if (!time_s) return std::move(time_s).error();
-  return TagRead{std::move(tag).value(), *rssi, static_cast<int>(*antenna), *time_s};
+  return TagRead{.id = std::move(tag).value(),
+                 .tr_type = static_cast<std::uint8_t>(*tr_type),
+                 .rssi_dbm = *rssi,
+                 .antenna = static_cast<int>(*antenna),
+                 .time_s = *time_s};
 }
 
 Result<std::vector<TagRead>> tag_reads_of(const json& list, const std::string& where) {
@@ -225,9 +240,7 @@ Status SessionWriter::write_scan(int index, const PointCloud& cloud_scanner) con
 
 Status SessionWriter::write_tags(int index, const std::vector<TagRead>& reads) const {
   if (Status s = ensure_directory(dir_ / "tags"); !s) return s;
-  json list = json::array();
-  for (const auto& r : reads) list.push_back({{"tag", r.tag}, {"rssi_dbm", r.rssi_dbm}, {"antenna", r.antenna}, {"time_s", r.time_s}});
-  return write_json(dir_ / tag_file_name(index), {{"station", index}, {"tag_reads", list}});
+  return write_json(dir_ / tag_file_name(index), {{"station", index}, {"tag_reads", tag_reads_json(reads)}});
 }
 
 Result<std::vector<TagRead>> SessionWriter::read_tags(int index) const {

@@ -1,7 +1,6 @@
 #include "station_session.hpp"
 
 #include <cmath>
-#include <set>
 
 #include "tlsbim/common/log.hpp"
 
@@ -158,11 +157,9 @@ Status StationSession::record_failed_station(int index, const Error& why) {
 
 Status StationSession::finish() {
   if (Status s = journal(Step::session_done, -1, summary_.done); !s) return s;
-  std::set<std::string> tags;
-  for (const auto& st : writer_.manifest().stations) {
-    for (const auto& r : st.tag_reads) tags.insert(r.tag);
-  }
-  summary_.distinct_tags = tags.size();
+  std::vector<TagRead> all;
+  for (const auto& st : writer_.manifest().stations) all.insert(all.end(), st.tag_reads.begin(), st.tag_reads.end());
+  summary_.distinct_tags = distinct_tags(all);
   return {};
 }
 

@@ -9,7 +9,7 @@ namespace tlsbim::acq {
 
 std::size_t distinct_tags(const std::vector<TagRead>& reads) {
   std::set<std::string> tags;
-  for (const auto& r : reads) tags.insert(r.tag);
+  for (const auto& r : reads) tags.insert(r.id);
   return tags.size();
 }
 
@@ -74,15 +74,14 @@ Result<std::vector<TagRead>> TagInventory::one_round() {
   auto found = reader_->inventory();
   if (!found) return std::move(found).error();
   const double t = session_time_();
-  std::vector<TagRead> reads;
-  for (const dev::rfid::TagRead& r : *found) {
+  for (TagRead& r : *found) {
     if (!r.rssi_dbm) {
       return dev::device_error(dev::DeviceErrc::protocol, reader_->endpoint() + ": tag " + r.id +
                                                               " reported without RSSI (antenna records off?); the round is discarded");
     }
-    reads.push_back(TagRead{.tag = r.id, .rssi_dbm = *r.rssi_dbm, .antenna = r.antenna, .time_s = t});
+    r.time_s = t;
   }
-  return reads;
+  return std::move(found).value();
 }
 
 void TagInventory::run_rounds(const std::string& label) {

@@ -41,7 +41,9 @@ Result<FurnitureStage> run_furniture(const fs::path& dir, const fs::path& fm_fil
   std::vector<furn::TagObservation> reads;
   for (const auto& st : session->stations) {
     const auto at = position_of.find(st.index);
-    for (const auto& r : st.tag_reads) reads.push_back({r.tag, r.rssi_dbm, at == position_of.end() ? -1 : at->second});
+    for (const auto& r : st.tag_reads) {
+      if (r.rssi_dbm) reads.push_back({r.id, *r.rssi_dbm, at == position_of.end() ? -1 : at->second});  // read_session requires it
+    }
   }
   auto candidates = furn::tags_to_candidates(reads, model, *db);
   if (!candidates) return std::move(candidates).error();

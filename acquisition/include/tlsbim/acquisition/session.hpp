@@ -14,6 +14,7 @@
 #include "tlsbim/common/inclination.hpp"
 #include "tlsbim/common/point_cloud.hpp"
 #include "tlsbim/common/pose.hpp"
+#include "tlsbim/devices/rfid/tag_reader.hpp"
 #include "tlsbim/devices/tls/tls_types.hpp"
 
 namespace tlsbim::acq {
@@ -25,12 +26,9 @@ using ScannerProgram = dev::tls::TlsProgram;
 // Station indices read from files are refused above this (a session is a few hundred stations).
 inline constexpr int kMaxStationIndex = 99999;
 
-struct TagRead {
-  std::string tag;  // EPC or UID, hexadecimal
-  double rssi_dbm = 0.0;
-  int antenna = 1;
-  double time_s = 0.0;  // since the session started
-};
+// The tag read, one type from the driver to the session files (the session stamps time_s and
+// keeps only reads with an RSSI; the files require it).
+using TagRead = dev::rfid::TagRead;
 
 struct StationRecord {
   int index = 0;

@@ -11,11 +11,13 @@
 
 namespace tlsbim::dev::rfid {
 
+// One tag read, the one type from the driver through the session to tags/NNN.json (issue 15).
 struct TagRead {
-  std::string id;                    // EPC or UID, upper-case hex, MSB first
+  std::string id;                    // EPC or UID, upper-case hex, MSB first ("tag" in files)
   std::uint8_t tr_type = 0;          // FEIG transponder type code
-  std::optional<double> rssi_dbm;    // with antenna records
+  std::optional<double> rssi_dbm;    // with antenna records; never a made-up 0 dBm
   int antenna = 0;                   // 0 when the reader does not say
+  double time_s = 0.0;               // when it was read: the session's seconds since it started
 };
 
 class TagReader {
