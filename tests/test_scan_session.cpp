@@ -1,9 +1,12 @@
 // The scanning session end to end through the devices: `tlsbim scan` (the real drivers and
 // the orchestrator, in a child process as a user runs it) against the device simulators of
-// tests/data/station-room.yaml, served by this process on loopback and UNIX endpoints. Each
-// scenario gets fresh simulators, so that its robot starts at the scene's start pose. The
-// e-stop, obstruction and failing-station scenarios run in-process on the virtual clock
-// (test_session_virtual_time.cpp), deterministic and in a fraction of the time.
+// tests/data/station-room.yaml, served by this process on loopback and UNIX endpoints, on the
+// wall clock: a simulator in another process, a second writer, and SIGKILL at wall-clock
+// moments. Each scenario gets fresh simulators, so that its robot starts at the scene's start
+// pose. Every other scenario (three stations and their localisation, e-stop, obstruction,
+// faults, a failing station and a failing reader, a stalled head, a refused resume, stops at
+// random steps) runs in-process on the virtual clock (test_session_virtual_time.cpp),
+// deterministic and in a fraction of the time.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <fcntl.h>
@@ -69,43 +72,6 @@ std::string scan_args(const Site& site, const fs::path& session, bool resume = f
   return "--quiet scan --config " + site.config.string() + " --out " + session.string() + (resume ? " --resume" : "");
 }
 
-TEST(ScanSession, ThreeStationsThroughTheSimulators) {
-  const fs::path dir = fresh_dir("three");
-  Site site = Site::start(dir);
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto r = run(scan_args(site, dir / "session"));
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("3 stations: 3 done, 0 failed"), std::string::npos) << r.output;
-  expect_complete(dir / "session");
-  // The true base pose (the simulators' truth) ends near the last station: the odometry the
-  // base is steered by drifts per leg (2 % and 1 deg per m over 5.7 m of path in three legs,
-  // plus wheel slip); the realisation depends on the scheduling (a base that stops mid-way
-  // starts a new leg), so the bound is the drift model's, not this seed's.
-  const Eigen::Vector3d truth = site.simulators->world().T_world_base().translation();
-  EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 1.9)).norm(), kDriftBound);
-  // Each scan after the first placed the base against the earlier ones (the station's own
-  // localisation): the last placement is where the base truly stands, up to the frame error
-  // of station 1's odometry (a 1 m first leg: 2 cm and 1 deg, about 5 cm two metres on).
-  auto journal = acq::Journal::open(dir / "session" / "journal.jsonl");
-  ASSERT_TRUE(journal) << journal.error().message;
-  ASSERT_TRUE(journal->has(acq::Step::localised, 1));
-  const acq::JournalEntry* placed = journal->find(acq::Step::localised, 2);
-  ASSERT_NE(placed, nullptr);
-  const Pose T_true = site.simulators->world().T_world_base();
-  const double placed_off = (placed->T_world_base->translation() - T_true.translation()).head<2>().norm();
-  const double odometry_off = (journal->find(acq::Step::drive_done, 2)->T_world_base->translation() - T_true.translation()).head<2>().norm();
-  std::printf("station 3: placed %.3f m from the truth, odometry %.3f m\n", placed_off, odometry_off);
-  EXPECT_LT(placed_off, 0.10);
-  EXPECT_LT(std::abs(rad_to_deg(wrap_angle(yaw_of(*placed->T_world_base) - yaw_of(T_true)))), 1.5);
-  // Station 2 has a planned heading of 90 deg; the others keep their heading of arrival.
-  const auto stations = stations_of(dir / "session");
-  ASSERT_EQ(stations.size(), 3u);
-  EXPECT_NEAR(rad_to_deg(yaw_of(stations.at(1).T_world_scan_odometry)), 90.0, 3.0);
-  std::printf("3-station session: %.1f s wall\n", seconds);
-  fs::remove_all(dir);
-}
-
 // As a user runs it: `tlsbim sim` in one terminal, `tlsbim scan` in another, with a config
 // that includes the endpoints the simulator printed.
 TEST(ScanSession, AgainstTlsbimSimInAnotherProcess) {
@@ -137,6 +103,7 @@ TEST(ScanSession, AgainstTlsbimSimInAnotherProcess) {
   ::waitpid(sim, &status, 0);
   std::fclose(lines);
   ASSERT_EQ(r.exit_code, 0) << r.output << "\nendpoints:\n" << endpoints;
+  EXPECT_NE(r.output.find("3 stations: 3 done, 0 failed"), std::string::npos) << r.output;
   expect_complete(dir / "session");
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "tlsbim sim did not stop cleanly on SIGTERM";
   fs::remove_all(dir);
@@ -153,20 +120,6 @@ TEST(ScanSession, ASecondWriterIsRefused) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("another process (pid " + std::to_string(::getpid()) + ") is writing this session"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(session / "session.json"));
-  fs::remove_all(dir);
-}
-
-TEST(ScanSession, ResumeRefusesAnotherPlanAndNewRefusesAStoredSession) {
-  const fs::path dir = fresh_dir("refuse");
-  Site site = Site::start(dir);
-  ASSERT_EQ(run(scan_args(site, dir / "session")).exit_code, 0);
-  const auto again = run(scan_args(site, dir / "session"));
-  EXPECT_EQ(again.exit_code, 1);
-  EXPECT_NE(again.output.find("pass --resume to continue it"), std::string::npos) << again.output;
-  std::ofstream(dir / "other.yaml") << "include: station.yaml\nplan: [[2, 2], [3, 3]]\n";
-  const auto other = run("--quiet scan --config " + (dir / "other.yaml").string() + " --out " + (dir / "session").string() + " --resume");
-  EXPECT_EQ(other.exit_code, 1);
-  EXPECT_NE(other.output.find("its plan has 3 stations"), std::string::npos) << other.output;
   fs::remove_all(dir);
 }
 
@@ -291,69 +244,6 @@ TEST(ScanSession, KilledAtAnyMomentResumesWithNothingLostOrDuplicated) {
   EXPECT_GE(total_kills, 8) << "kill points that hit a running session";
   std::printf("%d kill points in %zu scenarios, each resumed to the uninterrupted session's stations and tags\n", total_kills,
               scenarios.size());
-  fs::remove_all(dir);
-}
-
-// Faults the drivers cannot absorb alone fail a step; the session retries it and says so.
-TEST(ScanSession, DeviceFaultsAreRetriedAndListedInTheSummary) {
-  const fs::path dir = fresh_dir("faults");
-  sim::SiteFaults faults;
-  faults.tls.cut_stream_after_blocks = 0;  // more cuts without a good block than the driver's
-  faults.tls.cut_stream_times = 6;         // 4 resumes: the first download fails, the retry succeeds
-  faults.rfid.clean_first = 2;             // reader info and the first inventory, then ...
-  faults.rfid.garbage_next = 4;            // ... more broken answers than the reader's 3 attempts
-  Site site = Site::start(dir, faults);
-  // Without the reference scan at the start (localisation off) the first scan meets the cuts.
-  std::ofstream(dir / "no-reference.yaml") << "include: station.yaml\nlocalise: false\n";
-  const auto r = run("scan --config " + (dir / "no-reference.yaml").string() + " --out " + (dir / "session").string());
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("3 stations: 3 done, 0 failed"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("station 1/3 scan (attempt 2/3)"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("station 1/3 inventory (attempt 2/3)"), std::string::npos) << r.output;
-  expect_complete(dir / "session");
-  fs::remove_all(dir);
-}
-
-// An RFID reader that breaks down in the middle of a station's inventory: the station is
-// done with the failure on its record, and the reads the inventory did get are in its tags
-// file as well as in session.json (nothing acquired is lost).
-TEST(ScanSession, TagReadsOfAFailedInventoryAreKept) {
-  const fs::path dir = fresh_dir("rfid-breaks");
-  sim::SiteFaults faults;
-  faults.rfid.clean_first = 2;       // reader info and the first inventory round, then ...
-  faults.rfid.garbage_next = 100000;  // ... nothing but broken answers
-  Site site = Site::start(dir, faults);
-  std::ofstream(dir / "rfid.yaml") << "include: station.yaml\nretries: {attempts: 2, backoff_initial_s: 0.05}\n";
-  const auto r = run("scan --config " + (dir / "rfid.yaml").string() + " --out " + (dir / "session").string());
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  const auto stations = stations_of(dir / "session");
-  ASSERT_EQ(stations.size(), 3u);
-  const acq::StationRecord& first = stations.at(0);
-  EXPECT_EQ(first.status, "done");
-  EXPECT_NE(first.failure.find("RFID inventory failed"), std::string::npos) << first.failure;
-  EXPECT_EQ(tags_of(first), kTags);
-  std::ifstream tags_file(dir / "session" / acq::tag_file_name(0));
-  ASSERT_TRUE(tags_file.good()) << acq::tag_file_name(0);
-  const auto stored = nlohmann::json::parse(tags_file, nullptr, false);
-  ASSERT_FALSE(stored.is_discarded());
-  EXPECT_EQ(stored.at("tag_reads").size(), first.tag_reads.size());
-  fs::remove_all(dir);
-}
-
-TEST(ScanSession, AScanThatStallsTimesOutAndIsAbortedWithinTheLimit) {
-  const fs::path dir = fresh_dir("stall");
-  sim::SiteFaults faults;
-  faults.tls.hold_scan_after_rows = 10;  // the unit hangs a few rows into every scan
-  Site site = Site::start(dir, faults);
-  std::ofstream(dir / "stall.yaml") << "include: station.yaml\ntimeouts: {scan_s: 0.5}\nretries: {attempts: 2, backoff_initial_s: 0.05}\n";
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto r = run("scan --config " + (dir / "stall.yaml").string() + " --out " + (dir / "session").string());
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_EQ(r.exit_code, 3) << r.output;
-  EXPECT_NE(r.output.find("3 stations: 0 done, 3 failed"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("not finished within 0.5 s; aborted"), std::string::npos) << r.output;
-  // 3 stations x 2 tries x 0.5 s, plus driving: far from the 5 s a silent stream would take each.
-  EXPECT_LT(seconds, 20.0);
   fs::remove_all(dir);
 }
 

@@ -9,7 +9,9 @@
 // the CLI and the wall clock.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -111,6 +113,27 @@ TEST(VirtualTimeSession, TheSameSeedGivesTheSameSessionByteForByte) {
     std::printf("run %d: %.1f s simulated in %.2f s of wall time\n", k, runs.back().simulated_s, wall_seconds_since(t0));
   }
   EXPECT_GT(runs[0].simulated_s, 10.0) << "three legs of about 2 m at 0.5 m/s at the most";
+  // Station 2 has a planned heading of 90 deg; the others keep their heading of arrival.
+  EXPECT_NEAR(rad_to_deg(yaw_of(runs[0].stations.at(1).T_world_scan_odometry)), 90.0, 3.0);
+  // The true base ends near the last station, up to the drift model's bound (2 % and 1 deg
+  // per m over 5.7 m of path in three legs, plus wheel slip).
+  EXPECT_LT((runs[0].T_world_base_true.translation().head<2>() - Eigen::Vector2d(1.2, 1.9)).norm(), kDriftBound);
+  // Each scan after the first placed the base against the earlier ones: the last placement is
+  // where the base truly stands, up to the frame error of station 1's odometry (a 1 m first
+  // leg: 2 cm and 1 deg, about 5 cm two metres on).
+  {
+    auto journal = acq::Journal::open(dir / "site0" / "session" / "journal.jsonl");
+    ASSERT_TRUE(journal) << journal.error().message;
+    ASSERT_TRUE(journal->has(acq::Step::localised, 1));
+    const acq::JournalEntry* placed = journal->find(acq::Step::localised, 2);
+    ASSERT_NE(placed, nullptr);
+    const Pose& T_true = runs[0].T_world_base_true;
+    const double placed_off = (placed->T_world_base->translation() - T_true.translation()).head<2>().norm();
+    const double odometry_off = (journal->find(acq::Step::drive_done, 2)->T_world_base->translation() - T_true.translation()).head<2>().norm();
+    std::printf("station 3: placed %.4f m from the truth, odometry %.4f m\n", placed_off, odometry_off);
+    EXPECT_LT(placed_off, 0.10);
+    EXPECT_LT(std::abs(rad_to_deg(wrap_angle(yaw_of(*placed->T_world_base) - yaw_of(T_true)))), 1.5);
+  }
   EXPECT_EQ(runs[0].simulated_s, runs[1].simulated_s);
   EXPECT_TRUE(runs[0].T_world_base_true.isApprox(runs[1].T_world_base_true, 0.0)) << "the base stops at the same spot";
   for (int i = 0; i < 3; ++i) {
@@ -213,7 +236,11 @@ TEST(VirtualTimeSession, DeviceFaultsAreRetriedAndAFailingStationIsRecorded) {
     auto summary = site.run(dir / "session");
     ASSERT_TRUE(summary) << summary.error().message;
     EXPECT_EQ(summary->done, 3u);
-    EXPECT_GE(summary->retries.size(), 2u);
+    const auto retried = [&](const std::string& what) {
+      return std::any_of(summary->retries.begin(), summary->retries.end(), [&](const std::string& r) { return r.find(what) != std::string::npos; });
+    };
+    EXPECT_TRUE(retried("scan (attempt 2/3)")) << ::testing::PrintToString(summary->retries);
+    EXPECT_TRUE(retried("inventory (attempt 2/3)")) << ::testing::PrintToString(summary->retries);
     expect_complete(dir / "session");
     fs::remove_all(dir);
   }
@@ -243,6 +270,79 @@ TEST(VirtualTimeSession, DeviceFaultsAreRetriedAndAFailingStationIsRecorded) {
     EXPECT_LT((truth.head<2>() - Eigen::Vector2d(1.2, 1.9)).norm(), kDriftBound);
     fs::remove_all(dir);
   }
+}
+
+// An RFID reader that breaks down in the middle of a station's inventory: the station is
+// done with the failure on its record, and the reads the inventory did get are in its tags
+// file as well as in session.json (nothing acquired is lost).
+TEST(VirtualTimeSession, TagReadsOfAFailedInventoryAreKept) {
+  const fs::path dir = fresh_dir("rfid-breaks");
+  sim::SiteFaults faults;
+  faults.rfid.clean_first = 2;        // reader info and the first inventory round, then ...
+  faults.rfid.garbage_next = 100000;  // ... nothing but broken answers
+  VirtualSite site(dir, faults);
+  site.config.retries.attempts = 2;
+  auto summary = site.run(dir / "session");
+  ASSERT_TRUE(summary) << summary.error().message;
+  const auto stations = stations_of(dir / "session");
+  ASSERT_EQ(stations.size(), 3u);
+  const acq::StationRecord& first = stations.at(0);
+  EXPECT_EQ(first.status, "done");
+  EXPECT_NE(first.failure.find("RFID inventory failed"), std::string::npos) << first.failure;
+  EXPECT_EQ(tags_of(first), kTags);
+  auto writer = acq::SessionWriter::open(dir / "session");
+  ASSERT_TRUE(writer) << writer.error().message;
+  auto stored = writer->read_tags(0);
+  ASSERT_TRUE(stored) << stored.error().message;
+  EXPECT_EQ(stored->size(), first.tag_reads.size());
+  fs::remove_all(dir);
+}
+
+// A stored session is not overwritten, and --resume with another plan is refused by name.
+TEST(VirtualTimeSession, ResumeRefusesAnotherPlanAndNewRefusesAStoredSession) {
+  const fs::path dir = fresh_dir("refuse");
+  VirtualSite site(dir);
+  auto first = site.run(dir / "session");
+  ASSERT_TRUE(first) << first.error().message;
+  auto again = site.run(dir / "session");
+  ASSERT_FALSE(again);
+  EXPECT_NE(again.error().message.find("pass --resume to continue it"), std::string::npos) << again.error().message;
+  site.config.plan = {{2.0, 2.0, std::nan("")}, {3.0, 3.0, std::nan("")}};
+  auto other = site.run(dir / "session", {}, /*resume=*/true);
+  ASSERT_FALSE(other);
+  EXPECT_NE(other.error().message.find("its plan has 3 stations"), std::string::npos) << other.error().message;
+  fs::remove_all(dir);
+}
+
+// The head hangs a few rows into every scan while the data stream waits for its next block:
+// simulated time passes (the simulator's Clock::pass_time), the session's 0.5 s scan timeout
+// runs out, the scan is aborted and retried, and each station fails with the timeout named,
+// in a fraction of the stream's own 5 s; twice, with the same simulated times.
+TEST(VirtualTimeSession, AScanThatStallsTimesOutAndIsAbortedWithinTheLimit) {
+  std::vector<double> simulated;
+  for (int k = 0; k < 2; ++k) {
+    const fs::path dir = fresh_dir("stall" + std::to_string(k));
+    sim::SiteFaults faults;
+    faults.tls.hold_scan_after_rows = 10;
+    VirtualSite site(dir, faults);
+    site.config.timeouts.scan = milliseconds(500);
+    site.config.retries.attempts = 2;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto summary = site.run(dir / "session");
+    const double wall_s = wall_seconds_since(t0);
+    ASSERT_TRUE(summary) << summary.error().message;
+    EXPECT_EQ(summary->done, 0u);
+    EXPECT_EQ(summary->failed, 3u);
+    for (const auto& [i, s] : stations_of(dir / "session")) {
+      EXPECT_EQ(s.status, "failed");
+      EXPECT_NE(s.failure.find("not finished within 0.5 s; aborted"), std::string::npos) << s.failure;
+    }
+    EXPECT_LT(wall_s, 4.0) << "6 timed-out scans ended by the session's timeout, not by the stream's 5 s each";
+    simulated.push_back(std::chrono::duration<double>(site.clock.elapsed()).count());
+    std::printf("stalled scans: %.2f s simulated in %.2f s of wall time\n", simulated.back(), wall_s);
+    fs::remove_all(dir);
+  }
+  EXPECT_EQ(simulated[0], simulated[1]);
 }
 
 // The session stops dead after a random journaled step — the moment a kill lands between two

@@ -116,6 +116,7 @@ struct NoScope final : ClockScope {};
 
 std::unique_ptr<ClockScope> SteadyClock::participate(std::uint64_t) { return std::make_unique<NoScope>(); }
 std::unique_ptr<ClockScope> SteadyClock::hold() { return std::make_unique<NoScope>(); }
+std::unique_ptr<ClockScope> SteadyClock::pass_time() { return std::make_unique<NoScope>(); }
 
 // ---- VirtualClock ---------------------------------------------------------------------
 
@@ -129,6 +130,7 @@ struct VirtualClock::State {
   struct Sleeper {
     duration target{};
     const std::function<bool()>* check = nullptr;  // a wait's condition (taken with its lock)
+    std::thread::id id = std::this_thread::get_id();
     std::uint64_t order = 0;  // when it blocked: who runs first among those that may
     bool woken = false;       // chosen to run
     bool result = false;      // its condition held
@@ -143,17 +145,23 @@ struct VirtualClock::State {
   std::vector<Sleeper*> sleepers;
   int expected = 0;   // participants announced (expect_participant) and not yet arrived
   int holds = 0;
+  int passes = 0;  // pass_time tokens live: ...
+  std::vector<std::thread::id> away;  // ... and these participants, running as the first began, do not stop time
   bool scheduling = false;  // a thread chooses who runs or moves time (outside the lock)
   std::thread::id mover;    // the thread running a tick
 
   bool registered(std::thread::id id) const {
     return std::find(participants.begin(), participants.end(), id) != participants.end();
   }
-  // Participants that run: neither blocked here nor chosen yet, and the announced ones.
+  // Participants that run: neither blocked here nor chosen yet nor away, and the announced ones.
   std::size_t running() const {
     std::size_t blocked = 0;
     for (const Sleeper* s : sleepers) blocked += s->woken ? 0 : 1;
-    return participants.size() - blocked + static_cast<std::size_t>(expected);
+    return participants.size() - blocked - away.size() + static_cast<std::size_t>(expected);
+  }
+  // A thread that blocks here again is back in time (and counted among the sleepers).
+  void back_from_away(std::thread::id id) {
+    if (auto it = std::find(away.begin(), away.end(), id); it != away.end()) away.erase(it);
   }
   bool someone_woken() const {
     return std::any_of(sleepers.begin(), sleepers.end(), [](const Sleeper* s) { return s->woken; });
@@ -207,6 +215,7 @@ bool VirtualClock::State::schedule(std::unique_lock<std::mutex>& lock) {
     }
   }
   if (holds > 0) return false;  // a simulated device computes: time stands until it is done
+  if (next_time() == duration::max()) return false;  // nobody waits for a time, no ticker: nothing to move to
   const duration next = std::max(next_time(), elapsed);
   Task* due = nullptr;
   for (Task& t : tasks) {
@@ -251,6 +260,7 @@ class Participation final : public ClockScope {
       std::lock_guard lock(state_->mutex);
       auto& p = state_->participants;
       if (auto it = std::find(p.begin(), p.end(), id_); it != p.end()) p.erase(it);
+      state_->back_from_away(id_);
     }
     state_->changed.notify_all();  // one fewer to wait for
   }
@@ -272,6 +282,32 @@ class TimeHold final : public ClockScope {
       --state_->holds;
     }
     state_->changed.notify_all();
+  }
+
+ private:
+  std::shared_ptr<VirtualClock::State> state_;
+};
+
+class TimePass final : public ClockScope {
+ public:
+  // The participants running now (neither blocked nor chosen to run) are away until they
+  // next block on the clock.
+  explicit TimePass(std::shared_ptr<VirtualClock::State> state) : state_(std::move(state)) {
+    {
+      std::lock_guard lock(state_->mutex);
+      VirtualClock::State& st = *state_;
+      if (st.passes++ == 0) {
+        for (const std::thread::id id : st.participants) {
+          const bool blocked = std::any_of(st.sleepers.begin(), st.sleepers.end(), [&](const auto* s) { return s->id == id; });
+          if (!blocked) st.away.push_back(id);
+        }
+      }
+    }
+    state_->changed.notify_all();  // a blocked participant may schedule now
+  }
+  ~TimePass() override {
+    std::lock_guard lock(state_->mutex);
+    if (--state_->passes == 0) state_->away.clear();
   }
 
  private:
@@ -318,6 +354,7 @@ bool VirtualClock::block(duration target, const std::function<bool()>* check) {
   me.target = target;
   me.check = check;
   me.order = st.next_order++;
+  st.back_from_away(self);
   st.sleepers.push_back(&me);
   st.wait_turn(lock, me);
   if (for_this_call) {
@@ -361,6 +398,7 @@ std::unique_ptr<ClockScope> VirtualClock::participate(std::uint64_t ticket) {
 }
 
 std::unique_ptr<ClockScope> VirtualClock::hold() { return std::make_unique<TimeHold>(state_); }
+std::unique_ptr<ClockScope> VirtualClock::pass_time() { return std::make_unique<TimePass>(state_); }
 
 Clock::duration VirtualClock::elapsed() const {
   std::lock_guard lock(state_->mutex);

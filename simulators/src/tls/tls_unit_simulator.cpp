@@ -125,6 +125,15 @@ class TlsUnitSimulatorImpl final : public TlsUnitSimulator {
   void hold_time_locked() {
     if (config_.clock && !scan_hold_) scan_hold_ = config_.clock->hold();
   }
+  // A stalled head (TlsFaults::hold_scan_after_rows): a data client that waits for its next
+  // block meanwhile lets time pass (Clock::pass_time), so that the session's scan timeout runs
+  // out in simulated time; the abort it sends ends the hang before it is answered.
+  bool head_hung_ = false, hang_passes_time_ = false;
+  std::unique_ptr<ClockScope> hang_pass_;
+  void end_hang_locked() {
+    head_hung_ = hang_passes_time_ = false;
+    hang_pass_.reset();
+  }
   std::atomic<std::uint64_t> blocks_sent_{0};
 
   TcpSocket modbus_listener_, data_listener_;
@@ -173,6 +182,7 @@ void TlsUnitSimulatorImpl::stop() {
   {
     std::lock_guard lock(mutex_);
     scan_hold_.reset();
+    end_hang_locked();
     changed_.notify_all();
   }
   {
@@ -359,6 +369,7 @@ void TlsUnitSimulatorImpl::abort_locked() {
   status_.point_count = 0;
   status_.block_count = 0;
   scan_hold_.reset();
+  end_hang_locked();
   publish_locked();
   changed_.notify_all();
 }
@@ -422,8 +433,13 @@ void TlsUnitSimulatorImpl::run_scan(std::uint32_t generation, ScannerModel model
     };
     if (!head_moves()) {
       scan_hold_.reset();  // a hung head takes time: the client's timeout must run out
+      head_hung_ = true;
+      changed_.notify_all();
       changed_.wait(lock, head_moves);
-      if (!stopping_ && generation == generation_) hold_time_locked();
+      if (!stopping_ && generation == generation_) {  // the fault was lifted: the head moves on
+        end_hang_locked();
+        hold_time_locked();
+      }
     }
   };
   PointCloud cloud = simulator.scan(T_world_scanner, options);
@@ -505,8 +521,16 @@ void TlsUnitSimulatorImpl::stream_blocks(const TcpSocket& socket, std::uint32_t 
         return stopping_ || generation != generation_ || status_.state == TlsState::error || ready_ ||
                points_ready_ >= (static_cast<std::size_t>(b) + 1) * per_block;
       };
-      while (!changed_.wait_for(lock, milliseconds(kPollMs), block_exists)) {
-        if (peer_gone(socket)) return;
+      const auto hang_begins = [&] { return head_hung_ && !hang_passes_time_; };
+      for (;;) {
+        if (!changed_.wait_for(lock, milliseconds(kPollMs), [&] { return block_exists() || hang_begins(); })) {
+          if (peer_gone(socket)) return;
+        } else if (block_exists()) {
+          break;
+        } else {  // this client waits on a hung head (its request is in): time passes for it
+          hang_passes_time_ = true;
+          if (config_.clock) hang_pass_ = config_.clock->pass_time();
+        }
       }
       if (stopping_) return;
       if (generation != generation_ || status_.state == TlsState::error) {

@@ -56,6 +56,12 @@ class Clock {
   // Time stands still while the returned token lives (a simulated device computing what it
   // would have done by then); the holder must not sleep or wait on this clock.
   virtual std::unique_ptr<ClockScope> hold() = 0;
+  // Time moves while the returned token lives as if every participant waited, also those
+  // blocked outside the clock: a simulated device that hangs (a stalled scanner head) while a
+  // participant waits on it in socket I/O, so that the participants' clock-based timeouts run
+  // out as they would. Whoever ends the hang (the abort that a timeout sends) ends the token
+  // before it answers, so that time stops again at that simulated moment.
+  virtual std::unique_ptr<ClockScope> pass_time() = 0;
 
   double seconds_since(time_point t0) const { return std::chrono::duration<double>(now() - t0).count(); }
 };
@@ -92,6 +98,7 @@ class SteadyClock final : public Clock {
   std::unique_ptr<ClockScope> participate(std::uint64_t ticket = 0) override;  // nothing to do: real time moves anyway
   std::uint64_t expect_participant() override { return 0; }
   std::unique_ptr<ClockScope> hold() override;  // likewise
+  std::unique_ptr<ClockScope> pass_time() override;  // likewise
 };
 
 // Time that passes only when callers sleep or wait (a discrete-event clock). When every
@@ -116,6 +123,7 @@ class VirtualClock final : public Clock {
   std::unique_ptr<ClockScope> participate(std::uint64_t ticket = 0) override;
   std::uint64_t expect_participant() override;
   std::unique_ptr<ClockScope> hold() override;
+  std::unique_ptr<ClockScope> pass_time() override;
   duration elapsed() const;
 
   struct State;
