@@ -2,6 +2,8 @@
 // the failure class of each kind of error, the number of tries, and the exact back-off time.
 #include <gtest/gtest.h>
 
+#include <future>
+#include <thread>
 #include <vector>
 
 #include "tlsbim/acquisition/retry.hpp"
@@ -29,6 +31,39 @@ TEST(VirtualClock, TimePassesOnlyWhenSomeoneWaits) {
   EXPECT_EQ(clock.now() - t0, milliseconds(250)) << "a condition that holds does not wait";
   EXPECT_FALSE(clock.wait_for(lock, cv, milliseconds(100), [] { return false; }));
   EXPECT_EQ(clock.now() - t0, milliseconds(350)) << "one that does not waits out the whole timeout";
+}
+
+// A participant blocked outside the clock (socket I/O on a hung device) stops time, unless the
+// device lets time pass; once the pass ends, time stops again.
+TEST(VirtualClock, APassLetsTimeMoveWhileAParticipantIsBusyOutsideIt) {
+  VirtualClock clock;
+  const auto me = clock.participate();  // this thread: busy in "I/O" below, never on the clock
+  std::promise<void> slept;
+  std::thread sleeper([&] {
+    clock.sleep_for(milliseconds(300));
+    slept.set_value();
+  });
+  auto done = slept.get_future();
+  EXPECT_EQ(done.wait_for(milliseconds(200)), std::future_status::timeout) << "a running participant stops time";
+  EXPECT_EQ(clock.elapsed(), Clock::duration::zero());
+  {
+    const auto pass = clock.pass_time();
+    EXPECT_EQ(done.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+    EXPECT_EQ(clock.elapsed(), milliseconds(300));
+  }
+  sleeper.join();
+  std::promise<void> slept_again;
+  std::thread second([&] {
+    clock.sleep_for(milliseconds(100));
+    slept_again.set_value();
+  });
+  auto again = slept_again.get_future();
+  EXPECT_EQ(again.wait_for(milliseconds(200)), std::future_status::timeout) << "the pass ended: time stands again";
+  EXPECT_EQ(clock.elapsed(), milliseconds(300));
+  clock.sleep_for(milliseconds(100));  // this thread waits on the clock: time moves for both
+  EXPECT_EQ(again.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  second.join();
+  EXPECT_EQ(clock.elapsed(), milliseconds(400));
 }
 
 TEST(FailureClass, DeviceErrorsRetryObstructionFailsTheStationTheRestTheSession) {
