@@ -17,9 +17,11 @@
 #include <numeric>
 #include <optional>
 #include <string>
+#include <cstdlib>
 #include <vector>
 
 #include "registration_sim.hpp"
+#include "tlsbim/common/log.hpp"
 #include "tlsbim/common/pose.hpp"
 #include "tlsbim/evaluation/registration_metrics.hpp"
 #include "tlsbim/evaluation/structure_metrics.hpp"
@@ -48,6 +50,7 @@ Result<test::SimulatedSession> session_of(const std::string& scene, const std::s
 // estimate is carried into the truth's frame through the anchor.
 Outcome run_pipeline(const test::SimulatedSession& s, const std::vector<reg::StationInput>& stations, const std::vector<std::size_t>& order,
                      bool model) {
+  if (std::getenv("TLSBIM_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);  // the stages' candidates, for a failing case
   Outcome out;
   std::vector<Pose> truth;
   for (std::size_t k : order) truth.push_back(s.T_world_scan_true[k]);
@@ -205,11 +208,11 @@ TEST(Verification, ACorridorSlideIntoFreeSpaceDoesNotMakeTheBridgeAmbiguous) {
 }
 
 // The school floor on the noisy profile: 30/30 within the 0.1 deg and 10 mm
-// (measured 0.055 deg, 5.3 mm). Its structure: every wall, and 1 false wall at the corridor's
-// north-west corner (0.9 m across the corner, far from every station at 1 deg steps; the
-// north wall 0.92 m short, d_w 6.1 cm mean), short of the 0 false and 2 cm: asserted
-// is what holds. (The same floor through the devices, `tlsbim demo --scanner-profile noisy`:
-// 24/24, 0 false, d_w 0.4 cm.)
+// (measured 0.055 deg, 5.3 mm). Its structure: every wall, none false, d_w 0.29 cm (measured).
+// The corridor's north-west corner is 6 m from the nearest station at 1 deg steps: the top view
+// draws the north wall's last metre askew, and its band reaches the classroom's face behind
+// the wall; that line is the north wall's end (StructureConfig::wall_end_max_angle_deg), not
+// a wall of its own, which was a false wall and a north wall 0.9 m short before.
 TEST(NoisyProfile, SchoolFloorRegistersEveryStationAndFindsEveryWall) {
   auto s = session_of("school-floor", "noisy");
   ASSERT_TRUE(s.ok()) << s.error().message;
@@ -218,9 +221,9 @@ TEST(NoisyProfile, SchoolFloorRegistersEveryStationAndFindsEveryWall) {
   expect_registration_targets(o, 0.1, 10.0);
   ASSERT_TRUE(o.structure.has_value());
   EXPECT_EQ(o.structure->walls.matched, o.structure->walls.gt);
-  EXPECT_LE(o.structure->walls.false_positive, 1u);
+  EXPECT_EQ(o.structure->walls.false_positive, 0u);
   EXPECT_LE(o.structure->alpha_deg_mean, 0.3);
-  EXPECT_LE(o.structure->dw_cm_mean, 6.5);
+  EXPECT_LE(o.structure->dw_cm_mean, 2.0);
   EXPECT_LE(o.structure->dh_cm_mean, 1.0);
 }
 

@@ -373,6 +373,36 @@ struct RoomLines {
     const double tolerance = std::max(w.config.collinear_offset_pixels * w.grid.pixel, w.config.collinear_offset_sigmas * w.scale.noise_m);
     return na.dot(nb) > std::cos(deg(w.config.collinear_angle_deg)) && offset < tolerance;
   }
+  // Points of line k's band between floor and ceiling within `threshold` of `plane`, leaving out
+  // those behind `front` (the far face of a wall: the room beyond it) when given.
+  std::size_t band_points_on(std::size_t k, const Eigen::Vector4d& plane, double threshold, const WallFit* front = nullptr) const {
+    const WallCandidate& c = room.candidates[k];
+    const double clearance = std::max(0.03, 3.0 * w.scale.noise_m);
+    const double zf = z_on(room.slabs.floor_plane, c.point) + clearance, zc = z_on(room.slabs.ceiling_plane, c.point) - clearance;
+    std::size_t n = 0;
+    for (const std::size_t i : w.bands[static_cast<std::size_t>(room.wall_index[k])]) {
+      const Eigen::Vector3d p = w.cloud.points[i].cast<double>();
+      if (p.z() <= zf || p.z() >= zc || std::abs(plane.head<3>().dot(p) + plane.w()) >= threshold) continue;
+      if (front && front->plane.head<3>().dot(p) + front->plane.w() < -front->threshold) continue;
+      ++n;
+    }
+    return n;
+  }
+  // Line k is the end of its neighbour j's wall, which the top view drew askew at a ragged
+  // corner: j's plane holds at least as many of k's band points as k's own plane does, and
+  // enough to pin a plane. Points behind j's plane are the far face of that wall (the room
+  // beyond, which an askew band reaches into), not k's. (A real oblique wall's points lie off
+  // j's plane but at the corner.)
+  bool end_of(std::size_t k, std::size_t j) const {
+    if (!fits[j].ok || length(k) >= length(j)) return false;
+    const Eigen::Vector2d dk = room.candidates[k].direction.normalized(), dj = room.candidates[j].direction.normalized();
+    if (std::abs(dk.dot(dj)) < std::cos(deg(w.config.wall_end_max_angle_deg))) return false;
+    const std::size_t on_neighbour = band_points_on(k, plane(j), fits[j].threshold);
+    const std::size_t on_own = fits[k].ok ? band_points_on(k, plane(k), fits[k].threshold, &fits[j]) : 0;
+    spdlog::debug("structure: line {} ({:.2f} m) beside line {}: {} band points on its own plane (in front of the neighbour's), {} on "
+                  "the neighbour's", k, length(k), j, on_own, on_neighbour);
+    return on_neighbour >= std::max<std::size_t>(on_own, 30);
+  }
   void erase(std::size_t k) {
     room.candidates.erase(room.candidates.begin() + static_cast<std::ptrdiff_t>(k));
     room.wall_index.erase(room.wall_index.begin() + static_cast<std::ptrdiff_t>(k));
@@ -433,11 +463,12 @@ void drop_unbacked_lines(RoomLines& lines, const std::string& room_id, std::vect
 }
 
 // Consecutive lines whose planes came out as one (a spur of the top view whose band held the
-// neighbour's wall): the shorter goes, so that every corner is a real intersection.
+// neighbour's wall), or a short line whose band lies on its neighbour's plane (the wall's end,
+// drawn askew): the shorter goes, so that every corner is a real intersection.
 void merge_collinear_lines(RoomLines& lines) {
   for (std::size_t k = 0; k < lines.size() && lines.size() > 3;) {
     const std::size_t next = (k + 1) % lines.size();
-    if (lines.one_wall(k, next)) {
+    if (lines.one_wall(k, next) || lines.end_of(k, next) || lines.end_of(next, k)) {
       lines.erase(lines.length(k) < lines.length(next) ? k : next);
       k = 0;
       continue;
@@ -510,6 +541,12 @@ void model_rooms(Work& w) {
     room.floor_plane = work.slabs.floor_plane;
     room.ceiling_plane = work.slabs.ceiling_plane;
     RoomLines lines{work, std::move(room_fits[r]), w};
+    for (std::size_t k = 0; k < lines.size(); ++k) {
+      const WallCandidate& c = work.candidates[k];
+      spdlog::debug("structure: {} line {} at ({:.2f}, {:.2f}) dir ({:.3f}, {:.3f}) {:.2f} m: {} inliers {} sigma {:.4f} {}", room.id, k,
+                    c.point.x(), c.point.y(), c.direction.x(), c.direction.y(), lines.length(k), lines.fits[k].ok ? "fit" : "no fit",
+                    lines.fits[k].inliers, lines.fits[k].sigma, lines.fits[k].why);
+    }
     drop_unbacked_steps(lines);
     drop_unbacked_lines(lines, room.id, w.model.notes);
     merge_collinear_lines(lines);

@@ -78,6 +78,8 @@ struct StructureConfig {
   double collinear_angle_deg = 5.0;               // neighbouring wall planes this parallel ...
   double collinear_offset_pixels = 3.0;           // ... and within max(this many pixels,
   double collinear_offset_sigmas = 4.0;           //     this many noise sigmas) of each other are one wall
+  double wall_end_max_angle_deg = 45.0;           // a shorter line drawn up to this far askew of its neighbour is
+                                                  // that wall's end when its band lies on the neighbour's plane
   double corner_angle_deg = 3.0;                  // the neighbours of an unbacked line meet at more than this ...
   double corner_reach_m = 0.5;                    // ... within half its length plus max(this,
   double corner_reach_fraction = 0.1;             //     this fraction of its length): the line goes
