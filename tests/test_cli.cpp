@@ -406,11 +406,21 @@ TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
   std::size_t files = 0;
   for (const auto& e : fs::directory_iterator(out / "school" / "session" / "scans")) files += e.path().extension() == ".pcd";
   EXPECT_EQ(files, 30u);
-  // The living room: every station registered and right. (The school floor at 1 deg steps
-  // through the devices is not asserted here: the base stops at other places from run to run
-  // and one run in three reported a corridor station registered 69 mm off, an open defect of
-  // issue 10; its closing note and docs/registration.md say so.)
-  for (const auto& [name, expected] : {std::pair{std::string("living"), 5}}) {
+  // The noisy profile (10 mm, 1 deg steps, tilt, self-returns) through the devices: the base
+  // localises at every station (at 25 % overlap it lost C2, ran into a door jamb and 18
+  // stations failed), so every station is scanned.
+  const CliRun noisy = run("--quiet demo --scene school-floor --scanner-profile noisy --out " + (out / "noisy").string());
+  ASSERT_EQ(noisy.exit_code, 0) << noisy.output;
+  auto nm = acq::read_session(out / "noisy" / "session");
+  ASSERT_TRUE(nm.ok()) << nm.error().message;
+  EXPECT_EQ(nm->stations.size(), 30u);
+  for (const auto& s : nm->stations) EXPECT_EQ(s.status, "done") << s.index << ": " << s.failure;
+  // Registered means right (within 5 cm and 0.5 deg), on the virtual clock run to run. The
+  // school's corridor slides along its axis at 1 deg steps: a bridge contradicted by a dropped
+  // loop closure leaves what hangs on it unverified (measured: 26/30 at the default noise,
+  // worst 5.5 mm; 13/30 on the noisy profile, worst 5.8 mm, where it was 30/30 with 17
+  // stations 77-83 mm off).
+  for (const auto& [name, expected] : {std::pair{std::string("living"), 5}, std::pair{std::string("school"), 24}, std::pair{std::string("noisy"), 12}}) {
     auto poses = read_json(out / name / "poses.json");
     ASSERT_TRUE(poses.ok()) << poses.error().message;
     int registered = 0;

@@ -177,13 +177,20 @@ TEST(NoisyProfile, TrapTwinOfficesRegistersEveryStationAndModelsWithinTheTargets
 }
 
 // A corridor with few features along its axis: what cannot be pinned along the corridor is
-// reported unverified (with its reason), and what is reported registered is right.
+// reported unverified (with its reason), and what is reported registered is right. The bridge
+// 2-3 has a slide 0.48 m along the axis with more inliers and only 6 points in the other
+// scan's free space: the odometry, 1.7 sigmas from the match and 6.2 from the slide, refutes
+// it (RegistrationConfig::uniqueness_prior_sigmas), so all 6 are registered (measured: worst
+// 0.034 deg, 14.6 mm for the three past the bridge, short of the 10 mm; before, 3 of
+// 6 were left unverified).
 TEST(NoisyProfile, TrapLongCorridorIsRightOrReportedUnverified) {
   auto s = session_of("trap-long-corridor", "noisy");
   ASSERT_TRUE(s.ok()) << s.error().message;
   const Outcome o = run_pipeline(*s, false);
   expect_never_silently_wrong(o);
-  EXPECT_GE(o.registered, 2u);
+  EXPECT_EQ(o.registered, o.stations);
+  EXPECT_LE(o.rot_max_deg, 0.1);
+  EXPECT_LE(o.trans_max_mm, 20.0);
 }
 
 // The uniqueness check of a bridge edge: a restart that slides 0.5 m along the corridor

@@ -15,7 +15,7 @@ namespace tlsbim::app {
 struct ScanLocaliserConfig {
   double max_distance_m = 12.0;  // reference stations considered, by prior distance
   int references = 2;            // the nearest this many are tried, nearest first
-  double min_overlap = 0.25;     // of the new scan's points at the finest level
+  double min_overlap = 0.15;     // of the new scan's points at the finest level
   int threads = 0;
 };
 

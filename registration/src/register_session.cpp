@@ -396,6 +396,7 @@ class Registrar {
     if (!graph) return graph.error();
     out_.graph = std::move(graph.value());
     kept_edges_.clear();
+    dropped_edges_.clear();
     for (std::size_t e = 0; e < used.size(); ++e) {
       const OverlapEdge& edge = accepted_[used[e]];
       EdgeResult r;
@@ -408,6 +409,7 @@ class Registrar {
       if (!r.residual.kept) {
         spdlog::info("registration: edge {}-{} dropped: residual {:.3f} deg, {:.1f} mm contradicts the other edges", r.from, r.to,
                      r.residual.rotation_deg, r.residual.translation_mm);
+        dropped_edges_.push_back({edge, r.residual});
       } else {
         kept_edges_.push_back(edge);
       }
@@ -493,7 +495,7 @@ class Registrar {
           why[m] = why[k];
         } else if (status[k] == 1) {
           std::string reason;
-          const bool unique = unique_match(kept_edges_[e], reason);
+          const bool unique = !contradicted_bridge(e, adjacent, root, reason) && unique_match(kept_edges_[e], reason);
           status[m] = unique ? 1 : 0;
           how[m] = unique ? "hangs on one edge (to station " + std::to_string(in_[k].index) + "), whose match is unique" : "";
           why[m] = unique ? "" : "unverified: hangs on one edge (" + std::to_string(in_[k].index) + "-" + std::to_string(in_[m].index) + ") and " + reason;
@@ -732,6 +734,7 @@ class Registrar {
 
   struct Uncertainty {
     double yaw_rad = 0.0, translation_m = 0.0, path_m = 0.0;
+    double along_m = 0.0;  // along the chord from i to j: the legs' distance errors and the heading errors' levers
     int legs = 0;
   };
 
@@ -742,7 +745,7 @@ class Registrar {
     const double rel = config_.odometry_distance_pct / 100.0;
     const double yaw_per_m = deg_to_rad(config_.odometry_yaw_deg_per_m);
     const Eigen::Vector3d p_j = in_[j].T_world_scan_prior.translation();
-    double var_yaw = 0.0, var_t = 0.0;
+    double var_yaw = 0.0, var_t = 0.0, var_along = 0.0;
     for (std::size_t a = std::min(i, j); a < std::max(i, j); ++a) {
       const Eigen::Vector3d p0 = in_[a].T_world_scan_prior.translation(), p1 = in_[a + 1].T_world_scan_prior.translation();
       const double d = (p1 - p0).head<2>().norm();
@@ -750,12 +753,27 @@ class Registrar {
       const double yaw = yaw_per_m * d;
       var_yaw += yaw * yaw;
       var_t += 2.0 * (rel * d) * (rel * d) + (0.5 * d * yaw) * (0.5 * d * yaw) + (yaw * lever) * (yaw * lever);
+      var_along += (rel * d) * (rel * d) + (yaw * lever) * (yaw * lever);
       u.path_m += d;
       ++u.legs;
     }
     u.yaw_rad = std::sqrt(var_yaw);
     u.translation_m = std::sqrt(var_t);
+    u.along_m = std::sqrt(var_along);
     return u;
+  }
+
+  // How far a placement of j relative to i lies from the odometry's, in sigmas of its error
+  // model: along the chord between the two stations (the direction a corridor lets a match
+  // slide, where a leg's error is only its distance error) and in yaw.
+  double sigmas_from_prior(std::size_t i, std::size_t j, const Pose& T_target_source) const {
+    const Pose T_odometry = work_[i].T_prior.inverse() * work_[j].T_prior;
+    const Eigen::Vector2d chord = T_odometry.translation().head<2>();
+    const Uncertainty u = prior_uncertainty(i, j);
+    if (chord.norm() < 1e-3 || u.along_m <= 0.0 || u.yaw_rad <= 0.0) return 0.0;
+    const double along = chord.normalized().dot((T_target_source.translation() - T_odometry.translation()).head<2>());
+    const double yaw = wrap_angle(yaw_of(T_target_source) - yaw_of(T_odometry));
+    return std::hypot(along / u.along_m, yaw / u.yaw_rad);
   }
 
   double wide_gate(std::size_t i, std::size_t j) const {
@@ -931,6 +949,40 @@ class Registrar {
     return best;
   }
 
+  // Whether an edge the pose graph dropped joins the two sides of bridge `e`: it and the bridge
+  // disagree, and with no other tie between the sides nothing says which one is wrong (a
+  // corridor slid along its axis at the bridge, the loop closure across it dropped as the odd
+  // one out). The far side is then unverified, never merged on the bridge's word.
+  bool contradicted_bridge(std::size_t e, const std::vector<std::vector<std::pair<std::size_t, std::size_t>>>& adjacent,
+                           std::size_t root, std::string& reason) const {
+    const std::size_t n = adjacent.size();
+    const auto reach = [&](std::size_t skip) {
+      std::vector<bool> seen(n, false);
+      std::vector<std::size_t> open{root};
+      seen[root] = true;
+      while (!open.empty()) {
+        const std::size_t k = open.back();
+        open.pop_back();
+        for (const auto& [m, via] : adjacent[k]) {
+          if (via == skip || seen[m]) continue;
+          seen[m] = true;
+          open.push_back(m);
+        }
+      }
+      return seen;
+    };
+    const std::vector<bool> all = reach(SIZE_MAX), near = reach(e);
+    for (const auto& [edge, residual] : dropped_edges_) {
+      const auto a = static_cast<std::size_t>(edge.from), b = static_cast<std::size_t>(edge.to);
+      if (!all[a] || !all[b] || near[a] == near[b]) continue;
+      reason = format("the edge %.0f-%.0f, which the pose graph dropped, disagrees with it by %.1f mm and %.3f deg across the bridge: "
+                      "either could be the wrong one",
+                      static_cast<double>(in_[a].index), static_cast<double>(in_[b].index), residual.translation_mm, residual.rotation_deg);
+      return true;
+    }
+    return false;
+  }
+
   // Whether the match of a bridge edge is the only one around: ICP restarted at offsets
   // along both horizontal axes and in yaw either comes back to it or fits clearly worse:
   // fewer inliers, or clearly more points in the other scan's free space. Inliers alone do
@@ -954,6 +1006,7 @@ class Registrar {
       starts.push_back(S);
     }
     const std::size_t level = level_near(work_[i].pyramid, 0.12);
+    const double match_sigmas = informative_priors_ ? sigmas_from_prior(i, j, T) : 0.0;
     for (const Pose& S : starts) {
       OverlapEdge other = attempt(i, j, S, Search::check, level);
       if (!other.accepted) continue;
@@ -962,8 +1015,19 @@ class Registrar {
       // A count of violations is Poisson-like: more than 3 sigma above the match's own, and at
       // least a handful, refutes the other placement.
       const double own = static_cast<double>(edge.free_space_violations);
-      const bool refuted = edge.icp.condition > config_.uniqueness_min_condition &&
-                           static_cast<double>(other.free_space_violations) > own + 3.0 * std::sqrt(own + 1.0) + 5.0;
+      const bool refuted_by_free_space = edge.icp.condition > config_.uniqueness_min_condition &&
+                                         static_cast<double>(other.free_space_violations) > own + 3.0 * std::sqrt(own + 1.0) + 5.0;
+      // The odometry refutes a slide it could not have made: the match agrees with it, the
+      // other placement lies several sigmas farther out (a corridor's slide along its axis is
+      // exactly what the odometry measures best). With priors that are no odometry, it cannot.
+      const double other_sigmas = informative_priors_ ? sigmas_from_prior(i, j, other.icp.T_target_source) : 0.0;
+      const bool refuted_by_prior = informative_priors_ && match_sigmas <= config_.uniqueness_prior_sigmas &&
+                                    other_sigmas >= match_sigmas + config_.uniqueness_prior_sigmas;
+      spdlog::debug("registration: uniqueness of {}-{}: a restart settles {:.2f} m / {:.2f} deg away, {} inliers against {}, {} points in "
+                    "free space against {}, {:.1f} sigmas from the odometry against {:.1f}",
+                    in_[i].index, in_[j].index, dt, dr, other.icp.inliers, edge.icp.inliers, other.free_space_violations,
+                    edge.free_space_violations, other_sigmas, match_sigmas);
+      const bool refuted = refuted_by_free_space || refuted_by_prior;
       if ((dt > same_m || dr > 0.5) && !refuted &&
           static_cast<double>(other.icp.inliers) >= config_.uniqueness_score * static_cast<double>(edge.icp.inliers)) {
         reason = format("its match is ambiguous: ICP restarted nearby settles %.2f m and %.2f deg away with %.0f%% of the inliers", dt, dr,
@@ -996,6 +1060,7 @@ class Registrar {
   std::vector<std::size_t> parent_;
   std::vector<OverlapEdge> accepted_;    // node positions, not station indices
   std::vector<OverlapEdge> kept_edges_;  // after the pose graph
+  std::vector<std::pair<OverlapEdge, EdgeResidual>> dropped_edges_;  // by the pose graph, with their residuals
   std::set<std::pair<std::size_t, std::size_t>> edge_between_;  // pairs with an accepted edge
   std::set<std::pair<std::size_t, std::size_t>> loop_tried_;    // pairs tried from the current poses
   std::set<std::tuple<std::size_t, std::size_t, std::size_t, int>> attempted_;

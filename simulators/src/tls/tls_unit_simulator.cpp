@@ -522,15 +522,20 @@ void TlsUnitSimulatorImpl::stream_blocks(const TcpSocket& socket, std::uint32_t 
                points_ready_ >= (static_cast<std::size_t>(b) + 1) * per_block;
       };
       const auto hang_begins = [&] { return head_hung_ && !hang_passes_time_; };
+      bool passing = false;  // this client's wait let time pass
       for (;;) {
         if (!changed_.wait_for(lock, milliseconds(kPollMs), [&] { return block_exists() || hang_begins(); })) {
-          if (peer_gone(socket)) return;
-        } else if (block_exists()) {
-          break;
-        } else {  // this client waits on a hung head (its request is in): time passes for it
-          hang_passes_time_ = true;
-          if (config_.clock) hang_pass_ = config_.clock->pass_time();
+          if (!peer_gone(socket)) continue;
+          if (passing && hang_passes_time_) {  // it left: the next client's wait decides
+            hang_passes_time_ = false;
+            hang_pass_.reset();
+          }
+          return;
         }
+        if (block_exists()) break;
+        // This client waits on a hung head (its request is in): time passes for it.
+        hang_passes_time_ = passing = true;
+        if (config_.clock) hang_pass_ = config_.clock->pass_time();
       }
       if (stopping_) return;
       if (generation != generation_ || status_.state == TlsState::error) {

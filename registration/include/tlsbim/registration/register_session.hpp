@@ -97,6 +97,10 @@ struct RegistrationConfig {
   // Along a corridor the match and its alternatives are all slides, and the free-space count
   // cannot say which slide is right (school floor at 1 deg steps: condition 2.7e-4).
   double uniqueness_min_condition = 1e-3;
+  // The odometry refutes such a solution when the match lies within this many sigmas of it
+  // (its error model above, along the chord between the stations and in yaw) and the other
+  // solution at least this many sigmas farther out.
+  double uniqueness_prior_sigmas = 3.0;
   double merge_voxel_m = 0.0;         // registered.pcd grid; 0 = from the data
   int threads = 0;                    // 0 = all cores
 };
