@@ -18,8 +18,12 @@ if(NOT TARGET Ceres::ceres)
   find_package(Ceres 2.1 REQUIRED)
 endif()
 
-# OpenCV: top-view images in processing/, error-map images in evaluation/.
+# OpenCV: top-view images in processing/, error-map images in evaluation/ (drawn with
+# imgproc; written with libpng and libjpeg: imgcodecs loads GDAL and GDCM into every process).
+# imgcodecs: the tests read the images back.
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(PNG 1.6 REQUIRED)
+find_package(JPEG REQUIRED)
 
 if(BUILD_TESTING)
   find_package(GTest REQUIRED)

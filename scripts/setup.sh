@@ -11,7 +11,7 @@ build_type="${BUILD_TYPE:-Release}"
 
 packages=(
   build-essential cmake ninja-build pkg-config git
-  libeigen3-dev libpcl-dev libembree-dev libopencv-dev libceres-dev
+  libeigen3-dev libpcl-dev libembree-dev libopencv-dev libceres-dev libpng-dev libjpeg-dev
   libmodbus-dev libusb-1.0-0-dev libsqlite3-dev libtbb-dev libnanoflann-dev
   libxml2-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev

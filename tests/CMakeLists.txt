@@ -42,6 +42,10 @@ tlsbim_test(test_structure_accuracy
 tlsbim_test(test_openings
   SOURCES test_openings.cpp
   DEPS tlsbim::processing tlsbim::evaluation tlsbim::simulators tlsbim::registration)
+tlsbim_test(test_image_files
+  SOURCES test_image_files.cpp
+  DEPS tlsbim::evaluation opencv_core opencv_imgcodecs)
+target_include_directories(test_image_files SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 tlsbim_test(test_furniture
   SOURCES test_furniture.cpp
   DEPS tlsbim::furniture tlsbim::evaluation tlsbim::simulators tlsbim::registration)

@@ -8,20 +8,17 @@
 // random steps) runs in-process on the virtual clock (test_session_virtual_time.cpp),
 // deterministic and in a fraction of the time.
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <atomic>
-#include <functional>
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <set>
-#include <sstream>
+#include <optional>
 #include <thread>
 
 #include "cli_run.hpp"
@@ -83,7 +80,7 @@ TEST(ScanSession, AgainstTlsbimSimInAnotherProcess) {
   if (sim == 0) {
     ::dup2(out[1], STDOUT_FILENO);
     ::close(out[0]);
-    ::execl(TLSBIM_EXE, TLSBIM_EXE, "--quiet", "sim", "--scene", kScene.c_str(), "--time-scale", "10", "--dir", dir.c_str(), "--duration",
+    ::execl(TLSBIM_EXE, TLSBIM_EXE, "--quiet", "sim", "--scene", kScene.c_str(), "--time-scale", "20", "--dir", dir.c_str(), "--duration",
             "120", static_cast<char*>(nullptr));
     ::_exit(127);
   }
@@ -123,12 +120,13 @@ TEST(ScanSession, ASecondWriterIsRefused) {
   fs::remove_all(dir);
 }
 
-// When to kill a scanning process: after a delay, or as soon as its journal holds a line
-// with `marker` (the journal is read as text: opening it as a Journal would cut a line the
-// process is writing).
+// When to kill a scanning process: once its run has journaled `new_lines` lines, or a line
+// with `marker`, and `after` later (the journal is read as text: opening it as a Journal would
+// cut a line the process is writing).
 struct KillAt {
-  std::chrono::milliseconds after{0};
+  std::size_t new_lines = 0;
   std::string marker;
+  std::chrono::milliseconds after{0};
 };
 
 std::string read_text(const fs::path& p) {
@@ -136,29 +134,40 @@ std::string read_text(const fs::path& p) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
+std::size_t lines_in(const std::string& text) { return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')); }
+
 // Starts `tlsbim scan` and kills it with SIGKILL at `at`; false when it ended before.
 bool kill_scan(const Site& site, const fs::path& session, bool resume, const KillAt& at) {
-  const pid_t pid = ::fork();
+  std::vector<std::string> args = {TLSBIM_EXE, "--quiet", "scan", "--config", site.config.string(), "--out", session.string()};
+  if (resume) args.push_back("--resume");
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const fs::path journal = session / "journal.jsonl";
+  const std::size_t lines_before = lines_in(read_text(journal));
+  const pid_t pid = ::fork();  // the child only execs (this process has threads)
   if (pid == 0) {
-    std::vector<std::string> args = {TLSBIM_EXE, "--quiet", "scan", "--config", site.config.string(), "--out", session.string()};
-    if (resume) args.push_back("--resume");
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
     const int devnull = ::open("/dev/null", O_WRONLY);
     ::dup2(devnull, 1);
     ::dup2(devnull, 2);
     ::execv(TLSBIM_EXE, argv.data());
     ::_exit(127);
   }
-  const auto start = std::chrono::steady_clock::now();
-  const auto give_up = start + std::chrono::seconds(60);
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  std::optional<std::chrono::steady_clock::time_point> reached;
+  if (at.marker.empty() && at.new_lines == 0) reached = std::chrono::steady_clock::now();
+  std::uintmax_t journal_size = static_cast<std::uintmax_t>(-1);
   int status = 0;
   for (;;) {
     if (::waitpid(pid, &status, WNOHANG) == pid) return false;  // finished first
     const auto now = std::chrono::steady_clock::now();
-    if (at.marker.empty() ? now - start >= at.after : read_text(session / "journal.jsonl").find(at.marker) != std::string::npos) break;
-    if (now > give_up) break;
+    std::error_code ec;
+    if (const auto size = fs::file_size(journal, ec); !reached && !ec && size != journal_size) {  // a line more
+      journal_size = size;
+      const std::string text = read_text(journal);
+      if (at.marker.empty() ? lines_in(text) >= lines_before + at.new_lines : text.find(at.marker) != std::string::npos) reached = now;
+    }
+    if ((reached && now - *reached >= at.after) || now > give_up) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));  // the kill moment is the point, not a race
   }
   ::kill(pid, SIGKILL);
@@ -166,82 +175,105 @@ bool kill_scan(const Site& site, const fs::path& session, bool resume, const Kil
   return true;
 }
 
+struct Scenario {
+  std::string name;
+  std::vector<KillAt> kills;
+};
+
+// One scenario on its own simulators: its kills, each followed by --resume, then a last
+// --resume to the end. What a kill left finished is kept to compare with the end.
+struct Interrupted {
+  fs::path session;
+  int kills = 0;
+  std::string killed_after;  // the last journaled step before each kill
+  std::map<fs::path, std::string> finished;  // scan and tag files present after a kill
+  CliRun last_run;
+};
+
+Interrupted interrupt(const Scenario& sc, const fs::path& site_dir) {
+  Site site = Site::start(site_dir);
+  Interrupted out{site_dir / "session", 0, "", {}, {}};
+  bool resume = false;
+  for (const KillAt& at : sc.kills) {
+    if (!kill_scan(site, out.session, resume, at)) break;
+    ++out.kills;
+    resume = true;
+    const std::string sep = out.kills > 1 ? ", " : "";
+    if (auto j = acq::Journal::open(out.session / "journal.jsonl"); j && !j->entries().empty()) {
+      const auto& last = j->entries().back();
+      out.killed_after += sep + acq::step_name(last.step) + (last.station >= 0 ? " " + std::to_string(last.station) : "");
+    } else {
+      out.killed_after += sep + "nothing journaled";
+    }
+    for (const char* sub : {"scans", "tags"}) {
+      std::error_code ec;
+      for (const auto& f : fs::directory_iterator(out.session / sub, ec)) {
+        if (f.path().filename().string().find(".tmp.") == std::string::npos) out.finished.emplace(f.path(), file_bytes(f.path()));
+      }
+    }
+  }
+  out.last_run = run(scan_args(site, out.session, resume));
+  return out;
+}
+
 // kill -9 at random moments (several seeds) and right after chosen steps, then --resume until
 // the session finishes: the resumed session has exactly the stations, scans and tag reads of
-// an uninterrupted one, and nothing finished before a kill changes.
+// an uninterrupted one, and nothing finished before a kill changes. The scenarios and the
+// uninterrupted reference run at the same time, each against its own simulators: the time
+// is the base's driving, not this machine's.
 TEST(ScanSession, KilledAtAnyMomentResumesWithNothingLostOrDuplicated) {
   const fs::path dir = fresh_dir("crash");
-  // The uninterrupted reference, and how long a whole session takes.
-  Site reference_site = Site::start(dir / "reference");
-  const auto t0 = std::chrono::steady_clock::now();
-  ASSERT_EQ(run(scan_args(reference_site, dir / "reference" / "session")).exit_code, 0);
-  const double session_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  expect_complete(dir / "reference" / "session");
-  const auto reference = stations_of(dir / "reference" / "session");
-  reference_site.simulators.reset();
-
-  struct Scenario {
-    std::string name;
-    std::vector<KillAt> kills;
-  };
   std::vector<Scenario> scenarios;
-  // Three kills per seed, each uniform within 60 % of a session's time from the start of its
-  // run (a resumed run is shorter, so that most of them still hit).
+  // Three kills per seed, each at a uniform moment up to 0.4 s (a leg of the base) after a
+  // uniform number of this run's journal lines (0 to 5 of a whole session's 17: a resumed
+  // run journals fewer), so that they fall inside drives, scans, inventories and writes.
   // (Twenty-odd stops at random steps run on the virtual clock in test_session_virtual_time.cpp;
   // here the kills are real, at wall-clock moments, inside writes too.)
   for (std::uint64_t seed = 1; seed <= 3; ++seed) {
     Rng rng(derive_seed(seed, 0xC4A5, 0));
     Scenario sc{"seed " + std::to_string(seed), {}};
     for (int k = 0; k < 3; ++k) {
-      sc.kills.push_back({std::chrono::milliseconds(static_cast<long>(rng.uniform() * 0.6 * session_s * 1000.0)), ""});
+      const auto lines = static_cast<std::size_t>(rng.uniform() * 6.0);
+      sc.kills.push_back({lines, "", std::chrono::milliseconds(static_cast<long>(rng.uniform() * 400.0))});
     }
     scenarios.push_back(sc);
   }
-  // Steps a uniform moment seldom hits (the base's legs take most of the time).
-  scenarios.push_back({"mid-scan", {{{}, "\"station\":1,\"step\":\"drive_done\""}}});
-  scenarios.push_back({"mid-inventory", {{{}, "\"station\":1,\"step\":\"scan_done\""}}});
-  scenarios.push_back({"twice mid-scan", {{{}, "\"station\":0,\"step\":\"drive_done\""}, {{}, "\"station\":2,\"step\":\"drive_done\""}}});
-  scenarios.push_back({"leaving a station", {{{}, "\"station\":0,\"step\":\"station_done\""}}});
-  int total_kills = 0;
+  // Right after chosen steps.
+  scenarios.push_back({"mid-scan", {{0, "\"station\":1,\"step\":\"drive_done\"", {}}}});
+  scenarios.push_back({"mid-inventory", {{0, "\"station\":1,\"step\":\"scan_done\"", {}}}});
+  scenarios.push_back({"twice mid-scan", {{0, "\"station\":0,\"step\":\"drive_done\"", {}}, {0, "\"station\":2,\"step\":\"drive_done\"", {}}}});
+  scenarios.push_back({"leaving a station", {{0, "\"station\":0,\"step\":\"station_done\"", {}}}});
 
-  int index = 0;
-  for (const Scenario& sc : scenarios) {
-    SCOPED_TRACE(sc.name);
-    const fs::path site_dir = dir / ("scenario" + std::to_string(index++));
-    Site site = Site::start(site_dir);
-    const fs::path session = site_dir / "session";
-    int kills = 0;
-    bool resume = false;
-    std::string killed_after;  // the last journaled step before each kill
-    std::map<fs::path, std::string> finished;  // scan and tag files present after a kill
-    for (const KillAt& at : sc.kills) {
-      if (!kill_scan(site, session, resume, at)) break;
-      ++kills;
-      resume = true;
-      if (auto j = acq::Journal::open(session / "journal.jsonl"); j && !j->entries().empty()) {
-        const auto& last = j->entries().back();
-        killed_after += std::string(kills > 1 ? ", " : "") + acq::step_name(last.step) + (last.station >= 0 ? " " + std::to_string(last.station) : "");
-      } else {
-        killed_after += std::string(kills > 1 ? ", " : "") + "nothing journaled";
-      }
-      for (const char* sub : {"scans", "tags"}) {
-        std::error_code ec;
-        for (const auto& f : fs::directory_iterator(session / sub, ec)) {
-          if (f.path().filename().string().find(".tmp.") == std::string::npos) finished.emplace(f.path(), file_bytes(f.path()));
-        }
-      }
-    }
-    const auto r = run(scan_args(site, session, resume));
-    ASSERT_EQ(r.exit_code, 0) << r.output;
-    expect_resumed_like(session, reference, finished);
+  std::vector<Interrupted> outcomes(scenarios.size());
+  std::vector<std::thread> workers;
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    workers.emplace_back([&, i] { outcomes[i] = interrupt(scenarios[i], dir / ("scenario" + std::to_string(i))); });
+  }
+  // The uninterrupted reference, meanwhile.
+  std::map<int, acq::StationRecord> reference;
+  {
+    Site reference_site = Site::start(dir / "reference");
+    const auto r = run(scan_args(reference_site, dir / "reference" / "session"));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    expect_complete(dir / "reference" / "session");
+    reference = stations_of(dir / "reference" / "session");
+  }
+  for (auto& w : workers) w.join();
+
+  int total_kills = 0;
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    SCOPED_TRACE(scenarios[i].name);
+    const Interrupted& o = outcomes[i];
+    ASSERT_EQ(o.last_run.exit_code, 0) << o.last_run.output;
+    expect_resumed_like(o.session, reference, o.finished);
     std::error_code ec;
-    for (const auto& f : fs::recursive_directory_iterator(session, ec)) {
+    for (const auto& f : fs::recursive_directory_iterator(o.session, ec)) {
       EXPECT_EQ(f.path().filename().string().find(".tmp."), std::string::npos) << f.path() << " left behind";
     }
-    std::printf("%s: %d kill(s) (after: %s), resumed to 3/3 stations\n", sc.name.c_str(), kills, killed_after.c_str());
-    total_kills += kills;
+    std::printf("%s: %d kill(s) (after: %s), resumed to 3/3 stations\n", scenarios[i].name.c_str(), o.kills, o.killed_after.c_str());
+    total_kills += o.kills;
   }
-  EXPECT_GE(total_kills, 8) << "kill points that hit a running session";
+  EXPECT_GE(total_kills, 12) << "kill points that hit a running session";
   std::printf("%d kill points in %zu scenarios, each resumed to the uninterrupted session's stations and tags\n", total_kills,
               scenarios.size());
   fs::remove_all(dir);

@@ -1,11 +1,11 @@
 #include "tlsbim/evaluation/error_maps.hpp"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
 
+#include "image_files.hpp"
 #include "tlsbim/common/file_io.hpp"
 #include "tlsbim/common/parallel.hpp"
 
@@ -67,9 +67,7 @@ Result<std::size_t> write_error_maps(const std::filesystem::path& dir, const pro
     const cv::Mat& colour = images[wi];
     std::string name = model.walls[wi].id;
     std::replace(name.begin(), name.end(), '/', '_');
-    if (!cv::imwrite((dir / (name + ".png")).string(), colour)) {
-      return make_error(Errc::io_error, (dir / (name + ".png")).string() + ": cannot write the error map");
-    }
+    if (Status s = write_png(dir / (name + ".png"), colour); !s) return s.error();
     ++written;
   }
   char legend[256];
@@ -124,9 +122,7 @@ Result<std::size_t> write_opening_images(const std::filesystem::path& dir, const
     }
     std::string name = img.wall;
     std::replace(name.begin(), name.end(), '/', '_');
-    if (!cv::imwrite((dir / (name + ".png")).string(), colour)) {
-      return make_error(Errc::io_error, (dir / (name + ".png")).string() + ": cannot write the opening image");
-    }
+    if (Status s = write_png(dir / (name + ".png"), colour); !s) return s.error();
     ++written;
   }
   const std::string legend =

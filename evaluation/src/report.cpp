@@ -4,10 +4,10 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "image_files.hpp"
 #include "tlsbim/common/file_io.hpp"
 
 namespace tlsbim::eval {
@@ -65,15 +65,15 @@ std::string base64(const std::vector<unsigned char>& bytes) {
 
 // The image scaled to max_width (nearest neighbour keeps the error map's cells crisp) as a JPEG data URI.
 std::string data_uri(const std::string& png, int max_width) {
-  const std::vector<unsigned char> raw(png.begin(), png.end());
-  cv::Mat image = cv::imdecode(raw, cv::IMREAD_COLOR);
-  if (image.empty()) return "";
+  auto decoded = decode_png({reinterpret_cast<const std::uint8_t*>(png.data()), png.size()}, "image");
+  if (!decoded) return "";
+  cv::Mat image = std::move(decoded).value();
   if (image.cols > max_width) {
     cv::resize(image, image, cv::Size(max_width, std::max(1, image.rows * max_width / image.cols)), 0, 0, cv::INTER_AREA);
   }
-  std::vector<unsigned char> jpeg;
-  cv::imencode(".jpg", image, jpeg, {cv::IMWRITE_JPEG_QUALITY, 85});
-  return "data:image/jpeg;base64," + base64(jpeg);
+  auto jpeg = encode_jpeg(image, 85);
+  if (!jpeg) return "";
+  return "data:image/jpeg;base64," + base64(*jpeg);
 }
 
 // World (x, y) -> SVG (x right, y down) over the model's bounding box.
