@@ -428,33 +428,37 @@ class Registrar {
     return {};
   }
 
-  // A station is verified when a cycle of edges ties it to the anchor; one that hangs on a
-  // bridge (an edge whose removal cuts it off) only when the bridge's match is unique.
-  void verify() {
-    if (anchor_ < 0) return;
-    const std::size_t n = work_.size();
-    std::vector<std::vector<std::pair<std::size_t, std::size_t>>> adjacent(n);  // (neighbour, kept edge)
-    // Doubtful edges (too much of one scan in the other's free space to be sure) verify
-    // nothing: a station they alone tie to the anchor is reported, with the worst of them.
-    std::vector<double> doubtful_worst(n, 0.0);
+  using Adjacency = std::vector<std::vector<std::pair<std::size_t, std::size_t>>>;  // per node: (neighbour, kept edge)
+
+  // The kept edges that verify, per node. Doubtful edges (too much of one scan in the other's
+  // free space to be sure) verify nothing: `doubtful_worst` gets the worst of them per node.
+  Adjacency verifying_adjacency(std::vector<double>* doubtful_worst = nullptr) const {
+    Adjacency adjacent(work_.size());
     for (std::size_t e = 0; e < kept_edges_.size(); ++e) {
       const auto a = static_cast<std::size_t>(kept_edges_[e].from), b = static_cast<std::size_t>(kept_edges_[e].to);
       if (kept_edges_[e].free_space_violation > overlap_.doubtful_free_space_violation) {
-        doubtful_worst[a] = std::max(doubtful_worst[a], kept_edges_[e].free_space_violation);
-        doubtful_worst[b] = std::max(doubtful_worst[b], kept_edges_[e].free_space_violation);
+        if (doubtful_worst != nullptr) {
+          (*doubtful_worst)[a] = std::max((*doubtful_worst)[a], kept_edges_[e].free_space_violation);
+          (*doubtful_worst)[b] = std::max((*doubtful_worst)[b], kept_edges_[e].free_space_violation);
+        }
         continue;
       }
       adjacent[a].push_back({b, e});
       adjacent[b].push_back({a, e});
     }
-    // Bridges (Tarjan's low-link, iterative).
+    return adjacent;
+  }
+
+  // Per kept edge: whether it is a bridge, its removal cutting the anchor's side from the rest
+  // (Tarjan's low-link, iterative).
+  std::vector<bool> bridges(const Adjacency& adjacent, std::size_t root) const {
+    const std::size_t n = adjacent.size();
     std::vector<int> disc(n, -1), low(n, 0);
     std::vector<bool> bridge(kept_edges_.size(), false);
     int time = 0;
     struct Frame {
       std::size_t node, via_edge, next;
     };
-    const std::size_t root = static_cast<std::size_t>(anchor_);
     std::vector<Frame> stack{{root, SIZE_MAX, 0}};
     disc[root] = low[root] = time++;
     while (!stack.empty()) {
@@ -477,6 +481,44 @@ class Registrar {
         }
       }
     }
+    return bridge;
+  }
+
+  // The nodes reached from `root` through kept edges other than `skip`.
+  static std::vector<bool> reach(const Adjacency& adjacent, std::size_t root, std::size_t skip) {
+    std::vector<bool> seen(adjacent.size(), false);
+    std::vector<std::size_t> open{root};
+    seen[root] = true;
+    while (!open.empty()) {
+      const std::size_t k = open.back();
+      open.pop_back();
+      for (const auto& [m, via] : adjacent[k]) {
+        if (via == skip || seen[m]) continue;
+        seen[m] = true;
+        open.push_back(m);
+      }
+    }
+    return seen;
+  }
+
+  // The dropped edge that joins the two sides of bridge `e` (`near`: the anchor's side), if any.
+  const std::pair<OverlapEdge, EdgeResidual>* dropped_across(const std::vector<bool>& all, const std::vector<bool>& near) const {
+    for (const auto& dropped : dropped_edges_) {
+      const auto a = static_cast<std::size_t>(dropped.first.from), b = static_cast<std::size_t>(dropped.first.to);
+      if (all[a] && all[b] && near[a] != near[b]) return &dropped;
+    }
+    return nullptr;
+  }
+
+  // A station is verified when a cycle of edges ties it to the anchor; one that hangs on a
+  // bridge (an edge whose removal cuts it off) only when the bridge's match is unique.
+  void verify() {
+    if (anchor_ < 0) return;
+    const std::size_t n = work_.size();
+    std::vector<double> doubtful_worst(n, 0.0);
+    const Adjacency adjacent = verifying_adjacency(&doubtful_worst);
+    const auto root = static_cast<std::size_t>(anchor_);
+    const std::vector<bool> bridge = bridges(adjacent, root);
     // Walk out from the anchor: through a non-bridge edge the status carries over; through a
     // bridge only when its match is unique.
     std::vector<int> status(n, -1);  // -1 unseen, 1 verified, 0 unverified
@@ -953,34 +995,15 @@ class Registrar {
   // disagree, and with no other tie between the sides nothing says which one is wrong (a
   // corridor slid along its axis at the bridge, the loop closure across it dropped as the odd
   // one out). The far side is then unverified, never merged on the bridge's word.
-  bool contradicted_bridge(std::size_t e, const std::vector<std::vector<std::pair<std::size_t, std::size_t>>>& adjacent,
-                           std::size_t root, std::string& reason) const {
-    const std::size_t n = adjacent.size();
-    const auto reach = [&](std::size_t skip) {
-      std::vector<bool> seen(n, false);
-      std::vector<std::size_t> open{root};
-      seen[root] = true;
-      while (!open.empty()) {
-        const std::size_t k = open.back();
-        open.pop_back();
-        for (const auto& [m, via] : adjacent[k]) {
-          if (via == skip || seen[m]) continue;
-          seen[m] = true;
-          open.push_back(m);
-        }
-      }
-      return seen;
-    };
-    const std::vector<bool> all = reach(SIZE_MAX), near = reach(e);
-    for (const auto& [edge, residual] : dropped_edges_) {
-      const auto a = static_cast<std::size_t>(edge.from), b = static_cast<std::size_t>(edge.to);
-      if (!all[a] || !all[b] || near[a] == near[b]) continue;
-      reason = format("the edge %.0f-%.0f, which the pose graph dropped, disagrees with it by %.1f mm and %.3f deg across the bridge: "
-                      "either could be the wrong one",
-                      static_cast<double>(in_[a].index), static_cast<double>(in_[b].index), residual.translation_mm, residual.rotation_deg);
-      return true;
-    }
-    return false;
+  bool contradicted_bridge(std::size_t e, const Adjacency& adjacent, std::size_t root, std::string& reason) const {
+    const auto* dropped = dropped_across(reach(adjacent, root, SIZE_MAX), reach(adjacent, root, e));
+    if (dropped == nullptr) return false;
+    const auto& [edge, residual] = *dropped;
+    reason = format("the edge %.0f-%.0f, which the pose graph dropped, disagrees with it by %.1f mm and %.3f deg across the bridge: "
+                    "either could be the wrong one",
+                    static_cast<double>(in_[static_cast<std::size_t>(edge.from)].index), static_cast<double>(in_[static_cast<std::size_t>(edge.to)].index),
+                    residual.translation_mm, residual.rotation_deg);
+    return true;
   }
 
   // Whether the match of a bridge edge is the only one around: ICP restarted at offsets
