@@ -36,6 +36,7 @@ struct Outcome {
   double rot_max_deg = 0.0, trans_max_mm = 0.0;            // over the registered (verified) stations
   double worst_verified_m = 0.0, worst_verified_deg = 0.0;  // the same, for the never-silently-wrong bound
   std::vector<std::string> unverified;                      // "station k: reason"
+  std::vector<std::string> verification;                    // per station: how it was verified ("" when not)
   std::optional<eval::StructureMetrics> structure;
   std::vector<std::string> structure_notes;
 };
@@ -72,6 +73,7 @@ Outcome run_pipeline(const test::SimulatedSession& s, const std::vector<reg::Sta
   out.trans_max_mm = metrics->trans_err_mm_max;
   for (std::size_t k = 0; k < registration->stations.size(); ++k) {
     const auto& st = registration->stations[k];
+    out.verification.push_back(st.registered ? st.verification : "");
     if (st.registered) {
       out.worst_verified_m = std::max(out.worst_verified_m, 1e-3 * metrics->per_station[k].trans_err_mm);
       out.worst_verified_deg = std::max(out.worst_verified_deg, metrics->per_station[k].rot_err_deg);
@@ -191,6 +193,19 @@ TEST(NoisyProfile, TrapLongCorridorIsRightOrReportedUnverified) {
   EXPECT_EQ(o.registered, o.stations);
   EXPECT_LE(o.rot_max_deg, 0.1);
   EXPECT_LE(o.trans_max_mm, 20.0);
+  // The corridor is a chain of unique bridges from the anchor (station 0): every station past
+  // one says so, also one in a cycle of stations beyond a bridge (the anchor's cycles end there).
+  ASSERT_EQ(o.verification.size(), 6u);
+  for (std::size_t k = 0; k < 6; ++k) {
+    std::printf("  station %zu: %s\n", k, o.verification[k].c_str());
+    SCOPED_TRACE("station " + std::to_string(k) + ": " + o.verification[k]);
+    if (k == 0) {
+      EXPECT_EQ(o.verification[k], "the anchor (world frame)");
+    } else {
+      EXPECT_EQ(o.verification[k].find("with the anchor"), std::string::npos);
+      EXPECT_NE(o.verification[k].find("whose match is unique"), std::string::npos);
+    }
+  }
 }
 
 // The uniqueness check of a bridge edge: a restart that slides 0.5 m along the corridor

@@ -523,6 +523,8 @@ class Registrar {
     // bridge only when its match is unique.
     std::vector<int> status(n, -1);  // -1 unseen, 1 verified, 0 unverified
     std::vector<std::string> how(n), why(n);
+    // Past a unique bridge: the station just beyond it, whose cycles the others share.
+    std::vector<std::size_t> beyond(n, SIZE_MAX);
     status[root] = 1;
     how[root] = "the anchor (world frame)";
     std::vector<std::size_t> open{root};
@@ -533,12 +535,17 @@ class Registrar {
         if (status[m] >= 0) continue;
         if (!bridge[e]) {
           status[m] = status[k];
-          how[m] = status[k] == 1 ? "in a cycle of edges with the anchor" : "";
+          beyond[m] = beyond[k];
+          if (status[k] == 1) {
+            how[m] = beyond[k] == SIZE_MAX ? "in a cycle of edges with the anchor"
+                                           : "in a cycle of edges with station " + std::to_string(in_[beyond[k]].index) + ", which " + how[beyond[k]];
+          }
           why[m] = why[k];
         } else if (status[k] == 1) {
           std::string reason;
           const bool unique = !contradicted_bridge(e, adjacent, root, reason) && unique_match(kept_edges_[e], reason);
           status[m] = unique ? 1 : 0;
+          beyond[m] = m;
           how[m] = unique ? "hangs on one edge (to station " + std::to_string(in_[k].index) + "), whose match is unique" : "";
           why[m] = unique ? "" : "unverified: hangs on one edge (" + std::to_string(in_[k].index) + "-" + std::to_string(in_[m].index) + ") and " + reason;
         } else {
