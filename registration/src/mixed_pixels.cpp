@@ -1,6 +1,7 @@
 #include "tlsbim/registration/mixed_pixels.hpp"
 
 #include <algorithm>
+#include <numeric>
 #include <cmath>
 #include <cstdint>
 
@@ -144,31 +145,56 @@ MixedPixels find_mixed_pixels(const std::vector<Eigen::Vector3f>& points, const 
     return q > 0.0 && std::abs(r - 1.0 / q) <= k * std::sqrt(6.0);
   };
   // Mixed pixels come in runs along an edge, each a neighbour of the next: further passes
-  // judge every point again without the neighbours found mixed.
+  // judge again, without the neighbours found mixed, the points whose judgement can change:
+  // those within three steps of a new mixed pixel along a row or column (their sides change),
+  // and those within three steps of these (the `inside` of a side's neighbour changes).
   struct Sides {
     std::int32_t b1, b2, a1, a2, l1, l2, r1, r2;
   };
   std::vector<Sides> sides(n);
-  for (int pass = 0; pass < 3; ++pass) {
-    std::vector<std::size_t> candidates;
-    for (std::size_t i = 0; i < n; ++i) {
-      inside[i] = 0;
-      if (out.mixed[i] != 0) continue;
+  const auto judge_sides = [&](std::size_t i) {
+    inside[i] = 0;
+    if (out.mixed[i] != 0) return;
+    const int r = row_of[i], c = col_of[i];
+    if (c < 0 || c >= cols || at(r, c) != static_cast<std::int32_t>(i)) return;
+    Sides& sd = sides[i];
+    side(r, c, 0, -1, sd.b1, sd.b2);
+    side(r, c, 0, 1, sd.a1, sd.a2);
+    side(r, c, -1, 0, sd.l1, sd.l2);
+    side(r, c, 1, 0, sd.r1, sd.r2);
+    const double sigma = std::max(stats.range_noise_at(range[i]), 1e-4);
+    if (inside_jump(i, sd.b1, sd.a1, sd.b2, sd.a2, sigma) || inside_jump(i, sd.l1, sd.r1, sd.l2, sd.r2, sigma)) inside[i] = 1;
+  };
+  // The points within three steps along a row or column of `from` (and `from` itself), once each.
+  std::vector<char> marked(n, 0);
+  const auto around = [&](const std::vector<std::size_t>& from) {
+    std::vector<std::size_t> near;
+    const auto mark = [&](std::int32_t k) {
+      if (k >= 0 && marked[static_cast<std::size_t>(k)] == 0) {
+        marked[static_cast<std::size_t>(k)] = 1;
+        near.push_back(static_cast<std::size_t>(k));
+      }
+    };
+    for (std::size_t i : from) {
       const int r = row_of[i], c = col_of[i];
-      if (c < 0 || c >= cols || at(r, c) != static_cast<std::int32_t>(i)) continue;
-      Sides& sd = sides[i];
-      side(r, c, 0, -1, sd.b1, sd.b2);
-      side(r, c, 0, 1, sd.a1, sd.a2);
-      side(r, c, -1, 0, sd.l1, sd.l2);
-      side(r, c, 1, 0, sd.r1, sd.r2);
-      const double sigma = std::max(stats.range_noise_at(range[i]), 1e-4);
-      if (inside_jump(i, sd.b1, sd.a1, sd.b2, sd.a2, sigma) || inside_jump(i, sd.l1, sd.r1, sd.l2, sd.r2, sigma)) {
-        inside[i] = 1;
-        candidates.push_back(i);
+      mark(static_cast<std::int32_t>(i));
+      for (int step = 1; step <= 3; ++step) {
+        mark(at(r + step, c));
+        mark(at(r - step, c));
+        mark(at(r, c + step));
+        mark(at(r, c - step));
       }
     }
+    for (std::size_t k : near) marked[k] = 0;
+    return near;
+  };
+  std::vector<std::size_t> to_judge(n);
+  std::iota(to_judge.begin(), to_judge.end(), std::size_t{0});
+  for (std::size_t i = 0; i < n; ++i) judge_sides(i);
+  for (int pass = 0; pass < 3; ++pass) {
     std::vector<std::size_t> found;
-    for (std::size_t i : candidates) {
+    for (std::size_t i : to_judge) {
+      if (inside[i] == 0 || out.mixed[i] != 0) continue;
       const Sides& sd = sides[i];
       const double sigma = std::max(stats.range_noise_at(range[i]), 1e-4);
       if (supports(i, sd.b1, sd.b2, sigma) || supports(i, sd.a1, sd.a2, sigma) || supports(i, sd.l1, sd.l2, sigma) ||
@@ -179,7 +205,10 @@ MixedPixels find_mixed_pixels(const std::vector<Eigen::Vector3f>& points, const 
     }
     for (std::size_t i : found) out.mixed[i] = 1;
     out.count += found.size();
-    if (found.empty()) break;
+    if (found.empty() || pass == 2) break;
+    const std::vector<std::size_t> changed = around(found);
+    for (std::size_t i : changed) judge_sides(i);
+    to_judge = around(changed);
   }
   return out;
 }
