@@ -68,6 +68,7 @@ StructureScale structure_scale(const PointCloud& cloud, const StructureConfig& c
   s.wall_band_inside_m = std::max(config.wall_band_inside, 6.0 * sigma);
   s.wall_band_outside_m = std::max(config.wall_band_outside, 4.0 * sigma);
   s.column_max_fit_rms_m = std::max(config.column_max_fit_rms, 2.5 * sigma);
+  s.slab_clearance_m = std::max(0.03, 3.0 * sigma);
   return s;
 }
 
@@ -377,8 +378,8 @@ struct RoomLines {
   // those behind `front` (the far face of a wall: the room beyond it) when given.
   std::size_t band_points_on(std::size_t k, const Eigen::Vector4d& plane, double threshold, const WallFit* front = nullptr) const {
     const WallCandidate& c = room.candidates[k];
-    const double clearance = std::max(0.03, 3.0 * w.scale.noise_m);
-    const double zf = z_on(room.slabs.floor_plane, c.point) + clearance, zc = z_on(room.slabs.ceiling_plane, c.point) - clearance;
+    const double zf = z_on(room.slabs.floor_plane, c.point) + w.scale.slab_clearance_m;
+    const double zc = z_on(room.slabs.ceiling_plane, c.point) - w.scale.slab_clearance_m;
     std::size_t n = 0;
     for (const std::size_t i : w.bands[static_cast<std::size_t>(room.wall_index[k])]) {
       const Eigen::Vector3d p = w.cloud.points[i].cast<double>();

@@ -77,8 +77,7 @@ WallFit fit_wall_with_cells(const PointCloud& cloud, const std::vector<std::size
   std::vector<int> cell_of_point(band.size(), -1);
   for (std::size_t k = 0; k < band.size(); ++k) {
     const Eigen::Vector3d p = cloud.points[band[k]].cast<double>();
-    const double clearance = std::max(0.03, 3.0 * scale.noise_m);  // off the floor and ceiling slabs
-    if (p.z() < z_floor + clearance || p.z() > z_ceiling - clearance) continue;
+    if (p.z() < z_floor + scale.slab_clearance_m || p.z() > z_ceiling - scale.slab_clearance_m) continue;
     const Eigen::Vector3d q = p - origin;
     const auto [it, fresh] = cell_of_key.emplace(cell_key(q.dot(u_axis), p.z(), q.dot(w_axis), cell_m, scale.wall_cell_depth_m),
                                                  static_cast<int>(cells.size()));

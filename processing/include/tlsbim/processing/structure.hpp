@@ -32,6 +32,7 @@ double din18202_tolerance(FlatnessClass c, double measuring_distance);
 //                        (a cell is flat when lambda_min < 0.1 lambda_mid: its side must exceed ~11 sigma)
 //   wall bands         = max(12 cm, 6 sigma) in front, max(5 cm, 4 sigma) behind
 //   column fit RMS     = max(1 cm, 2.5 sigma)
+//   slab clearance     = max(3 cm, 3 sigma)                     wall points start this far off the floor and ceiling
 struct StructureScale {
   double noise_m = 0.0;          // across the surfaces (planar patches of the cloud)
   double spacing_m = 0.0, spacing_p90_m = 0.0;
@@ -41,6 +42,7 @@ struct StructureScale {
   double wall_cell_m = 0.05, wall_cell_depth_m = 0.03;
   double wall_band_inside_m = 0.12, wall_band_outside_m = 0.05;
   double column_max_fit_rms_m = 0.01;
+  double slab_clearance_m = 0.03;
   std::string summary() const;
 };
 
