@@ -294,6 +294,51 @@ TEST(Cli, ExportedE57ImportsBackToTheSameModel) {
   fs::remove_all(dir);
 }
 
+// Issue 13's inventory rounds: the site scanned again after one chair was moved and one
+// wardrobe taken away, modelled against the first run's FM database: its report names exactly
+// those two (the round basket's turn and the rest's centimetre-level differences between
+// two registrations are not moves).
+TEST(Cli, ASecondInventoryRunNamesTheMovedChairAndTheRemovedWardrobe) {
+  const fs::path dir = fresh_dir("inventory-rounds");
+  const std::string first = std::string(TLSBIM_TEST_DATA) + "/furniture-room.yaml";
+  std::ifstream in(first);
+  std::string line, second;
+  int moved = 0, removed = 0;
+  while (std::getline(in, line)) {
+    if (line.find("scene: furniture-room") == 0) line = "scene: furniture-room-later";
+    if (line.find("{fm_id: C1,") != std::string::npos) {
+      line = "  - {fm_id: C1, model: chair-4leg, room: office, pose: [0.60, 3.90, 45], tag: E2801170000002C100000002}";  // 1.79 m, 45 deg
+      ++moved;
+    }
+    if (line.find("{fm_id: WR1,") != std::string::npos) {
+      ++removed;
+      continue;
+    }
+    second += line + "\n";
+  }
+  ASSERT_EQ(moved, 1);
+  ASSERT_EQ(removed, 1);
+  std::ofstream(dir / "later.yaml") << second;
+  const CliRun a = run("--quiet demo --scene " + first + " --out " + (dir / "first").string());
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  const CliRun b = run("--quiet demo --scene " + (dir / "later.yaml").string() + " --out " + (dir / "later").string());
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  const CliRun again = run("--quiet model " + (dir / "later").string() + " --fmdb " + (dir / "first" / "site.fmdb").string());
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("moved since the last run: 1, not seen: 1"), std::string::npos) << again.output;
+  auto report = read_json(dir / "later" / "inventory.json");
+  ASSERT_TRUE(report.ok()) << report.error().message;
+  const auto& r = report.value();
+  EXPECT_EQ(r["previous_run"], 1);
+  EXPECT_EQ(r["not_seen_since_last_run"], nlohmann::json::array({"WR1"}));
+  std::vector<std::string> moved_items;
+  for (const auto& [room, entry] : r["rooms"].items()) {
+    for (const auto& m : entry["moved"]) moved_items.push_back(m["fm_id"].get<std::string>());
+  }
+  EXPECT_EQ(moved_items, std::vector<std::string>{"C1"});
+  fs::remove_all(dir);
+}
+
 // Bad scan files on the command line: one printable line naming the file, exit status 1,
 // no session left; an unknown command is named.
 TEST(Cli, ImportErrorsAreOneLineAndLeaveNothing) {

@@ -23,6 +23,13 @@ constexpr double kMovedDeg = 5.0;
 
 double yaw_of(const Eigen::Isometry3d& T) { return std::atan2(T.linear()(1, 0), T.linear()(0, 0)); }
 
+// The smallest turn from yaw a to yaw b, degrees, where turns of `period` (radians; 0: any) change nothing.
+double turn_deg(double a, double b, double period) {
+  if (period <= 0.0) return 0.0;
+  const double d = std::fmod(std::abs(a - b), period);
+  return std::min(d, period - d) * 180.0 / M_PI;
+}
+
 }  // namespace
 
 Result<FurnitureStage> run_furniture(const fs::path& dir, const fs::path& fm_file, const PointCloud& cloud_world, const proc::BuildingModel& model,
@@ -74,6 +81,10 @@ Result<FurnitureStage> run_furniture(const fs::path& dir, const fs::path& fm_fil
   // Which FM room each model room is: the one most of its items are recorded in.
   auto items = db->items();
   if (!items) return std::move(items).error();
+  auto models = db->models();
+  if (!models) return std::move(models).error();
+  std::map<std::string, double> yaw_period_of;  // model name -> the turn that leaves its shape as it was
+  for (const auto& m : *models) yaw_period_of[m.name] = furn::shape_yaw_period(m);
   std::map<std::string, std::string> fm_room_of_item;
   for (const auto& it : *items) fm_room_of_item[it.fm_id] = it.room;
   std::map<std::string, std::map<std::string, int>> votes;
@@ -104,8 +115,9 @@ Result<FurnitureStage> run_furniture(const fs::path& dir, const fs::path& fm_fil
     for (const auto& b : before) {
       if (b.fm_id != p.fm_id) continue;
       const double moved = (b.T_world_item.translation() - p.T_world_item.translation()).norm();
-      double turned = std::abs(yaw_of(b.T_world_item) - yaw_of(p.T_world_item)) * 180.0 / M_PI;
-      turned = std::min(turned, 360.0 - turned);
+      // Turned, up to the model's symmetry: a round basket never turns, a table turned half way is where it was.
+      const auto period = yaw_period_of.find(p.model);
+      const double turned = turn_deg(yaw_of(b.T_world_item), yaw_of(p.T_world_item), period == yaw_period_of.end() ? 2.0 * M_PI : period->second);
       if (moved > kMovedM || turned > kMovedDeg) {
         rooms[p.room]["moved"].push_back({{"fm_id", p.fm_id}, {"moved_m", moved}, {"turned_deg", turned}});
         out.moved.push_back(p.fm_id);

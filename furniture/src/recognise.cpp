@@ -612,6 +612,13 @@ int order_of(const std::string& cls) {
 
 }  // namespace
 
+double shape_yaw_period(const fmdb::ModelRecord& m) {
+  const auto& g = m.geometry;
+  if (m.cls == "basket" && g.section == "circle") return 0.0;
+  if (m.cls == "table" || m.cls == "basket") return std::abs(g.length - g.width) < 1e-3 ? M_PI_2 : M_PI;
+  return 2.0 * M_PI;
+}
+
 FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::BuildingModel& model, const std::vector<V3>& stations,
                                     const std::vector<Candidate>& candidates, const FurnitureConfig& config) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -41,6 +41,11 @@ struct FurnitureResult {
   double seconds = 0.0;
 };
 
+// The turn about z after which the model's shape is the same again, radians: 2 pi for a chair
+// (its back) or a wardrobe (its doors), pi for a rectangular table or box basket, pi/2 for a
+// square one, 0 for a round basket (any turn). An item turned by a multiple of it has not moved.
+double shape_yaw_period(const fmdb::ModelRecord& m);
+
 FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::BuildingModel& model,
                                     const std::vector<Eigen::Vector3d>& stations_world, const std::vector<Candidate>& candidates,
                                     const FurnitureConfig& config = {});
