@@ -432,15 +432,13 @@ class Registrar {
 
   // The kept edges that verify, per node. Doubtful edges (too much of one scan in the other's
   // free space to be sure) verify nothing: `doubtful_worst` gets the worst of them per node.
-  Adjacency verifying_adjacency(std::vector<double>* doubtful_worst = nullptr) const {
+  Adjacency verifying_adjacency(std::vector<double>& doubtful_worst) const {
     Adjacency adjacent(work_.size());
     for (std::size_t e = 0; e < kept_edges_.size(); ++e) {
       const auto a = static_cast<std::size_t>(kept_edges_[e].from), b = static_cast<std::size_t>(kept_edges_[e].to);
       if (kept_edges_[e].free_space_violation > overlap_.doubtful_free_space_violation) {
-        if (doubtful_worst != nullptr) {
-          (*doubtful_worst)[a] = std::max((*doubtful_worst)[a], kept_edges_[e].free_space_violation);
-          (*doubtful_worst)[b] = std::max((*doubtful_worst)[b], kept_edges_[e].free_space_violation);
-        }
+        doubtful_worst[a] = std::max(doubtful_worst[a], kept_edges_[e].free_space_violation);
+        doubtful_worst[b] = std::max(doubtful_worst[b], kept_edges_[e].free_space_violation);
         continue;
       }
       adjacent[a].push_back({b, e});
@@ -501,7 +499,8 @@ class Registrar {
     return seen;
   }
 
-  // The dropped edge that joins the two sides of bridge `e` (`near`: the anchor's side), if any.
+  // The dropped edge that joins the two sides of a bridge, if any: `near` the anchor's side of
+  // it, `all` what the anchor reaches through kept edges.
   const std::pair<OverlapEdge, EdgeResidual>* dropped_across(const std::vector<bool>& all, const std::vector<bool>& near) const {
     for (const auto& dropped : dropped_edges_) {
       const auto a = static_cast<std::size_t>(dropped.first.from), b = static_cast<std::size_t>(dropped.first.to);
@@ -516,9 +515,10 @@ class Registrar {
     if (anchor_ < 0) return;
     const std::size_t n = work_.size();
     std::vector<double> doubtful_worst(n, 0.0);
-    const Adjacency adjacent = verifying_adjacency(&doubtful_worst);
+    const Adjacency adjacent = verifying_adjacency(doubtful_worst);
     const auto root = static_cast<std::size_t>(anchor_);
     const std::vector<bool> bridge = bridges(adjacent, root);
+    const std::vector<bool> reached = reach(adjacent, root, SIZE_MAX);
     // Walk out from the anchor: through a non-bridge edge the status carries over; through a
     // bridge only when its match is unique.
     std::vector<int> status(n, -1);  // -1 unseen, 1 verified, 0 unverified
@@ -543,7 +543,7 @@ class Registrar {
           why[m] = why[k];
         } else if (status[k] == 1) {
           std::string reason;
-          const bool unique = !contradicted_bridge(e, adjacent, root, reason) && unique_match(kept_edges_[e], reason);
+          const bool unique = !contradicted_bridge(e, adjacent, root, reached, reason) && unique_match(kept_edges_[e], reason);
           status[m] = unique ? 1 : 0;
           beyond[m] = m;
           how[m] = unique ? "hangs on one edge (to station " + std::to_string(in_[k].index) + "), whose match is unique" : "";
@@ -1002,8 +1002,8 @@ class Registrar {
   // disagree, and with no other tie between the sides nothing says which one is wrong (a
   // corridor slid along its axis at the bridge, the loop closure across it dropped as the odd
   // one out). The far side is then unverified, never merged on the bridge's word.
-  bool contradicted_bridge(std::size_t e, const Adjacency& adjacent, std::size_t root, std::string& reason) const {
-    const auto* dropped = dropped_across(reach(adjacent, root, SIZE_MAX), reach(adjacent, root, e));
+  bool contradicted_bridge(std::size_t e, const Adjacency& adjacent, std::size_t root, const std::vector<bool>& reached, std::string& reason) const {
+    const auto* dropped = dropped_across(reached, reach(adjacent, root, e));
     if (dropped == nullptr) return false;
     const auto& [edge, residual] = *dropped;
     reason = format("the edge %.0f-%.0f, which the pose graph dropped, disagrees with it by %.1f mm and %.3f deg across the bridge: "
