@@ -199,17 +199,20 @@ Interrupted interrupt(const Scenario& sc, const fs::path& site_dir) {
     ++out.kills;
     resume = true;
     const std::string sep = out.kills > 1 ? ", " : "";
-    if (auto j = acq::Journal::open(out.session / "journal.jsonl"); j && !j->entries().empty()) {
-      const auto& last = j->entries().back();
+    auto journal = acq::Journal::open(out.session / "journal.jsonl");
+    if (journal && !journal->entries().empty()) {
+      const auto& last = journal->entries().back();
       out.killed_after += sep + acq::step_name(last.step) + (last.station >= 0 ? " " + std::to_string(last.station) : "");
     } else {
       out.killed_after += sep + "nothing journaled";
     }
-    for (const char* sub : {"scans", "tags"}) {
-      std::error_code ec;
-      for (const auto& f : fs::directory_iterator(out.session / sub, ec)) {
-        if (f.path().filename().string().find(".tmp.") == std::string::npos) out.finished.emplace(f.path(), file_bytes(f.path()));
-      }
+    // What the journal records as finished stays as it is. (A scan or tag file completed just
+    // before the kill but not yet journaled is an unfinished step: resume does it again.)
+    for (const auto& e : journal ? journal->entries() : std::vector<acq::JournalEntry>{}) {
+      if (e.step != acq::Step::scan_done && e.step != acq::Step::inventory_done) continue;
+      const fs::path file = out.session / e.detail;
+      EXPECT_TRUE(fs::is_regular_file(file)) << file << " journaled but missing after a kill";
+      out.finished.emplace(file, file_bytes(file));
     }
   }
   out.last_run = run(scan_args(site, out.session, resume));
