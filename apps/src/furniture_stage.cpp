@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "tlsbim/acquisition/session.hpp"
 #include "tlsbim/common/file_io.hpp"
+#include "tlsbim/common/pose.hpp"
 #include "tlsbim/common/pose_json.hpp"
 #include "tlsbim/fmdb/database.hpp"
 #include "tlsbim/furniture/candidates.hpp"
@@ -20,8 +21,6 @@ namespace fs = std::filesystem;
 // An item moved since the last run when it stands this far from where that run saw it.
 constexpr double kMovedM = 0.05;
 constexpr double kMovedDeg = 5.0;
-
-double yaw_of(const Eigen::Isometry3d& T) { return std::atan2(T.linear()(1, 0), T.linear()(0, 0)); }
 
 // The smallest turn from yaw a to yaw b, degrees, where turns of `period` (radians; 0: any) change nothing.
 double turn_deg(double a, double b, double period) {

@@ -1,5 +1,5 @@
 // PNG and JPEG bytes of 8-bit BGR images (cv::Mat of CV_8UC3), through libpng and libjpeg
-// directly: OpenCV's imgcodecs would load GDAL, GDCM and about 120 more shared libraries into
+// directly: OpenCV's imgcodecs would load GDAL, GDCM and about 110 more shared libraries into
 // every tlsbim process (about 100 ms of its start-up) for these two formats.
 #pragma once
 
