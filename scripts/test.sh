@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Sets up, builds and runs the whole test suite, then the device, codec and acquisition tests
-# under the sanitizers (what .ci/run runs).
+# Sets up, builds and runs the whole test suite, then the device, codec, acquisition and CLI
+# tests under the sanitizers (what .ci/run runs).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup.sh"
