@@ -538,6 +538,42 @@ int leaf_at(const std::vector<Eigen::Vector3d>& near, const Opening& o, double h
   return -1;
 }
 
+// A step profile (position, depth) split into two constant levels, inside before `at` and
+// outside after it, at the split of least squared error; at least `min_points` on each side.
+struct StepSplit {
+  double at = 0.0;
+  double inside = 0.0, outside = 0.0;
+};
+
+std::optional<StepSplit> step_split(std::vector<std::pair<double, double>> profile, int min_points) {
+  const auto n = static_cast<int>(profile.size());
+  if (n < 2 * min_points) return std::nullopt;
+  std::sort(profile.begin(), profile.end());
+  std::vector<double> sum(static_cast<std::size_t>(n) + 1, 0.0), sum2(static_cast<std::size_t>(n) + 1, 0.0);
+  for (int i = 0; i < n; ++i) {
+    const double z = profile[static_cast<std::size_t>(i)].second;
+    sum[static_cast<std::size_t>(i) + 1] = sum[static_cast<std::size_t>(i)] + z;
+    sum2[static_cast<std::size_t>(i) + 1] = sum2[static_cast<std::size_t>(i)] + z * z;
+  }
+  const auto sse = [&](int from, int to) {  // [from, to)
+    const double m = to - from, s1 = sum[static_cast<std::size_t>(to)] - sum[static_cast<std::size_t>(from)];
+    return sum2[static_cast<std::size_t>(to)] - sum2[static_cast<std::size_t>(from)] - s1 * s1 / m;
+  };
+  std::optional<StepSplit> best;
+  double best_sse = std::numeric_limits<double>::infinity();
+  for (int k = min_points; k <= n - min_points; ++k) {
+    if (profile[static_cast<std::size_t>(k)].first == profile[static_cast<std::size_t>(k) - 1].first) continue;
+    const double e = sse(0, k) + sse(k, n);
+    if (e < best_sse) {
+      best_sse = e;
+      best = StepSplit{0.5 * (profile[static_cast<std::size_t>(k) - 1].first + profile[static_cast<std::size_t>(k)].first),
+                       (sum[static_cast<std::size_t>(k)] - sum[0]) / k,
+                       (sum[static_cast<std::size_t>(n)] - sum[static_cast<std::size_t>(k)]) / (n - k)};
+    }
+  }
+  return best;
+}
+
 // Closed doors whose leaf the wall's band cannot tell from the wall (noise as large as the
 // leaf's offset): the leaf is a surface set back from the face, reaching the floor. Cells
 // whose median depth lies clearly behind the face (3 standard errors of the median), grown
@@ -546,6 +582,8 @@ int leaf_at(const std::vector<Eigen::Vector3d>& near, const Opening& o, double h
 std::vector<Opening> recessed_leaves(const std::vector<Eigen::Vector3d>& near, const WallImage& img, const Wall& wall, const WallFrame& f,
                                      const Scales& s, const OpeningsConfig& config) {
   constexpr double kMaxLeafSetBack = 0.10;
+  constexpr double kStepReach = 0.5;  // how far beyond a set-back region's side its leaf may end
+  constexpr int kMinStepPoints = 10;
   const double cell = std::max(s.cell, 0.05);
   const int cols = std::max(1, static_cast<int>(std::ceil(f.width / cell))), rows = std::max(1, static_cast<int>(std::ceil(f.height / cell)));
   std::vector<std::vector<double>> depth(static_cast<std::size_t>(cols * rows));
@@ -612,24 +650,28 @@ std::vector<Opening> recessed_leaves(const std::vector<Eigen::Vector3d>& near, c
     }
     if (inner.size() < 20) continue;
     const double leaf = median(inner);
-    // Each side: the step from the leaf up to the wall, found on the profile across it.
+    // Each side: where the profile across it steps up from the leaf to the wall or its
+    // molding. The set-back cells can stop short of the leaf's edge when the step is about the
+    // noise, so the profile runs from the region's middle to half a metre beyond its side, and
+    // the step is the two-level split of least squares over all its points (Fig. 10's step
+    // profile, located by every point of the side rather than by one bin's median).
     const auto step = [&](bool vertical, double edge0, double sign) -> std::optional<double> {
       const double a0 = vertical ? o.v1 * 0.2 : o.u0 + 0.2 * o.width(), a1 = vertical ? o.v1 * 0.8 : o.u1 - 0.2 * o.width();
-      const double reach = 2.0 * cell, bin = std::max(kProfileBin, cell / 3.0);
-      const int bins = static_cast<int>(2.0 * reach / bin);
-      std::vector<std::vector<double>> prof(static_cast<std::size_t>(bins));
+      const double middle = vertical ? 0.5 * (o.u0 + o.u1) : 0.5 * (o.v0 + o.v1);
+      const double limit = vertical ? f.width : f.height;
+      const double outer = std::clamp(edge0 + sign * kStepReach, 0.0, limit);
+      std::vector<std::pair<double, double>> profile;  // (outward from the middle, depth)
       for (const auto& p : near) {
         const double across = vertical ? p.x() : p.y(), along = vertical ? p.y() : p.x();
         if (along < a0 || along > a1 || p.z() < -kMaxLeafSetBack || p.z() > config.molding_max_depth) continue;
-        const double pos = sign * (across - edge0) + reach;  // 0 = inside the leaf, 2 reach = outside
-        if (pos < 0 || pos >= 2.0 * reach) continue;
-        prof[std::min(static_cast<std::size_t>(bins - 1), static_cast<std::size_t>(pos / bin))].push_back(p.z());
+        const double outward = sign * (across - middle);
+        if (outward >= 0.0 && outward <= sign * (outer - middle)) profile.emplace_back(outward, p.z());
       }
-      for (int b = 0; b < bins; ++b) {
-        if (prof[static_cast<std::size_t>(b)].size() < 3) continue;
-        if (median(prof[static_cast<std::size_t>(b)]) > 0.5 * leaf) return edge0 + sign * (b * bin - reach);
+      const auto split = step_split(profile, kMinStepPoints);
+      if (!split || split->outside - split->inside < std::max(0.5 * std::abs(leaf), 2.0 * s.sigma / std::sqrt(kMinStepPoints))) {
+        return std::nullopt;
       }
-      return std::nullopt;
+      return middle + sign * split->at;
     };
     const auto left = step(true, o.u0, -1.0), right = step(true, o.u1, 1.0), top = step(false, o.v1, 1.0);
     spdlog::debug("openings: {} set-back {:.3f} m, steps {} {} {}", wall.id, leaf, left.has_value(), right.has_value(), top.has_value());
