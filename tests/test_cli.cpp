@@ -513,6 +513,28 @@ TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
     EXPECT_LT(r.value("rot_err_deg_max", 1e9), 0.5) << name;
   }
 
+  // Issue 12's default-profile figures through the devices: doors within 1 cm (centre, width,
+  // height), the curtained window's centre within 3 cm. D1's leaf stands open on its hinge
+  // and its thickness shades the reveal's first centimetres there: the side fell back on the
+  // image's cell (d_c 1.78 cm, d_w 3.48 cm) until the reveal further back was used.
+  {
+    auto metrics = read_json(out / "living" / "metrics.json");
+    ASSERT_TRUE(metrics.ok()) << metrics.error().message;
+    const auto& openings = (*metrics)["openings"];
+    EXPECT_EQ(openings.value("matched", 0), 3);
+    EXPECT_EQ(openings.value("false", -1), 0);
+    for (const auto& o : openings["per_opening"]) {
+      const std::string id = o.value("gt", std::string());
+      if (o.value("gt_type", std::string()) == "door") {
+        EXPECT_LE(o.value("dc_cm", 1e9), 1.0) << id;
+        EXPECT_LE(o.value("dw_cm", 1e9), 1.0) << id;
+        EXPECT_LE(o.value("dh_cm", 1e9), 1.0) << id;
+      } else {
+        EXPECT_LE(o.value("dc_cm", 1e9), 3.0) << id;
+      }
+    }
+  }
+
   // Issue 14: the demo's model.ifc through both readers and its report in Chromium.
   for (const char* name : {"living", "school"}) {
     EXPECT_NE((name == std::string("living") ? living : school).output.find("model.ifc"), std::string::npos);

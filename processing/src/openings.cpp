@@ -44,6 +44,7 @@ constexpr double kFrontReach = 0.30;
 // A reveal is looked for this far behind the face (walls are thicker; a room behind is further).
 constexpr double kRevealDepth = 0.06;
 constexpr int kMinRevealPoints = 6;
+constexpr std::size_t kMinJambPoints = 10;
 // The pocket an opening makes in a wall whose thickness nobody measured (seen from one side).
 constexpr double kSingleSidedPocket = 0.10;
 // Floor and ceiling bands of the wall image: their points are the slabs, not the wall.
@@ -373,20 +374,33 @@ struct SideFit {
 };
 
 // The reveal of a side: the median position of the points on the jamb surface behind the
-// wall's face (an open leaf stands in front and leaves it alone).
+// wall's face (an open leaf stands in front and leaves it alone). Its first centimetres first;
+// where the leaf's own thickness shades them (the hinge side), the reveal further back, up to
+// half the thickest wall, taken only when its points stand on one plane across the wall (a
+// room seen behind the opening scatters along it).
 std::optional<double> jamb_edge(const std::vector<Eigen::Vector3d>& near, const Candidate& c, SideName side, const Scales& s,
                                 double max_thickness) {
   const double edge0 = side == SideName::left ? c.u0 : c.u1;
   const double margin = 0.5 * (1.0 - kSideMiddle) * (c.v1 - c.v0);
   const double search = 3.0 * s.cell + 0.05;
-  std::vector<double> u;
-  for (const auto& p : near) {
-    if (p.y() < c.v0 + margin || p.y() > c.v1 - margin || std::abs(p.x() - edge0) > search) continue;
-    if (p.z() > -s.band - 0.005 || p.z() < -std::min(kRevealDepth, 0.5 * max_thickness)) continue;  // the reveal's first cm, not the room behind
-    u.push_back(p.x());
-  }
-  if (u.size() < 10) return std::nullopt;
-  return median(u);
+  const auto reveal_u = [&](double depth) {
+    std::vector<double> u;
+    for (const auto& p : near) {
+      if (p.y() < c.v0 + margin || p.y() > c.v1 - margin || std::abs(p.x() - edge0) > search) continue;
+      if (p.z() > -s.band - 0.005 || p.z() < -depth) continue;
+      u.push_back(p.x());
+    }
+    return u;
+  };
+  const std::vector<double> first = reveal_u(std::min(kRevealDepth, 0.5 * max_thickness));
+  if (first.size() >= kMinJambPoints) return median(first);
+  const std::vector<double> deeper = reveal_u(0.5 * max_thickness);
+  if (deeper.size() < kMinJambPoints) return std::nullopt;
+  const double m = median(deeper);
+  std::vector<double> deviation;
+  for (double x : deeper) deviation.push_back(std::abs(x - m));
+  if (1.4826 * median(deviation) > std::max(s.cell, 2.0 * s.sigma)) return std::nullopt;
+  return m;
 }
 
 // One side of a candidate: its position from the last wall (or molding) points before the
