@@ -433,12 +433,13 @@ TEST(Cli, SimServesEveryDeviceOnItsEndpoint) {
 }
 
 // The living room on the noisy profile (10 mm, 1 deg steps, 1 deg tilt, self-returns) through
-// the devices, the way a user runs it: every wall and every opening found, none false. The
+// the devices, the way a user runs it: every wall and every opening found, none false, and
+// the furniture without a false placement. The
 // closed door D2's leaf stands 12.5 mm behind the face, about the noise: its set-back cells
 // stopped 15 cm short of the leaf's side and the door came out 36 cm too narrow (d_c 9.4 cm)
 // until the sides were located on the whole profile. W1's left side is hidden behind the
 // curtain, which overhangs its molding by 5 cm: measured d_c 3.36 cm, over the issue's 3 cm.
-TEST(Cli, NoisyLivingRoomThroughTheDevicesFindsEveryWallAndOpening) {
+TEST(Cli, NoisyLivingRoomThroughTheDevicesFindsWallsOpeningsAndFurniture) {
   const fs::path out = fresh_dir("noisy-living");
   const CliRun demo = run("--quiet demo --scene living-room --scanner-profile noisy --out " + out.string());
   ASSERT_EQ(demo.exit_code, 0) << demo.output;
@@ -459,6 +460,14 @@ TEST(Cli, NoisyLivingRoomThroughTheDevicesFindsEveryWallAndOpening) {
       EXPECT_LE(o.value("dw_cm", 1e9), 3.0) << id;
     }
   }
+  // Issue 13 on the same run. Its target is all 12 items; asserted is what is reached (9, was
+  // 3 when a fit was chosen by its facing surface alone and its support counted the gaps
+  // between 1 deg scan lines as misfit), with none false: the round basket B1 fitted the square
+  // basket B2's place nearly as well as its own until the best places were scored on what the
+  // stations saw.
+  const auto& furniture = (*metrics)["furniture"];
+  EXPECT_GE(furniture.value("matched", 0), 9);
+  EXPECT_EQ(furniture.value("false", -1), 0);
   fs::remove_all(out);
 }
 

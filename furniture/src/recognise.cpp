@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <numeric>
 #include <unordered_set>
@@ -39,6 +40,8 @@ constexpr std::size_t kMaxRegionsFitted = 6;
 constexpr double kSizeShare = 0.20;
 constexpr double kMaxFitDistance = 0.015;  // or 4 sigma of the range noise or half the spacing, when larger
 constexpr double kMinFitShare = 70.0;
+constexpr std::size_t kFitsScored = 4;  // places whose best fit is scored again on what the stations saw,
+constexpr double kScoredMargin = 1.1;    // when within 10 % (and 2.5 mm) of the best facing-surface d
 
 struct RoomCloud {
   std::string id;
@@ -272,12 +275,36 @@ Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& tar
   return fit;
 }
 
+// How far the cloud lies from a model point along its normal: the median normal distance of
+// the cloud points within `reach` (the sampling's lateral gap, not an error of the fit), or
+// the cap when none is there. The paper's d and P over a cloud sparser than its 2.5 cm would
+// otherwise count the gaps between scan lines as misfit.
+double support_distance(const reg::KdTree& cloud, const V3& p, const V3& n, double reach) {
+  constexpr double kCap = 0.05;
+  constexpr std::size_t kNeighbours = 8;
+  std::array<std::uint32_t, kNeighbours> idx{};
+  std::array<float, kNeighbours> d2{};
+  const std::size_t found = cloud.knn(p.cast<float>(), kNeighbours, idx.data(), d2.data());
+  std::array<double, kNeighbours> along{};
+  std::size_t m = 0;
+  for (std::size_t k = 0; k < found; ++k) {
+    if (d2[k] > reach * reach) continue;
+    along[m++] = std::abs(n.dot(cloud.points()[idx[k]].cast<double>() - p));
+  }
+  if (m == 0) return kCap;
+  std::nth_element(along.begin(), along.begin() + static_cast<std::ptrdiff_t>(m / 2), along.begin() + static_cast<std::ptrdiff_t>(m));
+  return std::min(kCap, along[m / 2]);
+}
+
 // The fit's scores over the surface the stations could see: a sample facing a station counts
 // only when nothing of the room (placed items included) stands between them — a chair behind
 // a desk shows its upper half, and its hidden legs are no evidence against it.
 Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, const reg::KdTree& occluders, const std::vector<V3>& stations,
-                  double inlier_m, double step) {
+                  double inlier_m, double step, double spacing) {
   constexpr double kReach = 1.2;  // occluders this far along the ray toward the station
+  // A surface the scanner sampled every `spacing` has a point within spacing / sqrt(2) of any
+  // spot on it: the cloud's support is looked for that far, and measured along the normal.
+  const double reach = std::max(inlier_m, 0.75 * spacing);
   constexpr std::size_t kSamples = 3000;
   const float hit2 = static_cast<float>(std::pow(std::max(0.015, 0.75 * step), 2));
   std::vector<std::size_t> facing;
@@ -306,10 +333,7 @@ Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, co
       seen = !blocked;
     }
     if (!seen) continue;
-    std::uint32_t idx = 0;
-    float d2 = 0;
-    const double cap = 0.05;
-    const double d = cloud.nearest(pw.cast<float>(), static_cast<float>(cap * cap), idx, d2) ? std::sqrt(d2) : cap;
+    const double d = support_distance(cloud, pw, nw, reach);
     sum += d;
     within += d <= inlier_m;
     ++counted;
@@ -666,10 +690,13 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
       spdlog::debug("furniture: {} ({}) in {}: {} proposals in {:.3f} s", c->item.fm_id, c->model.name, rc.id, proposals.size(),
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
       tp = std::chrono::steady_clock::now();
-      Fit winner;
-      std::string how;
-      double best_err = 0.0;
-      std::vector<std::size_t> winner_targets;
+      struct Tried {
+        Fit fit;
+        double err = 0.0;
+        std::vector<std::size_t> targets;
+        std::string how;
+      };
+      std::vector<Tried> tried;
       for (const Proposal& proposal : proposals) {
         const double err = proposal.err;
         std::vector<V3> target;
@@ -721,24 +748,41 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
           const Fit& f = fits[k];
           spdlog::debug("  start ({:.2f}, {:.2f}) yaw {:.0f}: coarse d {:.2f} cm, {}", starts[k].first.x(), starts[k].first.y(), starts[k].second * 180 / M_PI,
                         100 * coarse[k].d, refined[k] ? "refined: d " + std::to_string(100 * f.d).substr(0, 4) + " cm, P " + std::to_string(f.p).substr(0, 4) + " %" : "pruned");
-          if (f.d < winner.d) {
-            winner = f;
-            best_err = err;
-            winner_targets = target_index;
-            const double yaw_deg = std::remainder(starts[k].second, 2.0 * M_PI) * 180.0 / M_PI;
-            how = proposal.how + ", start yaw " + std::to_string(static_cast<int>(std::lround(yaw_deg))) + " deg";
-          }
+          if (!refined[k]) continue;
+          const double yaw_deg = std::remainder(starts[k].second, 2.0 * M_PI) * 180.0 / M_PI;
+          tried.push_back({f, err, target_index, proposal.how + ", start yaw " + std::to_string(static_cast<int>(std::lround(yaw_deg))) + " deg"});
         }
       }
       spdlog::debug("  fits in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
       tp = std::chrono::steady_clock::now();
       if (proposals.empty()) continue;
-      if (winner.d < 1e8) {
+      // The best few fits by their facing surface, scored again on what the stations could
+      // see; the winner is the best of those (at 1 deg steps a twin-sized region elsewhere can
+      // fit the facing surface as well as the item's own, and lose once occlusion is reasoned).
+      // One fit per place (starts of one region converge together), the best few places that
+      // fit nearly as well as the best one (the occlusion test costs a ray march per sample).
+      std::stable_sort(tried.begin(), tried.end(), [](const Tried& x, const Tried& y) { return x.fit.d < y.fit.d; });
+      {
+        std::vector<Tried> places;
+        for (Tried& t : tried) {
+          const bool seen = std::any_of(places.begin(), places.end(), [&](const Tried& q) {
+            return (q.fit.T.translation().head<2>() - t.fit.T.translation().head<2>()).norm() < 0.25 * std::min(extent.x(), extent.y());
+          });
+          const bool close_to_best = places.empty() || t.fit.d <= kScoredMargin * places.front().fit.d + 0.0025;
+          if (!seen && close_to_best && places.size() < kFitsScored && t.fit.d < 1e8) places.push_back(std::move(t));
+        }
+        tried = std::move(places);
+      }
+      Fit winner;
+      std::string how;
+      double best_err = 0.0;
+      std::vector<std::size_t> winner_targets;
+      for (Tried& t : tried) {
         // Everything of the room near it, taken or not, may hide a part of it from a station.
         std::vector<Eigen::Vector3f> near, alive_near;
-        const V2 at = winner.T.translation().head<2>();
+        const V2 at = t.fit.T.translation().head<2>();
         const double reach = 0.5 * std::hypot(extent.x(), extent.y()) + 1.2;
-        const Eigen::Isometry3d item_world = winner.T.inverse();
+        const Eigen::Isometry3d item_world = t.fit.T.inverse();
         for (std::size_t i = 0; i < rc.points.size(); ++i) {
           if ((rc.points[i].head<2>() - at).norm() >= reach) continue;
           if (rc.alive[i]) alive_near.push_back(rc.points[i].cast<float>());
@@ -749,12 +793,18 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
           near.push_back(rc.points[i].cast<float>());
         }
         const reg::KdTree occluders(std::move(near)), cloud_near(std::move(alive_near));
-        const Fit scored = visible_score(samples, winner, cloud_near, occluders, rc.stations, config.fit_inlier_m, pixel);
-        spdlog::debug("  {}: fit d {:.2f} cm P {:.1f} % on its facing surface, d {:.2f} cm P {:.1f} % on what the stations saw", c->item.fm_id,
-                      100 * winner.d, winner.p, 100 * scored.d, scored.p);
-        winner = scored;
-        spdlog::debug("  scored in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
+        const Fit scored = visible_score(samples, t.fit, cloud_near, occluders, rc.stations, config.fit_inlier_m, pixel,
+                                         model.point_spacing_p90);
+        spdlog::debug("  {} at ({:.2f}, {:.2f}): fit d {:.2f} cm P {:.1f} % on its facing surface, d {:.2f} cm P {:.1f} % on what the stations saw",
+                      c->item.fm_id, at.x(), at.y(), 100 * t.fit.d, t.fit.p, 100 * scored.d, scored.p);
+        if (scored.d < winner.d) {
+          winner = scored;
+          best_err = t.err;
+          winner_targets = std::move(t.targets);
+          how = std::move(t.how);
+        }
       }
+      spdlog::debug("  scored in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
       // The cloud's own error: its noise, and half its spacing (a merged cloud's voxels).
       if (winner.d > std::max({kMaxFitDistance, 4.0 * model.noise_sigma, 0.5 * model.point_spacing_p90}) || winner.p < kMinFitShare) {
         result.notes.push_back("item " + c->item.fm_id + " (" + c->model.name + "): regions of its size in room " + rc.id + " fitted poorly (best d " +
