@@ -66,6 +66,33 @@ TEST(FurnitureAccuracy, LivingRoom) {
   test::expect_ifc_read_back(*model, items, dir / "living-room.ifc");
 }
 
+// The living room on scanner profiles sparser and noisier than the default (cloud at the true
+// poses): never a false placement. The noisy target is every item; asserted is what is
+// reached. On the sparse profile the round basket B1 fitted the square basket B2's place better
+// than its own and took it (B2 then missed) until a tagged model of the same class, not yet
+// placed, could claim a place it fits better.
+TEST(FurnitureAccuracy, LivingRoomOnSparserAndNoisierProfiles) {
+  if (std::getenv("TLSBIM_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);
+  for (const auto& [profile, at_least] : {std::pair{std::string("sparse"), 11u}, std::pair{std::string("noisy"), 10u}}) {
+    auto session = test::simulate_session(std::string(TLSBIM_SCENE_DIR) + "/living-room.yaml", std::nullopt, profile);
+    ASSERT_TRUE(session.ok()) << session.error().message;
+    const auto [cloud_world, stations] = test::merge_at_true_poses(*session);
+    auto model = proc::extract_structure(cloud_world, stations);
+    ASSERT_TRUE(model.ok()) << model.error().message;
+    const furn::FurnitureResult found = furn::recognise_furniture(cloud_world, *model, stations, test::candidates_of(session->scene, *model));
+    std::vector<eval::PlacedItem> placed;
+    for (const auto& p : found.placed) placed.push_back({p.fm_id, p.T_world_item});
+    const eval::FurnitureMetrics m = eval::evaluate_furniture(placed, session->scene);
+    std::string missed;
+    for (const auto& id : m.missed_ids) missed += " " + id;
+    std::printf("living-room furniture, %s profile: %zu/%zu matched, %zu false; missed%s\n", profile.c_str(), m.matched, m.gt, m.false_positive,
+                missed.c_str());
+    EXPECT_GE(m.matched, at_least) << profile;
+    EXPECT_EQ(m.false_positive, 0u) << profile;
+    for (const auto& r : m.rows) EXPECT_LT(r.mu_deg, 10.0) << profile << " " << r.fm_id << ": flipped";
+  }
+}
+
 }  // namespace
 }  // namespace tlsbim
 

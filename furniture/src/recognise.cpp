@@ -11,6 +11,7 @@
 
 #include "tlsbim/common/log.hpp"
 #include "tlsbim/common/parallel.hpp"
+#include "tlsbim/common/pose.hpp"
 #include "tlsbim/furniture/leg_patterns.hpp"
 #include "tlsbim/registration/kdtree.hpp"
 
@@ -643,6 +644,196 @@ double shape_yaw_period(const fmdb::ModelRecord& m) {
   return 2.0 * M_PI;
 }
 
+// What fitting a model needs of it: its slice signature, surface samples and box.
+struct ItemShape {
+  Signature sig;
+  Samples samples;
+  V3 lo = V3::Constant(1e30), hi = V3::Constant(-1e30);  // the model's box (item frame)
+  V2 extent{0, 0};
+  double size_tolerance = 0.0;
+};
+
+ItemShape item_shape(const fmdb::ModelRecord& m, double tolerance) {
+  ItemShape shape;
+  Signature& sig = shape.sig;
+  sig = signature_of(m);
+  shape.samples = sample_surface(m.mesh);
+  const Samples& samples = shape.samples;
+  // The slice's footprint is the model's own within it (a chair's seat with its back's foot).
+  {
+    V2 lo(1e30, 1e30), hi(-1e30, -1e30);
+    for (const V3& p : samples.p) {
+      if (p.z() < sig.z0 || p.z() > sig.z1) continue;
+      lo = lo.cwiseMin(p.head<2>());
+      hi = hi.cwiseMax(p.head<2>());
+    }
+    if (hi.x() > lo.x()) {
+      sig.length = hi.x() - lo.x();
+      sig.width = hi.y() - lo.y();
+      if (sig.width > sig.length) std::swap(sig.length, sig.width);  // the region's major axis is its longer side
+    }
+  }
+  // The slice's extents carry the sampling and the edges' mixed pixels: a share of the size.
+  shape.size_tolerance = std::max(tolerance, kSizeShare * std::max(sig.length, sig.width));
+  // The points inside the model's box are the item's once it is placed.
+  for (const V3& p : samples.p) shape.lo = shape.lo.cwiseMin(p), shape.hi = shape.hi.cwiseMax(p);
+  shape.extent = (shape.hi - shape.lo).head<2>();
+  return shape;
+}
+
+// A fit of a model at one place, scored on what the stations saw.
+struct PlaceFit {
+  Fit fit;
+  double err = 0.0;                  // the recogniser's criterion
+  std::vector<std::size_t> targets;  // the room's points it was fitted to
+  std::string how;
+};
+
+// Every proposal's starts fitted to the room's untaken points; the best few places scored
+// again on the surface the stations saw, best first.
+std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, const RoomCloud& rc, const std::vector<Proposal>& proposals,
+                                 const FurnitureConfig& config, double pixel, double spacing) {
+  const Samples& samples = shape.samples;
+  const V2 extent = shape.extent;
+  const V3& model_lo = shape.lo;
+  const V3& model_hi = shape.hi;
+  auto tp = std::chrono::steady_clock::now();
+  std::vector<PlaceFit> tried;
+  for (const Proposal& proposal : proposals) {
+    const double err = proposal.err;
+    std::vector<V3> target;
+    std::vector<std::size_t> target_index;
+    const double reach = 0.5 * std::hypot(extent.x(), extent.y()) + 0.15;
+    for (std::size_t i = 0; i < rc.points.size(); ++i) {
+      if (rc.alive[i] && (rc.points[i].head<2>() - proposal.centre).norm() < reach) {
+        target.push_back(rc.points[i]);
+        target_index.push_back(i);
+      }
+    }
+    std::vector<Eigen::Vector3f> tf;
+    for (const auto& p : target) tf.push_back(p.cast<float>());
+    const reg::KdTree tree(std::move(tf));
+    const double floor_z = proc::z_on(rc.floor, proposal.centre);
+    const std::vector<std::pair<V2, double>>& starts = proposal.starts;
+    std::vector<Fit> coarse(starts.size());
+    parallel_for_each_index(starts.size(), config.threads, [&](std::size_t k) {
+      coarse[k] = refine(samples, tree, target, rc.stations, pose_xy_yaw(starts[k].first, floor_z, starts[k].second), config.fit_inlier_m, true);
+    });
+    std::vector<std::size_t> ranked(starts.size());
+    std::iota(ranked.begin(), ranked.end(), std::size_t{0});
+    std::stable_sort(ranked.begin(), ranked.end(), [&](std::size_t a, std::size_t b) { return coarse[a].d < coarse[b].d; });
+    std::vector<char> refined(starts.size(), 0);
+    for (std::size_t k = 0; k < std::min(kStartsRefined, ranked.size()); ++k) refined[ranked[k]] = 1;
+    std::vector<Fit> fits(starts.size());
+    parallel_for_each_index(starts.size(), config.threads, [&](std::size_t k) {
+      if (!refined[k]) {
+        fits[k] = coarse[k];
+        fits[k].d = 1e9;  // not among the best after the coarse stage
+        return;
+      }
+      Fit f = refine(samples, tree, target, rc.stations, coarse[k].T, config.fit_inlier_m);
+      // A wardrobe's back stands to a wall: of the two ways round a plain box, the one
+      // whose back (the model's -y face) is nearer a wall.
+      if (c.model.cls == "wardrobe") {
+        const auto back_gap = [&](const Eigen::Isometry3d& T) {
+          const V3 back = T * V3(0, -0.5 * c.model.geometry.width, 0.5 * c.model.geometry.height);
+          double gap = 1e9;
+          for (const auto& w : rc.walls) gap = std::min(gap, std::abs(w.head<3>().dot(back) + w.w()));
+          return gap;
+        };
+        const Eigen::Isometry3d turned = f.T * Eigen::AngleAxisd(M_PI, V3::UnitZ());
+        if (back_gap(turned) < back_gap(f.T)) f = refine(samples, tree, target, rc.stations, turned, config.fit_inlier_m);
+      }
+      fits[k] = f;
+    });
+    for (std::size_t k = 0; k < starts.size(); ++k) {
+      const Fit& f = fits[k];
+      spdlog::debug("  start ({:.2f}, {:.2f}) yaw {:.0f}: coarse d {:.2f} cm, {}", starts[k].first.x(), starts[k].first.y(), starts[k].second * 180 / M_PI,
+                    100 * coarse[k].d, refined[k] ? "refined: d " + std::to_string(100 * f.d).substr(0, 4) + " cm, P " + std::to_string(f.p).substr(0, 4) + " %" : "pruned");
+      if (!refined[k]) continue;
+      const double yaw_deg = std::remainder(starts[k].second, 2.0 * M_PI) * 180.0 / M_PI;
+      tried.push_back({f, err, target_index, proposal.how + ", start yaw " + std::to_string(static_cast<int>(std::lround(yaw_deg))) + " deg"});
+    }
+  }
+  spdlog::debug("  fits in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
+  tp = std::chrono::steady_clock::now();
+  // The best few fits by their facing surface, scored again on what the stations could
+  // see; the winner is the best of those (at 1 deg steps a twin-sized region elsewhere can
+  // fit the facing surface as well as the item's own, and lose once occlusion is reasoned).
+  // One fit per place (starts of one region converge together), the best few places that
+  // fit nearly as well as the best one (the occlusion test costs a ray march per sample).
+  std::stable_sort(tried.begin(), tried.end(), [](const PlaceFit& x, const PlaceFit& y) { return x.fit.d < y.fit.d; });
+  {
+    std::vector<PlaceFit> places;
+    for (PlaceFit& t : tried) {
+      const bool seen = std::any_of(places.begin(), places.end(), [&](const PlaceFit& q) {
+        return (q.fit.T.translation().head<2>() - t.fit.T.translation().head<2>()).norm() < 0.25 * std::min(extent.x(), extent.y());
+      });
+      const bool close_to_best = places.empty() || t.fit.d <= kScoredMargin * places.front().fit.d + 0.0025;
+      if (!seen && close_to_best && places.size() < kFitsScored && t.fit.d < 1e8) places.push_back(std::move(t));
+    }
+    tried = std::move(places);
+  }
+  for (PlaceFit& t : tried) {
+    // Everything of the room near it, taken or not, may hide a part of it from a station.
+    std::vector<Eigen::Vector3f> near, alive_near;
+    const V2 at = t.fit.T.translation().head<2>();
+    const double reach = 0.5 * std::hypot(extent.x(), extent.y()) + 1.2;
+    const Eigen::Isometry3d item_world = t.fit.T.inverse();
+    for (std::size_t i = 0; i < rc.points.size(); ++i) {
+      if ((rc.points[i].head<2>() - at).norm() >= reach) continue;
+      if (rc.alive[i]) alive_near.push_back(rc.points[i].cast<float>());
+      // Occluders are the room's other things: a ray leaving a tabletop at a grazing angle
+      // runs along the top's own points for a while.
+      const V3 q = item_world * rc.points[i];
+      if ((q.array() >= model_lo.array() - 0.02).all() && (q.array() <= model_hi.array() + 0.02).all()) continue;
+      near.push_back(rc.points[i].cast<float>());
+    }
+    const reg::KdTree occluders(std::move(near)), cloud_near(std::move(alive_near));
+    const Fit scored = visible_score(samples, t.fit, cloud_near, occluders, rc.stations, config.fit_inlier_m, pixel,
+                                     spacing);
+    spdlog::debug("  {} at ({:.2f}, {:.2f}): fit d {:.2f} cm P {:.1f} % on its facing surface, d {:.2f} cm P {:.1f} % on what the stations saw",
+                  c.item.fm_id, at.x(), at.y(), 100 * t.fit.d, t.fit.p, 100 * scored.d, scored.p);
+    t.fit = scored;
+  }
+  spdlog::debug("  scored in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
+  std::stable_sort(tried.begin(), tried.end(), [](const PlaceFit& x, const PlaceFit& y) { return x.fit.d < y.fit.d; });
+  return tried;
+}
+
+// The cloud's own error: its noise, and half its spacing (a merged cloud's voxels).
+bool fits_well(const Fit& f, const proc::BuildingModel& model) {
+  return f.d <= std::max({kMaxFitDistance, 4.0 * model.noise_sigma, 0.5 * model.point_spacing_p90}) && f.p >= kMinFitShare;
+}
+
+// Another tagged model of the item's class, not yet placed, that may stand in the item's room
+// and is of its size, fitted at the item's place from its own symmetric starts: the first
+// that fits there well and better than the item, if any.
+const Candidate* better_rival(const Candidate& c, const ItemShape& shape, const PlaceFit& place, const std::vector<Candidate>& candidates,
+                              const std::unordered_set<std::string>& placed_ids, const RoomCloud& rc, const FurnitureConfig& config,
+                              double pixel, double tolerance, const proc::BuildingModel& model) {
+  std::unordered_set<std::string> tried_models;
+  for (const Candidate& other : candidates) {
+    if (other.model.cls != c.model.cls || other.model.name == c.model.name || placed_ids.count(other.item.fm_id) > 0) continue;
+    if (std::find(other.rooms.begin(), other.rooms.end(), rc.id) == other.rooms.end() || !tried_models.insert(other.model.name).second) continue;
+    const ItemShape rival = item_shape(other.model, tolerance);
+    if (std::abs(rival.sig.length - shape.sig.length) > shape.size_tolerance || std::abs(rival.sig.width - shape.sig.width) > shape.size_tolerance) continue;
+    Proposal at;
+    at.centre = place.fit.T.translation().head<2>();
+    for (const double yaw : symmetric_starts(other.model, yaw_of(place.fit.T))) at.starts.emplace_back(at.centre, yaw);
+    at.how = "rival of " + c.item.fm_id;
+    const std::vector<PlaceFit> fits = fit_places(other, rival, rc, {at}, config, pixel, model.point_spacing_p90);
+    if (!fits.empty() && fits_well(fits.front().fit, model) && fits.front().fit.d < place.fit.d) return &other;
+  }
+  return nullptr;
+}
+
+std::string fmt_xy(const Eigen::Isometry3d& T) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.2f, %.2f", T.translation().x(), T.translation().y());
+  return buf;
+}
+
 FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::BuildingModel& model, const std::vector<V3>& stations,
                                     const std::vector<Candidate>& candidates, const FurnitureConfig& config) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -655,29 +846,13 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
   std::vector<const Candidate*> order;
   for (const auto& c : candidates) order.push_back(&c);
   std::stable_sort(order.begin(), order.end(), [](const Candidate* a, const Candidate* b) { return order_of(a->model.cls) < order_of(b->model.cls); });
+  std::unordered_set<std::string> placed_ids;
   for (const Candidate* c : order) {
-    Signature sig = signature_of(c->model);
-    const Samples samples = sample_surface(c->model.mesh);
-    // The slice's footprint is the model's own within it (a chair's seat with its back's foot).
-    {
-      V2 lo(1e30, 1e30), hi(-1e30, -1e30);
-      for (const V3& p : samples.p) {
-        if (p.z() < sig.z0 || p.z() > sig.z1) continue;
-        lo = lo.cwiseMin(p.head<2>());
-        hi = hi.cwiseMax(p.head<2>());
-      }
-      if (hi.x() > lo.x()) {
-        sig.length = hi.x() - lo.x();
-        sig.width = hi.y() - lo.y();
-        if (sig.width > sig.length) std::swap(sig.length, sig.width);  // the region's major axis is its longer side
-      }
-    }
-    // The slice's extents carry the sampling and the edges' mixed pixels: a share of the size.
-    const double size_tolerance = std::max(tolerance, kSizeShare * std::max(sig.length, sig.width));
-    // The model's box (item frame): the points inside it are the item's once it is placed.
-    V3 model_lo = V3::Constant(1e30), model_hi = V3::Constant(-1e30);
-    for (const V3& p : samples.p) model_lo = model_lo.cwiseMin(p), model_hi = model_hi.cwiseMax(p);
-    const V2 extent = (model_hi - model_lo).head<2>();
+    const ItemShape shape = item_shape(c->model, tolerance);
+    const Signature& sig = shape.sig;
+    const Samples& samples = shape.samples;
+    const V3& model_lo = shape.lo;
+    const V3& model_hi = shape.hi;
     bool placed = false;
     for (const std::string& room_id : c->rooms) {
       auto rit = std::find_if(rooms.begin(), rooms.end(), [&](const RoomCloud& r) { return r.id == room_id; });
@@ -686,132 +861,37 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
       const int close = std::max(1, static_cast<int>(std::round(0.03 / pixel)));
       auto tp = std::chrono::steady_clock::now();
       const std::vector<Proposal> proposals = c->model.cls == "chair" ? chair_proposals(rc, c->model, samples, pixel, model.point_spacing_p90)
-                                                                      : region_proposals(rc, c->model, sig, pixel, close, size_tolerance);
+                                                                      : region_proposals(rc, c->model, sig, pixel, close, shape.size_tolerance);
       spdlog::debug("furniture: {} ({}) in {}: {} proposals in {:.3f} s", c->item.fm_id, c->model.name, rc.id, proposals.size(),
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
       tp = std::chrono::steady_clock::now();
-      struct Tried {
-        Fit fit;
-        double err = 0.0;
-        std::vector<std::size_t> targets;
-        std::string how;
-      };
-      std::vector<Tried> tried;
-      for (const Proposal& proposal : proposals) {
-        const double err = proposal.err;
-        std::vector<V3> target;
-        std::vector<std::size_t> target_index;
-        const double reach = 0.5 * std::hypot(extent.x(), extent.y()) + 0.15;
-        for (std::size_t i = 0; i < rc.points.size(); ++i) {
-          if (rc.alive[i] && (rc.points[i].head<2>() - proposal.centre).norm() < reach) {
-            target.push_back(rc.points[i]);
-            target_index.push_back(i);
-          }
+      const std::vector<PlaceFit> places = fit_places(*c, shape, rc, proposals, config, pixel, model.point_spacing_p90);
+      // The best place, unless another tagged model of its class, not yet placed, fits it
+      // better: a round basket fits a square basket's place nearly as well as its own.
+      const PlaceFit* chosen = nullptr;
+      const PlaceFit* poor = nullptr;
+      for (const PlaceFit& place : places) {
+        if (!fits_well(place.fit, model)) {
+          poor = &place;
+          break;
         }
-        std::vector<Eigen::Vector3f> tf;
-        for (const auto& p : target) tf.push_back(p.cast<float>());
-        const reg::KdTree tree(std::move(tf));
-        const double floor_z = proc::z_on(rc.floor, proposal.centre);
-        const std::vector<std::pair<V2, double>>& starts = proposal.starts;
-        std::vector<Fit> coarse(starts.size());
-        parallel_for_each_index(starts.size(), config.threads, [&](std::size_t k) {
-          coarse[k] = refine(samples, tree, target, rc.stations, pose_xy_yaw(starts[k].first, floor_z, starts[k].second), config.fit_inlier_m, true);
-        });
-        std::vector<std::size_t> ranked(starts.size());
-        std::iota(ranked.begin(), ranked.end(), std::size_t{0});
-        std::stable_sort(ranked.begin(), ranked.end(), [&](std::size_t a, std::size_t b) { return coarse[a].d < coarse[b].d; });
-        std::vector<char> refined(starts.size(), 0);
-        for (std::size_t k = 0; k < std::min(kStartsRefined, ranked.size()); ++k) refined[ranked[k]] = 1;
-        std::vector<Fit> fits(starts.size());
-        parallel_for_each_index(starts.size(), config.threads, [&](std::size_t k) {
-          if (!refined[k]) {
-            fits[k] = coarse[k];
-            fits[k].d = 1e9;  // not among the best after the coarse stage
-            return;
-          }
-          Fit f = refine(samples, tree, target, rc.stations, coarse[k].T, config.fit_inlier_m);
-          // A wardrobe's back stands to a wall: of the two ways round a plain box, the one
-          // whose back (the model's -y face) is nearer a wall.
-          if (c->model.cls == "wardrobe") {
-            const auto back_gap = [&](const Eigen::Isometry3d& T) {
-              const V3 back = T * V3(0, -0.5 * c->model.geometry.width, 0.5 * c->model.geometry.height);
-              double gap = 1e9;
-              for (const auto& w : rc.walls) gap = std::min(gap, std::abs(w.head<3>().dot(back) + w.w()));
-              return gap;
-            };
-            const Eigen::Isometry3d turned = f.T * Eigen::AngleAxisd(M_PI, V3::UnitZ());
-            if (back_gap(turned) < back_gap(f.T)) f = refine(samples, tree, target, rc.stations, turned, config.fit_inlier_m);
-          }
-          fits[k] = f;
-        });
-        for (std::size_t k = 0; k < starts.size(); ++k) {
-          const Fit& f = fits[k];
-          spdlog::debug("  start ({:.2f}, {:.2f}) yaw {:.0f}: coarse d {:.2f} cm, {}", starts[k].first.x(), starts[k].first.y(), starts[k].second * 180 / M_PI,
-                        100 * coarse[k].d, refined[k] ? "refined: d " + std::to_string(100 * f.d).substr(0, 4) + " cm, P " + std::to_string(f.p).substr(0, 4) + " %" : "pruned");
-          if (!refined[k]) continue;
-          const double yaw_deg = std::remainder(starts[k].second, 2.0 * M_PI) * 180.0 / M_PI;
-          tried.push_back({f, err, target_index, proposal.how + ", start yaw " + std::to_string(static_cast<int>(std::lround(yaw_deg))) + " deg"});
+        const Candidate* owner = better_rival(*c, shape, place, candidates, placed_ids, rc, config, pixel, tolerance, model);
+        if (owner == nullptr) {
+          chosen = &place;
+          break;
         }
+        result.notes.push_back("item " + c->item.fm_id + " (" + c->model.name + "): the place at (" + fmt_xy(place.fit.T) + ") fits " +
+                               owner->item.fm_id + " (" + owner->model.name + ") better; left to it");
       }
-      spdlog::debug("  fits in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
-      tp = std::chrono::steady_clock::now();
-      if (proposals.empty()) continue;
-      // The best few fits by their facing surface, scored again on what the stations could
-      // see; the winner is the best of those (at 1 deg steps a twin-sized region elsewhere can
-      // fit the facing surface as well as the item's own, and lose once occlusion is reasoned).
-      // One fit per place (starts of one region converge together), the best few places that
-      // fit nearly as well as the best one (the occlusion test costs a ray march per sample).
-      std::stable_sort(tried.begin(), tried.end(), [](const Tried& x, const Tried& y) { return x.fit.d < y.fit.d; });
-      {
-        std::vector<Tried> places;
-        for (Tried& t : tried) {
-          const bool seen = std::any_of(places.begin(), places.end(), [&](const Tried& q) {
-            return (q.fit.T.translation().head<2>() - t.fit.T.translation().head<2>()).norm() < 0.25 * std::min(extent.x(), extent.y());
-          });
-          const bool close_to_best = places.empty() || t.fit.d <= kScoredMargin * places.front().fit.d + 0.0025;
-          if (!seen && close_to_best && places.size() < kFitsScored && t.fit.d < 1e8) places.push_back(std::move(t));
+      if (chosen == nullptr) {
+        if (poor != nullptr) {
+          result.notes.push_back("item " + c->item.fm_id + " (" + c->model.name + "): regions of its size in room " + rc.id + " fitted poorly (best d " +
+                                 std::to_string(poor->fit.d * 100).substr(0, 4) + " cm, P " + std::to_string(poor->fit.p).substr(0, 4) + " %); not placed there");
         }
-        tried = std::move(places);
-      }
-      Fit winner;
-      std::string how;
-      double best_err = 0.0;
-      std::vector<std::size_t> winner_targets;
-      for (Tried& t : tried) {
-        // Everything of the room near it, taken or not, may hide a part of it from a station.
-        std::vector<Eigen::Vector3f> near, alive_near;
-        const V2 at = t.fit.T.translation().head<2>();
-        const double reach = 0.5 * std::hypot(extent.x(), extent.y()) + 1.2;
-        const Eigen::Isometry3d item_world = t.fit.T.inverse();
-        for (std::size_t i = 0; i < rc.points.size(); ++i) {
-          if ((rc.points[i].head<2>() - at).norm() >= reach) continue;
-          if (rc.alive[i]) alive_near.push_back(rc.points[i].cast<float>());
-          // Occluders are the room's other things: a ray leaving a tabletop at a grazing angle
-          // runs along the top's own points for a while.
-          const V3 q = item_world * rc.points[i];
-          if ((q.array() >= model_lo.array() - 0.02).all() && (q.array() <= model_hi.array() + 0.02).all()) continue;
-          near.push_back(rc.points[i].cast<float>());
-        }
-        const reg::KdTree occluders(std::move(near)), cloud_near(std::move(alive_near));
-        const Fit scored = visible_score(samples, t.fit, cloud_near, occluders, rc.stations, config.fit_inlier_m, pixel,
-                                         model.point_spacing_p90);
-        spdlog::debug("  {} at ({:.2f}, {:.2f}): fit d {:.2f} cm P {:.1f} % on its facing surface, d {:.2f} cm P {:.1f} % on what the stations saw",
-                      c->item.fm_id, at.x(), at.y(), 100 * t.fit.d, t.fit.p, 100 * scored.d, scored.p);
-        if (scored.d < winner.d) {
-          winner = scored;
-          best_err = t.err;
-          winner_targets = std::move(t.targets);
-          how = std::move(t.how);
-        }
-      }
-      spdlog::debug("  scored in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
-      // The cloud's own error: its noise, and half its spacing (a merged cloud's voxels).
-      if (winner.d > std::max({kMaxFitDistance, 4.0 * model.noise_sigma, 0.5 * model.point_spacing_p90}) || winner.p < kMinFitShare) {
-        result.notes.push_back("item " + c->item.fm_id + " (" + c->model.name + "): regions of its size in room " + rc.id + " fitted poorly (best d " +
-                               std::to_string(winner.d * 100).substr(0, 4) + " cm, P " + std::to_string(winner.p).substr(0, 4) + " %); not placed there");
         continue;
       }
-      const std::vector<std::size_t>& target_index = winner_targets;
+      const Fit& winner = chosen->fit;
+      const std::vector<std::size_t>& target_index = chosen->targets;
       // The points it explains are taken: inside its footprint, up to its height.
       const Eigen::Isometry3d inv = winner.T.inverse();
       // The points it explains: near its placed surface (not all of its box: a chair pushed
@@ -837,10 +917,11 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
       pl.T_world_item = winner.T;
       pl.d_cm = 100.0 * winner.d;
       pl.p_pct = winner.p;
-      pl.score = best_err;
-      pl.how = how;
+      pl.score = chosen->err;
+      pl.how = chosen->how;
       result.placed.push_back(pl);
       placed = true;
+      placed_ids.insert(c->item.fm_id);
       break;
     }
     if (!placed) {
