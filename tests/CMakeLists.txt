@@ -6,6 +6,13 @@ if(NOT TLSBIM_NODE_EXECUTABLE)
 endif()
 
 # tlsbim_test(<name> SOURCES ... DEPS ...): one GoogleTest binary, its tests discovered by ctest.
+# The tests' scratch files (fs::temp_directory_path(), node's and Chromium's) go to the build
+# tree's test-tmp, emptied when a ctest run starts: /tmp keeps nothing of them, and what a
+# failed test wrote stays there to be looked at until the next run.
+set(TLSBIM_TEST_TMP "${CMAKE_BINARY_DIR}/test-tmp")
+add_test(NAME TestScratch.Reset COMMAND ${CMAKE_COMMAND} -DDIR=${TLSBIM_TEST_TMP} -P ${CMAKE_CURRENT_SOURCE_DIR}/reset_scratch.cmake)
+set_tests_properties(TestScratch.Reset PROPERTIES FIXTURES_SETUP test_scratch)
+
 function(tlsbim_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -21,7 +28,8 @@ function(tlsbim_test name)
   if(TLSBIM_SANITIZE)
     set(discovery DISCOVERY_MODE PRE_TEST)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 ${discovery} PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 ${discovery}
+    PROPERTIES TIMEOUT 600 ENVIRONMENT "TMPDIR=${TLSBIM_TEST_TMP}" FIXTURES_REQUIRED test_scratch)
 endfunction()
 
 tlsbim_test(test_common
@@ -118,6 +126,7 @@ while(TLSBIM_OUTSIDE_INPUT_FUZZ_TARGETS)
   target_compile_definitions(fuzz_replay_${target} PRIVATE TLSBIM_FUZZ_${define}=1)
   tlsbim_target_defaults(fuzz_replay_${target})
   add_test(NAME FuzzCorpus.${target} COMMAND fuzz_replay_${target} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target})
+  set_tests_properties(FuzzCorpus.${target} PROPERTIES ENVIRONMENT "TMPDIR=${TLSBIM_TEST_TMP}" FIXTURES_REQUIRED test_scratch)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND TLSBIM_BUILD_FUZZERS)
     add_executable(fuzz_${target} fuzz_outside_input.cpp)
     target_link_libraries(fuzz_${target} PRIVATE ${library})
