@@ -438,7 +438,9 @@ TEST(Cli, SimServesEveryDeviceOnItsEndpoint) {
 // closed door D2's leaf stands 12.5 mm behind the face, about the noise: its set-back cells
 // stopped 15 cm short of the leaf's side and the door came out 36 cm too narrow (d_c 9.4 cm)
 // until the sides were located on the whole profile. W1's left side is hidden behind the
-// curtain, which overhangs its molding by 5 cm: measured d_c 3.36 cm, over the 3 cm.
+// curtain: it was taken one molding width in from the image cell where the wall shows again
+// (d_c 3.36 cm); now from the wall's last points, less the part of the molding seen past the
+// curtain (2.36 cm).
 TEST(Cli, NoisyLivingRoomThroughTheDevicesFindsWallsOpeningsAndFurniture) {
   const fs::path out = fresh_dir("noisy-living");
   const CliRun demo = run("--quiet demo --scene living-room --scanner-profile noisy --out " + out.string());
@@ -455,7 +457,7 @@ TEST(Cli, NoisyLivingRoomThroughTheDevicesFindsWallsOpeningsAndFurniture) {
     const std::string id = o.value("gt", std::string());
     EXPECT_EQ(o.value("type", std::string()), o.value("gt_type", std::string("?"))) << id;
     EXPECT_EQ(o.value("state", std::string()), o.value("gt_state", std::string("?"))) << id;
-    EXPECT_LE(o.value("dc_cm", 1e9), id == "W1" ? 4.0 : 3.0) << id;
+    EXPECT_LE(o.value("dc_cm", 1e9), 3.0) << id;
     if (id == "D2") {
       EXPECT_LE(o.value("dw_cm", 1e9), 3.0) << id;
     }

@@ -754,16 +754,20 @@ WallResult openings_of_wall(const BuildingModel& model, std::size_t wall_index, 
     const int hinge = reaches_floor ? leaf_hinge(pts.near, o) : -1;  // a SideName, or -1
     int framed = 0;
     std::vector<double> molding_widths;
-    std::vector<SideName> hidden_sides;
+    std::vector<std::pair<SideName, double>> hidden_sides;  // and the width of its molding seen past the occluder
     std::vector<double> scatters;
     for (SideName side : {SideName::left, SideName::right, SideName::bottom, SideName::top}) {
       const bool hidden = side == SideName::left ? c.hidden_left : side == SideName::right ? c.hidden_right : side == SideName::bottom ? c.hidden_bottom : c.hidden_top;
       if (side == SideName::bottom && reaches_floor) continue;
+      double& edge = side == SideName::left ? o.u0 : side == SideName::right ? o.u1 : side == SideName::bottom ? o.v0 : o.v1;
       if (hidden && hinge != static_cast<int>(side)) {  // an open leaf shades its hinge side: its jamb shows the edge
-        hidden_sides.push_back(side);
+        // Where the wall shows again: its last points before the hidden part, slice by slice
+        // (finer than the image's cells), and how much of the molding shows there.
+        const SideFit wall_end = fit_side(pts.near, c, side, s, config.molding_max_depth, config.max_wall_thickness);
+        if (wall_end.edge) edge = *wall_end.edge;
+        hidden_sides.push_back({side, wall_end.signature == Opening::Side::molding ? wall_end.molding_width : 0.0});
         continue;
       }
-      double& edge = side == SideName::left ? o.u0 : side == SideName::right ? o.u1 : side == SideName::bottom ? o.v0 : o.v1;
       SideFit fit = fit_side(pts.near, c, side, s, config.molding_max_depth, config.max_wall_thickness);
       if (hinge == static_cast<int>(side)) {
         fit.edge = jamb_edge(pts.near, c, side, s, config.max_wall_thickness);
@@ -777,12 +781,14 @@ WallResult openings_of_wall(const BuildingModel& model, std::size_t wall_index, 
     }
     o.edge_scatter = median(scatters);
     // A side hidden behind something ends where the wall shows again; its molding, as wide as
-    // the visible sides' (one frame), lies hidden between that wall and the opening.
+    // the visible sides' (one frame), begins there: the opening is one molding width in from
+    // the molding's outer edge, of which the part seen past the occluder is already counted.
     if (!molding_widths.empty()) {
       const double mw = median(molding_widths);
-      for (SideName side : hidden_sides) {
+      for (const auto& [side, molding_seen] : hidden_sides) {
         double& edge = side == SideName::left ? o.u0 : side == SideName::right ? o.u1 : side == SideName::bottom ? o.v0 : o.v1;
-        edge += (side == SideName::left || side == SideName::bottom) ? mw : -mw;
+        const double hidden_part = std::max(0.0, mw - molding_seen);
+        edge += (side == SideName::left || side == SideName::bottom) ? hidden_part : -hidden_part;
       }
     }
     spdlog::debug("openings: {} candidate u {:.3f}..{:.3f} v {:.3f}..{:.3f} -> u {:.3f}..{:.3f} v {:.3f}..{:.3f}, sides {} {} {} {}, hinge {}",
