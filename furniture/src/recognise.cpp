@@ -757,11 +757,11 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
   }
   spdlog::debug("  fits in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
   tp = std::chrono::steady_clock::now();
-  // The best few fits by their facing surface, scored again on what the stations could
-  // see; the winner is the best of those (at 1 deg steps a twin-sized region elsewhere can
-  // fit the facing surface as well as the item's own, and lose once occlusion is reasoned).
-  // One fit per place (starts of one region converge together), the best few places that
-  // fit nearly as well as the best one (the occlusion test costs a ray march per sample).
+  // The best few places by their facing surface (one fit per place: the starts of one region
+  // converge together; only those nearly as good as the best, for the occlusion test costs a
+  // ray march per sample), scored again on what the stations could see: at 1 deg steps a
+  // region elsewhere of the item's size can fit the facing surface as well as its own, and
+  // loses once occlusion is reasoned.
   std::stable_sort(tried.begin(), tried.end(), [](const PlaceFit& x, const PlaceFit& y) { return x.fit.d < y.fit.d; });
   {
     std::vector<PlaceFit> places;

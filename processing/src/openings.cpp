@@ -559,30 +559,28 @@ struct StepSplit {
   double inside = 0.0, outside = 0.0;
 };
 
-std::optional<StepSplit> step_split(std::vector<std::pair<double, double>> profile, int min_points) {
-  const auto n = static_cast<int>(profile.size());
+std::optional<StepSplit> step_split(std::vector<std::pair<double, double>> profile, std::size_t min_points) {
+  const std::size_t n = profile.size();
   if (n < 2 * min_points) return std::nullopt;
   std::sort(profile.begin(), profile.end());
-  std::vector<double> sum(static_cast<std::size_t>(n) + 1, 0.0), sum2(static_cast<std::size_t>(n) + 1, 0.0);
-  for (int i = 0; i < n; ++i) {
-    const double z = profile[static_cast<std::size_t>(i)].second;
-    sum[static_cast<std::size_t>(i) + 1] = sum[static_cast<std::size_t>(i)] + z;
-    sum2[static_cast<std::size_t>(i) + 1] = sum2[static_cast<std::size_t>(i)] + z * z;
+  std::vector<double> sum(n + 1, 0.0), sum2(n + 1, 0.0);  // prefix sums of depth and its square
+  for (std::size_t i = 0; i < n; ++i) {
+    sum[i + 1] = sum[i] + profile[i].second;
+    sum2[i + 1] = sum2[i] + profile[i].second * profile[i].second;
   }
-  const auto sse = [&](int from, int to) {  // [from, to)
-    const double m = to - from, s1 = sum[static_cast<std::size_t>(to)] - sum[static_cast<std::size_t>(from)];
-    return sum2[static_cast<std::size_t>(to)] - sum2[static_cast<std::size_t>(from)] - s1 * s1 / m;
+  const auto sse = [&](std::size_t from, std::size_t to) {  // of [from, to) about its mean
+    const double s1 = sum[to] - sum[from];
+    return sum2[to] - sum2[from] - s1 * s1 / static_cast<double>(to - from);
   };
   std::optional<StepSplit> best;
   double best_sse = std::numeric_limits<double>::infinity();
-  for (int k = min_points; k <= n - min_points; ++k) {
-    if (profile[static_cast<std::size_t>(k)].first == profile[static_cast<std::size_t>(k) - 1].first) continue;
+  for (std::size_t k = min_points; k <= n - min_points; ++k) {
+    if (profile[k].first == profile[k - 1].first) continue;
     const double e = sse(0, k) + sse(k, n);
     if (e < best_sse) {
       best_sse = e;
-      best = StepSplit{0.5 * (profile[static_cast<std::size_t>(k) - 1].first + profile[static_cast<std::size_t>(k)].first),
-                       (sum[static_cast<std::size_t>(k)] - sum[0]) / k,
-                       (sum[static_cast<std::size_t>(n)] - sum[static_cast<std::size_t>(k)]) / (n - k)};
+      best = StepSplit{0.5 * (profile[k - 1].first + profile[k].first), sum[k] / static_cast<double>(k),
+                       (sum[n] - sum[k]) / static_cast<double>(n - k)};
     }
   }
   return best;
@@ -597,7 +595,7 @@ std::vector<Opening> recessed_leaves(const std::vector<Eigen::Vector3d>& near, c
                                      const Scales& s, const OpeningsConfig& config) {
   constexpr double kMaxLeafSetBack = 0.10;
   constexpr double kStepReach = 0.5;  // how far beyond a set-back region's side its leaf may end
-  constexpr int kMinStepPoints = 10;
+  constexpr std::size_t kMinStepPoints = 10;
   const double cell = std::max(s.cell, 0.05);
   const int cols = std::max(1, static_cast<int>(std::ceil(f.width / cell))), rows = std::max(1, static_cast<int>(std::ceil(f.height / cell)));
   std::vector<std::vector<double>> depth(static_cast<std::size_t>(cols * rows));
@@ -682,7 +680,7 @@ std::vector<Opening> recessed_leaves(const std::vector<Eigen::Vector3d>& near, c
         if (outward >= 0.0 && outward <= sign * (outer - middle)) profile.emplace_back(outward, p.z());
       }
       const auto split = step_split(profile, kMinStepPoints);
-      if (!split || split->outside - split->inside < std::max(0.5 * std::abs(leaf), 2.0 * s.sigma / std::sqrt(kMinStepPoints))) {
+      if (!split || split->outside - split->inside < std::max(0.5 * std::abs(leaf), 2.0 * s.sigma / std::sqrt(static_cast<double>(kMinStepPoints)))) {
         return std::nullopt;
       }
       return middle + sign * split->at;
