@@ -806,9 +806,9 @@ bool fits_well(const Fit& f, const proc::BuildingModel& model) {
   return f.d <= std::max({kMaxFitDistance, 4.0 * model.noise_sigma, 0.5 * model.point_spacing_p90}) && f.p >= kMinFitShare;
 }
 
-// Another tagged model of the item's class, not yet placed, that may stand in the item's room
-// and is of its size, fitted at the item's place from its own symmetric starts: the first
-// that fits there well and better than the item, if any.
+// Another tagged model of the item's class, not yet placed, that may stand in the item's room,
+// is of its size and whose recogniser proposes the item's place too, fitted there from its own
+// symmetric starts: the first that fits there well and better than the item, if any.
 const Candidate* better_rival(const Candidate& c, const ItemShape& shape, const PlaceFit& place, const std::vector<Candidate>& candidates,
                               const std::unordered_set<std::string>& placed_ids, const RoomCloud& rc, const FurnitureConfig& config,
                               double pixel, double tolerance, const proc::BuildingModel& model) {
@@ -818,8 +818,15 @@ const Candidate* better_rival(const Candidate& c, const ItemShape& shape, const 
     if (std::find(other.rooms.begin(), other.rooms.end(), rc.id) == other.rooms.end() || !tried_models.insert(other.model.name).second) continue;
     const ItemShape rival = item_shape(other.model, tolerance);
     if (std::abs(rival.sig.length - shape.sig.length) > shape.size_tolerance || std::abs(rival.sig.width - shape.sig.width) > shape.size_tolerance) continue;
+    // Only where the rival's own recogniser proposes it too (its leg pattern, its slice).
+    const V2 centre = place.fit.T.translation().head<2>();
+    const int close = std::max(1, static_cast<int>(std::round(0.03 / pixel)));
+    const std::vector<Proposal> its_own = other.model.cls == "chair" ? chair_proposals(rc, other.model, rival.samples, pixel, model.point_spacing_p90)
+                                                                     : region_proposals(rc, other.model, rival.sig, pixel, close, rival.size_tolerance);
+    const double near = 0.25 * std::min(shape.extent.x(), shape.extent.y());
+    if (std::none_of(its_own.begin(), its_own.end(), [&](const Proposal& q) { return (q.centre - centre).norm() < near; })) continue;
     Proposal at;
-    at.centre = place.fit.T.translation().head<2>();
+    at.centre = centre;
     for (const double yaw : symmetric_starts(other.model, yaw_of(place.fit.T))) at.starts.emplace_back(at.centre, yaw);
     at.how = "rival of " + c.item.fm_id;
     const std::vector<PlaceFit> fits = fit_places(other, rival, rc, {at}, config, pixel, model.point_spacing_p90);
