@@ -434,13 +434,12 @@ TEST(Cli, SimServesEveryDeviceOnItsEndpoint) {
 
 // The living room on the noisy profile (10 mm, 1 deg steps, 1 deg tilt, self-returns) through
 // the devices, the way a user runs it: every wall and every opening found, none false, and
-// the furniture without a false placement. The
-// closed door D2's leaf stands 12.5 mm behind the face, about the noise: its set-back cells
-// stopped 15 cm short of the leaf's side and the door came out 36 cm too narrow (d_c 9.4 cm)
-// until the sides were located on the whole profile. W1's left side is hidden behind the
-// curtain: it was taken one molding width in from the image cell where the wall shows again
-// (d_c 3.36 cm); now from the wall's last points, less the part of the molding seen past the
-// curtain (2.36 cm).
+// the furniture without a false placement. The closed door D2's leaf stands 12.5 mm behind
+// the face, about the noise: its set-back cells stopped 15 cm short of the leaf's side and the
+// door came out 36 cm too narrow (d_c 9.4 cm) until the sides were located on the whole
+// profile. W1's left side is hidden behind the curtain: it was taken one molding width in from
+// the image cell where the wall shows again (d_c 3.36 cm); now from the wall's last points,
+// less the part of the molding seen past the curtain (2.36 cm).
 TEST(Cli, NoisyLivingRoomThroughTheDevicesFindsWallsOpeningsAndFurniture) {
   const fs::path out = fresh_dir("noisy-living");
   const CliRun demo = run("--quiet demo --scene living-room --scanner-profile noisy --out " + out.string());
