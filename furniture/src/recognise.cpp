@@ -806,15 +806,16 @@ bool fits_well(const Fit& f, const proc::BuildingModel& model) {
   return f.d <= std::max({kMaxFitDistance, 4.0 * model.noise_sigma, 0.5 * model.point_spacing_p90}) && f.p >= kMinFitShare;
 }
 
-// Another tagged model of the item's class, not yet placed, that may stand in the item's room,
-// is of its size and whose recogniser proposes the item's place too, fitted there from its own
-// symmetric starts: the first that fits there well and better than the item, if any.
+// Another tagged model of the item's class, still to be looked for (one looked for already and
+// not found would never take the place), that may stand in the item's room, is of its size
+// and whose recogniser proposes the item's place too, fitted there from its own symmetric
+// starts: the first that fits there well and better than the item, if any.
 const Candidate* better_rival(const Candidate& c, const ItemShape& shape, const PlaceFit& place, const std::vector<Candidate>& candidates,
-                              const std::unordered_set<std::string>& placed_ids, const RoomCloud& rc, const FurnitureConfig& config,
+                              const std::unordered_set<std::string>& looked_for, const RoomCloud& rc, const FurnitureConfig& config,
                               double pixel, double tolerance, const proc::BuildingModel& model) {
   std::unordered_set<std::string> tried_models;
   for (const Candidate& other : candidates) {
-    if (other.model.cls != c.model.cls || other.model.name == c.model.name || placed_ids.count(other.item.fm_id) > 0) continue;
+    if (other.model.cls != c.model.cls || other.model.name == c.model.name || looked_for.count(other.item.fm_id) > 0) continue;
     if (std::find(other.rooms.begin(), other.rooms.end(), rc.id) == other.rooms.end() || !tried_models.insert(other.model.name).second) continue;
     const ItemShape rival = item_shape(other.model, tolerance);
     if (std::abs(rival.sig.length - shape.sig.length) > shape.size_tolerance || std::abs(rival.sig.width - shape.sig.width) > shape.size_tolerance) continue;
@@ -853,8 +854,9 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
   std::vector<const Candidate*> order;
   for (const auto& c : candidates) order.push_back(&c);
   std::stable_sort(order.begin(), order.end(), [](const Candidate* a, const Candidate* b) { return order_of(a->model.cls) < order_of(b->model.cls); });
-  std::unordered_set<std::string> placed_ids;
+  std::unordered_set<std::string> looked_for;  // placed or not found
   for (const Candidate* c : order) {
+    looked_for.insert(c->item.fm_id);
     const ItemShape shape = item_shape(c->model, tolerance);
     const Signature& sig = shape.sig;
     const Samples& samples = shape.samples;
@@ -873,8 +875,8 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
       tp = std::chrono::steady_clock::now();
       const std::vector<PlaceFit> places = fit_places(*c, shape, rc, proposals, config, pixel, model.point_spacing_p90);
-      // The best place, unless another tagged model of its class, not yet placed, fits it
-      // better: a round basket fits a square basket's place nearly as well as its own.
+      // The best place, unless another tagged model of its class, still to be looked for, fits
+      // it better: a round basket fits a square basket's place nearly as well as its own.
       const PlaceFit* chosen = nullptr;
       const PlaceFit* poor = nullptr;
       for (const PlaceFit& place : places) {
@@ -882,7 +884,7 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
           poor = &place;
           break;
         }
-        const Candidate* owner = better_rival(*c, shape, place, candidates, placed_ids, rc, config, pixel, tolerance, model);
+        const Candidate* owner = better_rival(*c, shape, place, candidates, looked_for, rc, config, pixel, tolerance, model);
         if (owner == nullptr) {
           chosen = &place;
           break;
@@ -928,7 +930,6 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
       pl.how = chosen->how;
       result.placed.push_back(pl);
       placed = true;
-      placed_ids.insert(c->item.fm_id);
       break;
     }
     if (!placed) {
