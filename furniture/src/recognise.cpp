@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <map>
 #include <numeric>
 #include <unordered_set>
 #include <cmath>
@@ -811,13 +812,13 @@ bool fits_well(const Fit& f, const proc::BuildingModel& model) {
 // and whose recogniser proposes the item's place too, fitted there from its own symmetric
 // starts: the first that fits there well and better than the item, if any.
 const Candidate* better_rival(const Candidate& c, const ItemShape& shape, const PlaceFit& place, const std::vector<Candidate>& candidates,
-                              const std::unordered_set<std::string>& looked_for, const RoomCloud& rc, const FurnitureConfig& config,
-                              double pixel, double tolerance, const proc::BuildingModel& model) {
+                              const std::unordered_set<std::string>& looked_for, const std::map<std::string, ItemShape>& shapes,
+                              const RoomCloud& rc, const FurnitureConfig& config, double pixel, const proc::BuildingModel& model) {
   std::unordered_set<std::string> tried_models;
   for (const Candidate& other : candidates) {
     if (other.model.cls != c.model.cls || other.model.name == c.model.name || looked_for.count(other.item.fm_id) > 0) continue;
     if (std::find(other.rooms.begin(), other.rooms.end(), rc.id) == other.rooms.end() || !tried_models.insert(other.model.name).second) continue;
-    const ItemShape rival = item_shape(other.model, tolerance);
+    const ItemShape& rival = shapes.at(other.model.name);
     if (std::abs(rival.sig.length - shape.sig.length) > shape.size_tolerance || std::abs(rival.sig.width - shape.sig.width) > shape.size_tolerance) continue;
     // Only where the rival's own recogniser proposes it too (its leg pattern, its slice).
     const V2 centre = place.fit.T.translation().head<2>();
@@ -854,10 +855,15 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
   std::vector<const Candidate*> order;
   for (const auto& c : candidates) order.push_back(&c);
   std::stable_sort(order.begin(), order.end(), [](const Candidate* a, const Candidate* b) { return order_of(a->model.cls) < order_of(b->model.cls); });
+  // Each model's shape once: an item's own and, as a rival, for the items of its class.
+  std::map<std::string, ItemShape> shapes;
+  for (const auto& c : candidates) {
+    if (shapes.count(c.model.name) == 0) shapes.emplace(c.model.name, item_shape(c.model, tolerance));
+  }
   std::unordered_set<std::string> looked_for;  // placed or not found
   for (const Candidate* c : order) {
     looked_for.insert(c->item.fm_id);
-    const ItemShape shape = item_shape(c->model, tolerance);
+    const ItemShape& shape = shapes.at(c->model.name);
     const Signature& sig = shape.sig;
     const Samples& samples = shape.samples;
     const V3& model_lo = shape.lo;
@@ -884,7 +890,7 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
           poor = &place;
           break;
         }
-        const Candidate* owner = better_rival(*c, shape, place, candidates, looked_for, rc, config, pixel, tolerance, model);
+        const Candidate* owner = better_rival(*c, shape, place, candidates, looked_for, shapes, rc, config, pixel, model);
         if (owner == nullptr) {
           chosen = &place;
           break;

@@ -153,6 +153,14 @@ double median(std::vector<double> v) {
   return *mid;
 }
 
+// The standard deviation the median absolute deviation about `centre` implies (1.4826 MAD).
+double robust_scatter(const std::vector<double>& values, double centre) {
+  std::vector<double> deviation;
+  deviation.reserve(values.size());
+  for (double x : values) deviation.push_back(std::abs(x - centre));
+  return 1.4826 * median(std::move(deviation));
+}
+
 // The occluders of a room: voxel centres of the points above the floor band and below the
 // ceiling band inside the room's bounding box (everything that can stand between a station
 // and a wall of the room).
@@ -397,9 +405,7 @@ std::optional<double> jamb_edge(const std::vector<Eigen::Vector3d>& near, const 
   const std::vector<double> deeper = reveal_u(0.5 * max_thickness);
   if (deeper.size() < kMinJambPoints) return std::nullopt;
   const double m = median(deeper);
-  std::vector<double> deviation;
-  for (double x : deeper) deviation.push_back(std::abs(x - m));
-  if (1.4826 * median(deviation) > std::max(s.cell, 2.0 * s.sigma)) return std::nullopt;
+  if (robust_scatter(deeper, m) > std::max(s.cell, 2.0 * s.sigma)) return std::nullopt;
   return m;
 }
 
@@ -438,9 +444,7 @@ SideFit fit_side(const std::vector<Eigen::Vector3d>& near, const Candidate& c, S
   if (found.size() < std::max<std::size_t>(3, static_cast<std::size_t>(slices) / 3)) return fit;
   const double edge = median(found);
   fit.edge = edge;
-  std::vector<double> deviation;
-  for (double x : found) deviation.push_back(std::abs(x - edge));
-  fit.scatter = 1.4826 * median(deviation);
+  fit.scatter = robust_scatter(found, edge);
   // Depth profile outward from the edge.
   const double bin = std::max(kProfileBin, s.cell / 3.0);
   const int bins = static_cast<int>(kProfileReach / bin);
