@@ -76,7 +76,11 @@ void expect_report_of_model_dir(const fs::path& dir, double* render_seconds) {
   ASSERT_TRUE(model.ok());
   std::size_t walls = 0;
   for (std::size_t at = page.find("class=\"wall\""); at != std::string::npos; at = page.find("class=\"wall\"", at + 1)) ++walls;
-  EXPECT_EQ(walls, (*model)["walls"].size()) << "plan elements vs model.json walls";
+  std::size_t observed = 0, boundaries = 0;
+  for (const auto& w : (*model)["walls"]) observed += w.value("observed", true);
+  for (std::size_t at = page.find("class=\"boundary\""); at != std::string::npos; at = page.find("class=\"boundary\"", at + 1)) ++boundaries;
+  EXPECT_EQ(walls, observed) << "plan elements vs model.json's observed walls";
+  EXPECT_EQ(boundaries, (*model)["walls"].size() - observed) << "dashed plan lines vs model.json's unobserved boundaries";
   auto metrics = read_json(dir / "metrics.json");
   ASSERT_TRUE(metrics.ok());
   const std::regex cell("<td data-metric=\"([a-z_]+)\\.([A-Za-z_]+)\">([^<]*)</td>");

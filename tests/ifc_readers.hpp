@@ -153,7 +153,8 @@ inline ExpectedIfc expected_ifc(const proc::BuildingModel& m, const std::vector<
     e.volumes[c.id] = (c.shape == proc::Column::Shape::circle ? M_PI * c.radius * c.radius : c.size.x() * c.size.y()) * (c.z1 - c.z0);
   }
   for (const auto& f : furniture) e.triangles[f.fm_id] = static_cast<int>(f.mesh.triangle_count());
-  e.counts = {{"IfcWall", static_cast<int>(walls.size())}, {"IfcOpeningElement", static_cast<int>(m.openings.size())}, {"IfcDoor", doors},
+  const auto unobserved = std::count_if(m.walls.begin(), m.walls.end(), [](const proc::Wall& w) { return !w.observed; });
+  e.counts = {{"IfcWall", static_cast<int>(walls.size())}, {"IfcVirtualElement", static_cast<int>(unobserved)}, {"IfcOpeningElement", static_cast<int>(m.openings.size())}, {"IfcDoor", doors},
               {"IfcWindow", windows}, {"IfcSpace", spaces}, {"IfcSlab", spaces + ceilings},
               {"IfcColumn", static_cast<int>(m.columns.size())}, {"IfcFurniture", static_cast<int>(furniture.size())}};
   return e;

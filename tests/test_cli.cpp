@@ -521,6 +521,12 @@ TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
     const auto& r = (*metrics)["registration"];
     EXPECT_LT(r.value("trans_err_mm_max", 1e9), 50.0) << name;
     EXPECT_LT(r.value("rot_err_deg_max", 1e9), 0.5) << name;
+    // A partial model closes its rooms where the data ends with unobserved boundaries, not
+    // walls: the noisy school's had 3 false walls there before. The default school at 1 deg
+    // steps (26/30) keeps 1: a 1.4 m stretch of a classroom's west wall, cut from the rest of
+    // it by the unobserved gap, is a second model wall on one true wall.
+    EXPECT_LE((*metrics)["walls"].value("false", -1), name == "school" ? 1 : 0) << name << ": " << (*metrics)["walls"]["false_ids"].dump();
+    EXPECT_GE((*metrics)["walls"].value("false", -1), 0) << name;
   }
 
   // Issue 12's default-profile figures through the devices: doors within 1 cm (centre, width,

@@ -7,6 +7,7 @@
 
 #include "ifc_readers.hpp"
 #include "tlsbim/processing/ifc_export.hpp"
+#include "tlsbim/processing/model_io.hpp"
 
 namespace tlsbim {
 namespace {
@@ -149,6 +150,36 @@ TEST(IfcExport, TwoRoomsAreReadBackByWebIfcAndIfcpp) {
   }
   EXPECT_EQ(internal, 2u + 2u);  // the shared wall and the door, from each room
   EXPECT_EQ(external, 6u);
+}
+
+// Where the scans end (room-2's east side never seen), the outline is closed by a line no
+// surface backs: an IfcVirtualElement with a virtual space boundary, not an IfcWall.
+TEST(IfcExport, AnUnobservedBoundaryIsAVirtualElementNotAWall) {
+  const fs::path dir = temp_dir("unobserved");
+  proc::BuildingModel m = two_rooms();
+  m.walls[5].observed = false;  // room-2/w1
+  ASSERT_EQ(m.walls[5].id, "room-2/w1");
+  test::expect_ifc_read_back(m, a_table(), dir / "model.ifc");
+  auto written = proc::to_ifc(m, a_table());
+  ASSERT_TRUE(written.ok());
+  EXPECT_EQ(written->products.at("IfcWall"), 6);  // 8 faces, 2 of them one volumetric wall, 1 unobserved
+  EXPECT_EQ(written->products.at("IfcVirtualElement"), 1);
+  const std::string& step = written->step;
+  const auto lines_with = [&](const std::string& entity, const std::string& word) {
+    std::size_t n = 0;
+    for (std::size_t at = step.find(entity + "("); at != std::string::npos; at = step.find(entity + "(", at + 1)) {
+      n += step.substr(at, step.find('\n', at) - at).find(word) != std::string::npos;
+    }
+    return n;
+  };
+  EXPECT_EQ(lines_with("IFCRELSPACEBOUNDARY", ".VIRTUAL."), 1u);
+  EXPECT_EQ(lines_with("IFCVIRTUALELEMENT", "'room-2/w1'"), 1u);
+  EXPECT_EQ(lines_with("IFCWALL", "'room-2/w1'"), 0u) << "the unobserved line became a wall";
+  // model.json keeps it so (tlsbim export --ifc reads the model back).
+  ASSERT_TRUE(proc::write_model_json(dir / "model.json", m).ok());
+  auto back = proc::read_model_json(dir / "model.json");
+  ASSERT_TRUE(back.ok()) << back.error().message;
+  for (std::size_t k = 0; k < m.walls.size(); ++k) EXPECT_EQ(back->walls[k].observed, m.walls[k].observed) << m.walls[k].id;
 }
 
 TEST(IfcExport, TheSameModelGivesTheSameFile) {

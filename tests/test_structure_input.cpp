@@ -77,9 +77,15 @@ TEST(StructureInput, SingleWallGivesAModelThatSaysWhatIsMissing) {
   ASSERT_TRUE(model.ok()) << model.error().message;
   ASSERT_EQ(model->rooms.size(), 1u);
   ASSERT_EQ(model->walls.size(), 4u);
-  std::size_t measured = 0;
-  for (const auto& w : model->walls) measured += w.inliers > 0 ? 1u : 0u;
+  std::size_t measured = 0, observed = 0;
+  for (const auto& w : model->walls) {
+    measured += w.inliers > 0 ? 1u : 0u;
+    observed += w.observed ? 1u : 0u;
+    EXPECT_EQ(w.observed, w.inliers > 0) << w.id << ": a line no surface backs is an unobserved boundary, not a wall";
+  }
   EXPECT_EQ(measured, 1u);
+  EXPECT_EQ(observed, 1u);
+  EXPECT_TRUE(model->volumetric_walls.empty());
   std::size_t unmeasured_notes = 0;
   for (const auto& n : model->notes) unmeasured_notes += n.find("has no fitted plane") != std::string::npos ? 1u : 0u;
   EXPECT_EQ(unmeasured_notes, 3u);

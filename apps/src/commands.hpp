@@ -87,6 +87,7 @@ struct ModelSummary {
   std::size_t rooms = 0, walls = 0, columns = 0, volumetric_walls = 0, points = 0;
   std::vector<std::string> notes;
   bool evaluated = false;
+  std::size_t unobserved_walls = 0;  // outline closed where the data ends
   std::size_t gt_walls = 0, matched_walls = 0, missed_walls = 0, false_walls = 0;
   std::size_t gt_rooms = 0, matched_rooms = 0, gt_columns = 0, matched_columns = 0, false_columns = 0;
   double delta_cm = 0.0, alpha_deg = 0.0, dh_cm = 0.0, dw_cm = 0.0;

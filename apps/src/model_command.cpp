@@ -123,7 +123,10 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   ModelSummary summary;
   summary.points = cloud->size();
   summary.rooms = model->rooms.size();
-  summary.walls = model->walls.size();
+  for (const auto& w : model->walls) {
+    if (w.observed) ++summary.walls;
+    else ++summary.unobserved_walls;
+  }
   summary.columns = model->columns.size();
   summary.volumetric_walls = model->volumetric_walls.size();
   summary.notes = model->notes;
@@ -238,6 +241,9 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
 void print_model_summary(const ModelSummary& s) {
   std::printf("  structure     %zu rooms, %zu walls, %zu columns, %zu volumetric walls from %zu points in %.2f s\n", s.rooms, s.walls,
               s.columns, s.volumetric_walls, s.points, s.seconds);
+  if (s.unobserved_walls > 0) {
+    std::printf("                %zu stretches of the outline are unobserved boundaries where the data ends, not walls\n", s.unobserved_walls);
+  }
   for (const auto& n : s.notes) std::printf("                note: %s\n", n.c_str());
   std::printf("  openings      %zu found (%zu doors, %zu windows, %zu passages) in %.2f s; regularised by %zu constraints (%zu dropped)\n",
               s.openings, s.doors, s.windows, s.passages, s.openings_seconds, s.constraints_applied, s.constraints_dropped);

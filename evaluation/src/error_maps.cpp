@@ -18,6 +18,7 @@ Result<std::size_t> write_error_maps(const std::filesystem::path& dir, const pro
   std::vector<cv::Mat> images(model.walls.size());
   parallel_for_each_index(model.walls.size(), options.threads, [&](std::size_t wi) {
     const proc::Wall& w = model.walls[wi];
+    if (!w.observed) return;  // no surface to measure against
     const auto room = std::find_if(model.rooms.begin(), model.rooms.end(), [&](const proc::Room& r) { return r.id == w.room; });
     if (room == model.rooms.end()) return;
     const Eigen::Vector3d n = w.plane.head<3>();

@@ -123,6 +123,12 @@ std::string plan_svg(const ReportInputs& in, std::size_t& walls_drawn) {
   }
   for (const auto& w : m.value("walls", json::array())) {
     const auto a = xy(w["start"]), b = xy(w["end"]);
+    if (!w.value("observed", true)) {
+      s << "<line class=\"boundary\" data-id=\"" << escape(text_of(w, "id")) << "\" x1=\"" << f.x(a.x()) << "\" y1=\"" << f.y(a.y())
+        << "\" x2=\"" << f.x(b.x()) << "\" y2=\"" << f.y(b.y()) << "\" stroke=\"#999\" stroke-width=\"2\" stroke-dasharray=\"8 6\"><title>"
+        << escape(text_of(w, "id")) << ": unobserved boundary, the data ends here (not a wall)</title></line>\n";
+      continue;
+    }
     s << "<line class=\"wall\" data-id=\"" << escape(text_of(w, "id")) << "\" x1=\"" << f.x(a.x()) << "\" y1=\"" << f.y(a.y()) << "\" x2=\"" << f.x(b.x())
       << "\" y2=\"" << f.y(b.y()) << "\" stroke=\"#222\" stroke-width=\"4\"><title>" << escape(text_of(w, "id")) << ": δ " << num(100 * get(w, "delta"))
       << " cm</title></line>\n";
@@ -329,10 +335,14 @@ Result<Report> render_report(const ReportInputs& in) {
   h << "<h1>" << escape(in.title) << "</h1>\n";
   const json& m = in.model;
   const std::size_t rooms = m.contains("levels") && !m["levels"].empty() ? m["levels"][0].value("rooms", json::array()).size() : 0;
-  h << "<p id=\"summary\">" << rooms << " rooms, " << m["walls"].size() << " walls, " << m.value("columns", json::array()).size() << " columns, "
+  std::size_t observed = 0;
+  for (const auto& w : m["walls"]) observed += w.value("observed", true);
+  const std::size_t unobserved = m["walls"].size() - observed;
+  h << "<p id=\"summary\">" << rooms << " rooms, " << observed << " walls"
+    << (unobserved > 0 ? " (and " + std::to_string(unobserved) + " unobserved boundaries where the data ends)" : std::string()) << ", " << m.value("columns", json::array()).size() << " columns, "
     << m.value("openings", json::array()).size() << " openings, " << m.value("furniture", json::array()).size() << " pieces of furniture; noise σ "
     << num(1000 * m.value("noise_sigma", 0.0), 1) << " mm.</p>\n";
-  h << "<h2>Plan</h2>\n<p class=\"legend\"><span style=\"color:#222\">■ wall</span><span style=\"color:#b5651d\">■ door</span><span style=\"color:#1e90ff\">■ window</span>"
+  h << "<h2>Plan</h2>\n<p class=\"legend\"><span style=\"color:#222\">■ wall</span><span style=\"color:#999\">- - unobserved boundary</span><span style=\"color:#b5651d\">■ door</span><span style=\"color:#1e90ff\">■ window</span>"
        "<span style=\"color:#555\">● column</span><span style=\"color:#2e8b57\">■ furniture (FM id), - - tag read loudest at</span><span style=\"color:#c0392b\">● station, - - robot path</span></p>\n";
   h << plan_svg(in, report.walls_in_plan);
   h << tables(in);

@@ -27,7 +27,10 @@ StructureMetrics evaluate_structure(const proc::BuildingModel& model, const sim:
   m.rooms.gt = scene.rooms.size();
   m.rooms.found = model.rooms.size();
   m.walls.gt = gt.walls.size();
-  m.walls.found = model.walls.size();
+  for (const auto& w : model.walls) {
+    if (w.observed) ++m.walls.found;
+    else m.unobserved_walls.push_back(w.id);
+  }
   m.columns.gt = scene.columns.size();
   m.columns.found = model.columns.size();
 
@@ -60,6 +63,7 @@ StructureMetrics evaluate_structure(const proc::BuildingModel& model, const sim:
     if (gt_room_of[r] < 0) continue;
     for (const int wi : model.rooms[r].walls) {
       const proc::Wall& w = model.walls[static_cast<std::size_t>(wi)];
+      if (!w.observed) continue;
       const Eigen::Vector2d n_model = w.plane.head<2>().normalized();
       const Eigen::Vector2d mid = 0.5 * (w.start + w.end);
       for (std::size_t g = 0; g < gt.walls.size(); ++g) {
@@ -100,7 +104,7 @@ StructureMetrics evaluate_structure(const proc::BuildingModel& model, const sim:
     if (!gt_used[g]) m.missed_walls.push_back(gt.walls[g].id);
   }
   for (std::size_t k = 0; k < model.walls.size(); ++k) {
-    if (!model_used[k]) m.false_walls.push_back(model.walls[k].id);
+    if (!model_used[k] && model.walls[k].observed) m.false_walls.push_back(model.walls[k].id);
   }
   m.walls.missed = m.missed_walls.size();
   m.walls.false_positive = m.false_walls.size();
@@ -162,6 +166,7 @@ nlohmann::json walls_block(const StructureMetrics& m) {
           {"dw_cm_mean", m.dw_cm_mean},
           {"missed_ids", m.missed_walls},
           {"false_ids", m.false_walls},
+          {"unobserved_ids", m.unobserved_walls},
           {"per_wall", rows}};
 }
 

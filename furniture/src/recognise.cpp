@@ -59,7 +59,9 @@ RoomCloud room_cloud(const PointCloud& cloud, const proc::BuildingModel& model, 
   RoomCloud rc;
   rc.id = room.id;
   rc.floor = room.floor_plane;
-  for (const int w : room.walls) rc.walls.push_back(model.walls[static_cast<std::size_t>(w)].plane);
+  for (const int w : room.walls) {
+    if (model.walls[static_cast<std::size_t>(w)].observed) rc.walls.push_back(model.walls[static_cast<std::size_t>(w)].plane);
+  }
   for (const int s : room.stations) {
     if (s >= 0 && static_cast<std::size_t>(s) < stations.size()) rc.stations.push_back(stations[static_cast<std::size_t>(s)]);
   }

@@ -185,7 +185,9 @@ std::vector<PhysicalWall> physical_walls(const BuildingModel& m, const IfcExport
     }
   }
   std::map<int, std::vector<int>> groups;
-  for (int i = 0; i < n; ++i) groups[find_root(parent, i)].push_back(i);
+  for (int i = 0; i < n; ++i) {
+    if (m.walls[static_cast<std::size_t>(i)].observed) groups[find_root(parent, i)].push_back(i);
+  }
   std::vector<PhysicalWall> out;
   for (const auto& [root, faces] : groups) {
     PhysicalWall pw;
@@ -253,7 +255,8 @@ class IfcWriter {
     out.step = "ISO-10303-21;\nHEADER;\nFILE_DESCRIPTION(('ViewDefinition [ReferenceView_V1.2]'),'2;1');\n"
                "FILE_NAME(" + text("model.ifc") + "," + text(c_.timestamp) + ",('tlsbim'),('tlsbim'),'tlsbim','tlsbim',$);\n"
                "FILE_SCHEMA(('IFC4'));\nENDSEC;\nDATA;\n" + file_.data() + "ENDSEC;\nEND-ISO-10303-21;\n";
-    for (const char* type : {"IfcSpace", "IfcWall", "IfcOpeningElement", "IfcDoor", "IfcWindow", "IfcSlab", "IfcColumn", "IfcFurniture"}) {
+    for (const char* type : {"IfcSpace", "IfcWall", "IfcVirtualElement", "IfcOpeningElement", "IfcDoor", "IfcWindow", "IfcSlab", "IfcColumn",
+                             "IfcFurniture"}) {
       std::string upper = type;
       for (char& ch : upper) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
       out.products[type] = file_.count(upper);
@@ -377,6 +380,22 @@ class IfcWriter {
       wall_entity_[g] = product("IFCWALL", "wall:" + pw.id, pw.id, why, wall_placement, body, {"$", enumeration("STANDARD")});
       wall_placement_[g] = wall_placement;
       contained.push_back(wall_entity_[g]);
+    }
+    // Where the data ends the room's outline is closed by a line no surface backs: a virtual
+    // boundary (IFC4's IfcVirtualElement), placed on that line, with no body.
+    for (const Wall& w : m_.walls) {
+      if (w.observed || !finite(w.start) || !finite(w.end) || !(w.width > 1e-6)) continue;
+      const Eigen::Vector2d x = direction(w);
+      const int axes = placement({w.start.x(), w.start.y(), floor_under(m_, w)}, {0, 0, 1}, {x.x(), x.y(), 0});
+      // Its line in its own frame, as an 'Axis' curve: where the outline was closed.
+      const int line = file_.add("IFCPOLYLINE", {refs({point(Eigen::Vector2d(0, 0)), point(Eigen::Vector2d(w.width, 0))})});
+      const int axis = file_.add("IFCSHAPEREPRESENTATION", {ref(context_), text("Axis"), text("Curve2D"), refs({line})});
+      const int shape_id = file_.add("IFCPRODUCTDEFINITIONSHAPE", {"$", "$", refs({axis})});
+      const int entity = product("IFCVIRTUALELEMENT", "virtual:" + w.id, w.id,
+                                 "unobserved boundary: no surface backs this stretch of the room's outline (the data ends here)",
+                                 local_placement(storey_placement_, axes), shape_id, {"$"});
+      virtual_of_[w.id] = entity;
+      contained.push_back(entity);
     }
   }
 
@@ -546,12 +565,14 @@ class IfcWriter {
     for (const auto& r : m_.rooms) {
       const auto space = space_of_.find(r.id);
       if (space == space_of_.end()) continue;
-      auto boundary = [&](const std::string& key, int element, const char* side) {
+      auto boundary = [&](const std::string& key, int element, const char* side, const char* kind = "PHYSICAL") {
         file_.add("IFCRELSPACEBOUNDARY", {gid("boundary:" + r.id + ":" + key), "$", "$", "$", ref(space->second), ref(element), "$",
-                                          enumeration("PHYSICAL"), enumeration(side)});
+                                          enumeration(kind), enumeration(side)});
       };
       std::set<int> done;
       for (const int k : r.walls) {
+        const auto unobserved = virtual_of_.find(m_.walls[static_cast<std::size_t>(k)].id);
+        if (unobserved != virtual_of_.end()) boundary(unobserved->first, unobserved->second, "NOTDEFINED", "VIRTUAL");
         const auto group = group_of_.find(m_.walls[static_cast<std::size_t>(k)].id);
         if (group == group_of_.end() || !wall_entity_[static_cast<std::size_t>(group->second)] || !done.insert(group->second).second) continue;
         std::set<std::string> rooms;
@@ -580,7 +601,7 @@ class IfcWriter {
   std::vector<PhysicalWall> walls_;
   std::vector<int> wall_entity_;
   std::map<std::size_t, int> wall_placement_;
-  std::unordered_map<std::string, int> group_of_, space_of_, slab_of_, doors_;
+  std::unordered_map<std::string, int> group_of_, space_of_, slab_of_, doors_, virtual_of_;
 };
 
 }  // namespace

@@ -144,7 +144,7 @@ json to_json(const BuildingModel& m) {
   for (const auto& w : m.walls) {
     walls.push_back({{"id", w.id}, {"room", w.room}, {"plane", vec(w.plane)}, {"start", vec(w.start)}, {"end", vec(w.end)},
                      {"width", w.width}, {"height", w.height}, {"inliers", w.inliers}, {"delta", w.delta}, {"rms", w.rms},
-                     {"previous", w.previous}, {"next", w.next}});
+                     {"previous", w.previous}, {"next", w.next}, {"observed", w.observed}});
   }
   json columns = json::array();
   for (const auto& c : m.columns) {
@@ -234,6 +234,7 @@ BuildingModel model_of(const json& j) {
     wall.rms = w.value("rms", 0.0);
     wall.previous = w.value("previous", "");
     wall.next = w.value("next", "");
+    wall.observed = w.value("observed", true);
     m.walls.push_back(wall);
   }
   for (const auto& c : j.at("columns")) {

@@ -725,6 +725,10 @@ WallResult openings_of_wall(const BuildingModel& model, std::size_t wall_index, 
   const WallFrame f = frame_of(model, wall);
   out.image = label_wall(wall, f, pts, stations, s, config.molding_max_depth);
   const bool seen = std::any_of(stations.begin(), stations.end(), [&](const V3& st) { return f.w(st) >= kStationInFront; });
+  if (!wall.observed) {
+    out.notes.push_back("wall " + wall.id + ": an unobserved boundary (no surface backs it; the data ends there); no openings looked for");
+    return out;
+  }
   if (pts.near.empty()) {
     out.notes.push_back("wall " + wall.id + ": no points near its plane; no openings looked for");
     return out;

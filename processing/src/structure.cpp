@@ -488,7 +488,8 @@ void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
     planes[k] = lines.plane(k);
     if (!lines.fits[k].ok) {
       model.notes.push_back(room.id + ": wall line " + std::to_string(k) + " (" + fmt("%.2f m", lines.length(k)) +
-                            ") has no fitted plane: " + lines.fits[k].why + "; kept at its top-view position");
+                            ") has no fitted plane: " + lines.fits[k].why +
+                            "; the outline is closed there at its top-view position, an unobserved boundary rather than a wall");
     }
   }
   std::vector<Eigen::Vector2d> corners(n);  // corner k joins wall k and wall k+1
@@ -523,6 +524,7 @@ void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
     w.inliers = lines.fits[k].inliers;
     w.delta = lines.fits[k].delta;
     w.rms = lines.fits[k].rms;
+    w.observed = lines.fits[k].ok;
     w.previous = room.id + "/w" + std::to_string((j + n - 1) % n);
     w.next = room.id + "/w" + std::to_string((j + 1) % n);
     room.walls.push_back(static_cast<int>(model.walls.size()));
@@ -574,7 +576,7 @@ void pair_volumetric_walls(BuildingModel& model, const StructureConfig& config) 
     for (std::size_t b = a + 1; b < model.walls.size(); ++b) {
       const Wall& wa = model.walls[a];
       const Wall& wb = model.walls[b];
-      if (wa.room == wb.room) continue;
+      if (wa.room == wb.room || !wa.observed || !wb.observed) continue;
       const Eigen::Vector2d na = wa.plane.head<2>().normalized(), nb = wb.plane.head<2>().normalized();
       if (na.dot(nb) > -std::cos(deg(config.volumetric_angle_deg))) continue;
       const Eigen::Vector2d mb = 0.5 * (wb.start + wb.end), ma = 0.5 * (wa.start + wa.end);

@@ -12,8 +12,8 @@ for (const level of ['log', 'warn', 'error']) {
   console[level] = (...args) => { messages.push(level + ': ' + args.join(' ')); if (level !== 'log') original(...args); };
 }
 const WebIFC = require(path.join(webIfcDir, 'web-ifc-api-node.js'));
-const types = ['IFCPROJECT', 'IFCSITE', 'IFCBUILDING', 'IFCBUILDINGSTOREY', 'IFCSPACE', 'IFCWALL', 'IFCOPENINGELEMENT',
-               'IFCDOOR', 'IFCWINDOW', 'IFCSLAB', 'IFCCOLUMN', 'IFCFURNITURE', 'IFCRELVOIDSELEMENT', 'IFCRELFILLSELEMENT',
+const types = ['IFCPROJECT', 'IFCSITE', 'IFCBUILDING', 'IFCBUILDINGSTOREY', 'IFCSPACE', 'IFCWALL', 'IFCVIRTUALELEMENT',
+               'IFCOPENINGELEMENT', 'IFCDOOR', 'IFCWINDOW', 'IFCSLAB', 'IFCCOLUMN', 'IFCFURNITURE', 'IFCRELVOIDSELEMENT', 'IFCRELFILLSELEMENT',
                'IFCRELCONTAINEDINSPATIALSTRUCTURE', 'IFCRELAGGREGATES', 'IFCRELSPACEBOUNDARY', 'IFCPROPERTYSET'];
 const productTypes = ['IFCSPACE', 'IFCWALL', 'IFCOPENINGELEMENT', 'IFCDOOR', 'IFCWINDOW', 'IFCSLAB', 'IFCCOLUMN', 'IFCFURNITURE'];
 

@@ -37,6 +37,7 @@ struct StructureMetrics {
   std::vector<WallRow> per_wall;
   std::vector<ColumnRow> per_column;
   std::vector<std::string> missed_walls, false_walls;
+  std::vector<std::string> unobserved_walls;  // the outline closed where the data ends: neither found nor false
   double delta_cm_mean = 0.0, alpha_deg_mean = 0.0, dh_cm_mean = 0.0, dw_cm_mean = 0.0;
 };
 
