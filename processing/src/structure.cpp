@@ -478,6 +478,11 @@ void merge_collinear_lines(RoomLines& lines) {
   }
 }
 
+// A wall line some surface backs: a fitted plane, or one with too few points to fit (a short
+// stretch seen at a grazing angle is still a wall). With no planar patch near it, or none
+// along it, nothing was seen there: the outline only closes where the data ends.
+bool observed(const WallFit& fit) { return fit.ok || fit.inliers > 0; }
+
 // 6c. Corners (consecutive walls intersected at mid height) and the walls between them,
 // named from the corner with the lowest y (then x), counter-clockwise.
 void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
@@ -489,7 +494,9 @@ void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
     if (!lines.fits[k].ok) {
       model.notes.push_back(room.id + ": wall line " + std::to_string(k) + " (" + fmt("%.2f m", lines.length(k)) +
                             ") has no fitted plane: " + lines.fits[k].why +
-                            "; the outline is closed there at its top-view position, an unobserved boundary rather than a wall");
+                            (observed(lines.fits[k]) ? "; kept at its top-view position"
+                                                     : "; the outline is closed there at its top-view position, an unobserved boundary "
+                                                       "rather than a wall"));
     }
   }
   std::vector<Eigen::Vector2d> corners(n);  // corner k joins wall k and wall k+1
@@ -524,7 +531,7 @@ void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
     w.inliers = lines.fits[k].inliers;
     w.delta = lines.fits[k].delta;
     w.rms = lines.fits[k].rms;
-    w.observed = lines.fits[k].ok;
+    w.observed = observed(lines.fits[k]);
     w.previous = room.id + "/w" + std::to_string((j + n - 1) % n);
     w.next = room.id + "/w" + std::to_string((j + 1) % n);
     room.walls.push_back(static_cast<int>(model.walls.size()));

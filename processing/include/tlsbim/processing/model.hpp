@@ -43,7 +43,7 @@ struct Wall {
   double delta = 0.0;                      // mean point-to-plane distance of those points
   double rms = 0.0;
   std::string previous, next;              // the walls it meets at its start and end
-  // False: no surface backs the line (no plane could be fitted), so the outline is closed there
+  // False: no surface backs the line (no planar patch near it, or none along it), so the outline is closed there
   // where the data ends (a scan that stopped, a room seen through a door). An unobserved
   // boundary, not a wall: no metrics, openings, thickness or IfcWall (an IfcVirtualElement).
   bool observed = true;
