@@ -182,19 +182,18 @@ TEST(NoisyProfile, TrapTwinOfficesRegistersEveryStationAndModelsWithinTheTargets
 // reported unverified (with its reason), and what is reported registered is right. The bridge
 // 2-3 has a slide 0.48 m along the axis with more inliers and only 6 points in the other
 // scan's free space: the odometry, 1.7 sigmas from the match and 6.2 from the slide, refutes
-// it (RegistrationConfig::uniqueness_prior_sigmas), so all 6 are registered (measured: worst
-// 0.034 deg, 14.6 mm for the three past the bridge, short of the 10 mm; before, 3 of
-// 6 were left unverified).
+// it (RegistrationConfig::uniqueness_prior_sigmas), so all 6 are registered: measured worst
+// 0.023 deg, 6.7 mm, within the 0.1 deg and 10 mm since line-like neighbourhoods get
+// no PCA normal (NormalConfig::min_spread); 14.6 mm before, every 5 m leg some 5 mm short.
 TEST(NoisyProfile, TrapLongCorridorIsRightOrReportedUnverified) {
   auto s = session_of("trap-long-corridor", "noisy");
   ASSERT_TRUE(s.ok()) << s.error().message;
   const Outcome o = run_pipeline(*s, false);
   expect_never_silently_wrong(o);
   EXPECT_EQ(o.registered, o.stations);
-  EXPECT_LE(o.rot_max_deg, 0.1);
-  EXPECT_LE(o.trans_max_mm, 20.0);
-  // The corridor is a chain of unique bridges from the anchor (station 0): every station past
-  // one says so, also one in a cycle of stations beyond a bridge (the anchor's cycles end there).
+  expect_registration_targets(o, 0.1, 10.0);
+  // Each station says how it is tied in: in a cycle of edges with the anchor (station 0), or
+  // past the bridge 2-3, whose match is unique, and in a cycle beyond it.
   ASSERT_EQ(o.verification.size(), 6u);
   for (std::size_t k = 0; k < 6; ++k) {
     std::printf("  station %zu: %s\n", k, o.verification[k].c_str());
@@ -202,8 +201,8 @@ TEST(NoisyProfile, TrapLongCorridorIsRightOrReportedUnverified) {
     if (k == 0) {
       EXPECT_EQ(o.verification[k], "the anchor (world frame)");
     } else {
-      EXPECT_EQ(o.verification[k].find("with the anchor"), std::string::npos);
-      EXPECT_NE(o.verification[k].find("whose match is unique"), std::string::npos);
+      EXPECT_TRUE(o.verification[k].find("in a cycle of edges with the anchor") != std::string::npos ||
+                  o.verification[k].find("whose match is unique") != std::string::npos);
     }
   }
 }

@@ -19,9 +19,17 @@ struct NormalConfig {
   float radius_spacings = 0.0f;
   float angular_step_rad = 0.0f;
   float max_curvature = 0.12f;   // lambda_min / (sum of lambdas) above this: no normal (corners, clutter)
-  // A neighbourhood spread along one line (lambda_mid / lambda_max below this) has no normal:
-  // an edge, a pipe, or the comet tail of mixed pixels behind a depth edge.
-  float min_spread = 0.0f;
+  // A neighbourhood spread along one line (lambda_mid / lambda_max below this) fixes no plane:
+  // PCA's smallest axis is then whatever the noise left, not the surface's normal. On a sparse
+  // scan that is most of its far floor and walls: a point's nearest neighbours lie on its own
+  // scan row (rows of a grazing surface lie farther apart than columns), and the "normal" tilts
+  // to the ray, pulling every pair along the corridor (measured: 5-15 mm per 5 m leg at 1 deg
+  // steps and 10 mm noise). Such a point is tried again with line_neighbours within line_reach
+  // times the radius, which reaches the next rows; a line then (an edge, a pipe, a mixed-pixel
+  // comet tail) has no normal.
+  float min_spread = 0.1f;
+  int line_neighbours = 48;
+  float line_reach = 5.0f;
   // A surface seen at more than this angle from its normal has no normal: at grazing incidence
   // ranges are unreliable and mixed-pixel tails, which run along the rays, look like one (0 = no test).
   float max_incidence_deg = 0.0f;
