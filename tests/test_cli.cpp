@@ -500,12 +500,13 @@ TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
   ASSERT_TRUE(nm.ok()) << nm.error().message;
   EXPECT_EQ(nm->stations.size(), 30u);
   for (const auto& s : nm->stations) EXPECT_EQ(s.status, "done") << s.index << ": " << s.failure;
-  // Registered means right (within 5 cm and 0.5 deg), on the virtual clock run to run. The
-  // school's corridor slides along its axis at 1 deg steps: a bridge contradicted by a dropped
-  // loop closure leaves what hangs on it unverified (measured: 26/30 at the default noise,
-  // worst 5.5 mm; 13/30 on the noisy profile, worst 5.8 mm, where it was 30/30 with 17
-  // stations 77-83 mm off).
-  for (const auto& [name, expected] : {std::pair{std::string("living"), 5}, std::pair{std::string("school"), 24}, std::pair{std::string("noisy"), 12}}) {
+  // Registered means right (within 5 cm and 0.5 deg), on the virtual clock run to run. At
+  // 1 deg steps the school's corridor pairs came out short along its axis (normals of
+  // line-like neighbourhoods tilted to the ray): a contradicted bridge left 4/30 unverified
+  // at the default noise and 17/30 on the noisy profile (77 mm off before they were
+  // unverified). Measured now: 30/30 within 0.018 deg / 3.7 mm, and 30/30 within 0.038 deg /
+  // 14.1 mm on the noisy profile.
+  for (const auto& [name, expected] : {std::pair{std::string("living"), 5}, std::pair{std::string("school"), 30}, std::pair{std::string("noisy"), 30}}) {
     auto poses = read_json(out / name / "poses.json");
     ASSERT_TRUE(poses.ok()) << poses.error().message;
     int registered = 0;
@@ -521,12 +522,7 @@ TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
     const auto& r = (*metrics)["registration"];
     EXPECT_LT(r.value("trans_err_mm_max", 1e9), 50.0) << name;
     EXPECT_LT(r.value("rot_err_deg_max", 1e9), 0.5) << name;
-    // A partial model closes its rooms where the data ends with unobserved boundaries, not
-    // walls: the noisy school's had 3 false walls there before. The default school at 1 deg
-    // steps (26/30) keeps 1: a 1.4 m stretch of a classroom's west wall, cut from the rest of
-    // it by the unobserved gap, is a second model wall on one true wall.
-    EXPECT_LE((*metrics)["walls"].value("false", -1), name == "school" ? 1 : 0) << name << ": " << (*metrics)["walls"]["false_ids"].dump();
-    EXPECT_GE((*metrics)["walls"].value("false", -1), 0) << name;
+    EXPECT_EQ((*metrics)["walls"].value("false", -1), 0) << name << ": " << (*metrics)["walls"]["false_ids"].dump();
   }
 
   // Issue 12's default-profile figures through the devices: doors within 1 cm (centre, width,
