@@ -408,6 +408,36 @@ TEST(PoseGraph, AWrongStartingEdgeLosesToTheManyRightOnes) {
   EXPECT_GT((single->T_world_node[4].translation() - truth[4].translation()).norm(), 0.1);
 }
 
+// A corridor of levelled scans whose every pair ICP tilts by 0.03 deg about the corridor's
+// axis (noisy pairs do): the roll adds up along the chain, 0.3 deg at its end, unless the
+// compensator's level holds each node's z axis (its sigma 0.005 deg).
+TEST(PoseGraph, TheCompensatorsLevelKeepsAChainsRollFromAddingUp) {
+  std::vector<Pose> truth;
+  for (int k = 0; k < 11; ++k) truth.push_back(pose_from_xyz_yaw(5.0 * k, 0.0, 1.5, 0.0));
+  std::vector<reg::PoseGraphEdge> edges;
+  reg::Matrix6d info = reg::Matrix6d::Identity();
+  info.topLeftCorner<3, 3>() *= 1e9;
+  info.bottomRightCorner<3, 3>() *= 1e8;
+  Pose tilt = Pose::Identity();
+  tilt.linear() = Eigen::AngleAxisd(deg_to_rad(0.03), Eigen::Vector3d::UnitX()).toRotationMatrix();
+  for (int k = 0; k + 1 < 11; ++k) {
+    edges.push_back({k, k + 1, truth[static_cast<std::size_t>(k)].inverse() * truth[static_cast<std::size_t>(k) + 1] * tilt, info});
+  }
+  const auto roll_at_end = [&](const std::vector<double>& level_sigma) {
+    auto r = reg::optimise_pose_graph(truth, edges, 0, reg::PoseGraphConfig{}, level_sigma);
+    EXPECT_TRUE(r.ok()) << r.error().message;
+    if (!r) return 1e9;
+    const Eigen::Vector3d up = r->T_world_node.back().linear() * Eigen::Vector3d::UnitZ();
+    return rad_to_deg(std::acos(std::clamp(up.z(), -1.0, 1.0)));
+  };
+  EXPECT_NEAR(roll_at_end({}), 0.3, 0.01);
+  EXPECT_LT(roll_at_end(std::vector<double>(11, deg_to_rad(0.005))), 0.01);
+  // A node without a reading (levelled from its floor, say) is free as before.
+  std::vector<double> partial(11, deg_to_rad(0.005));
+  partial.back() = 0.0;
+  EXPECT_NEAR(roll_at_end(partial), 0.03, 0.01);
+}
+
 TEST(PoseGraph, BadIndicesAreErrors) {
   const std::vector<Pose> nodes(2, Pose::Identity());
   EXPECT_FALSE(reg::optimise_pose_graph(nodes, {{0, 2, Pose::Identity(), reg::Matrix6d::Identity()}}, 0, {}).ok());

@@ -121,6 +121,22 @@ struct Se3Functor {
   }
 };
 
+// A node levelled by its compensator: its frame's z axis in the world, R e_z, deviates from
+// the world's z by the two components that are its residual tilt, over the reading's sigma.
+struct LevelCost {
+  explicit LevelCost(double sigma_rad) : inv_sigma(1.0 / sigma_rad) {}
+  template <typename T>
+  bool operator()(const T* pose, T* residual) const {
+    const T z[3] = {T(0), T(0), T(1)};
+    T up[3];
+    ceres::UnitQuaternionRotatePoint(pose, z, up);
+    residual[0] = up[0] * T(inv_sigma);
+    residual[1] = up[1] * T(inv_sigma);
+    return true;
+  }
+  double inv_sigma;
+};
+
 // Edge residual L^T e with e = [2 vec(q_E); t_E], E = (T_i^-1 T_j) T_ij^-1: the ICP's left
 // perturbation in the `from` frame, to first order, so the ICP information applies.
 struct EdgeCost {
@@ -192,7 +208,8 @@ Matrix6d upper_sqrt(const Matrix6d& information) {
 // One robust solve of the active edges reachable from the anchor, from `blocks` in place;
 // the anchor held fixed. Counts the solve, its iterations and costs into `stats`.
 Status solve_once(std::vector<PoseBlock>& blocks, const std::vector<bool>& active, const std::vector<PoseGraphEdge>& edges,
-                  const std::vector<Matrix6d>& sqrt_information, int anchor, const PoseGraphConfig& config, PoseGraphResult& stats) {
+                  const std::vector<Matrix6d>& sqrt_information, const std::vector<double>& level_sigma_rad, int anchor,
+                  const PoseGraphConfig& config, PoseGraphResult& stats) {
   const std::vector<bool> in_component = reachable(blocks.size(), edges, active, anchor);
   ceres::AutoDiffManifold<Se3Functor, 7, 6> manifold;  // outlives the problem that uses it
   ceres::Problem::Options problem_options;
@@ -207,6 +224,10 @@ Status solve_once(std::vector<PoseBlock>& blocks, const std::vector<bool>& activ
     ++residual_blocks;
   }
   if (residual_blocks == 0) return {};
+  for (std::size_t n = 0; n < blocks.size() && n < level_sigma_rad.size(); ++n) {
+    if (!(level_sigma_rad[n] > 0.0) || !problem.HasParameterBlock(blocks[n].data())) continue;
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LevelCost, 2, 7>(new LevelCost(level_sigma_rad[n])), nullptr, blocks[n].data());
+  }
   for (auto& block : blocks) {
     if (problem.HasParameterBlock(block.data())) problem.SetManifold(block.data(), &manifold);
   }
@@ -293,7 +314,7 @@ EdgeResidual edge_residual(const Pose& T_world_from, const Pose& T_world_to, con
 }
 
 Result<PoseGraphResult> optimise_pose_graph(const std::vector<Pose>& initial_T_world_node, const std::vector<PoseGraphEdge>& edges,
-                                            int anchor, const PoseGraphConfig& config) {
+                                            int anchor, const PoseGraphConfig& config, const std::vector<double>& level_sigma_rad) {
   const std::size_t nodes = initial_T_world_node.size();
   if (anchor < 0 || static_cast<std::size_t>(anchor) >= nodes) {
     return make_error(Errc::invalid_argument, "pose graph: anchor node " + std::to_string(anchor) + " out of range");
@@ -330,7 +351,7 @@ Result<PoseGraphResult> optimise_pose_graph(const std::vector<Pose>& initial_T_w
     const std::vector<PoseBlock>& blocks = h.blocks;
     std::vector<bool>& active = h.active;
 
-    const auto solve = [&] { return solve_once(h.blocks, h.active, edges, sqrt_information, anchor, config, h.stats); };
+    const auto solve = [&] { return solve_once(h.blocks, h.active, edges, sqrt_information, level_sigma_rad, anchor, config, h.stats); };
 
     auto residual_of = [&](std::size_t e) {
       return edge_residual(from_block(blocks[static_cast<std::size_t>(edges[e].from)]), from_block(blocks[static_cast<std::size_t>(edges[e].to)]),

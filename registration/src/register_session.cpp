@@ -392,7 +392,14 @@ class Registrar {
       edges.push_back({accepted_[e].from, accepted_[e].to, accepted_[e].icp.T_target_source, accepted_[e].icp.information});
       used.push_back(e);
     }
-    auto graph = optimise_pose_graph(initial, edges, anchor_, thresholds_.graph);
+    std::vector<double> level_sigma(work_.size(), 0.0);
+    const bool level_helps = config_.compensator_sigma_deg > 0.0 && thresholds_.graph.floor_rotation_deg >= 3.0 * config_.compensator_sigma_deg;
+    for (std::size_t k = 0; k < work_.size(); ++k) {
+      if (level_helps && out_.stations[k].scan.level_source == LevelSource::inclinometer) {
+        level_sigma[k] = deg_to_rad(config_.compensator_sigma_deg);
+      }
+    }
+    auto graph = optimise_pose_graph(initial, edges, anchor_, thresholds_.graph, level_sigma);
     if (!graph) return graph.error();
     out_.graph = std::move(graph.value());
     kept_edges_.clear();

@@ -59,10 +59,13 @@ struct PoseGraphResult {
 // The floored information of an edge (see PoseGraphConfig).
 Matrix6d floored_information(const Matrix6d& information, const PoseGraphConfig& config);
 
-// Solves the graph; node `anchor` stays at its initial pose. Errors for bad indices or a
-// failed solve.
+// Solves the graph; node `anchor` stays at its initial pose. `level_sigma_rad` (per node, may
+// be empty; 0: none): the node's frame is levelled by a compensator of this sigma, so its z
+// axis is held to the world's (the anchor's, levelled too): ICP's relative roll and pitch
+// (a few hundredths of a degree per noisy pair) no longer add up along a chain. Errors for
+// bad indices or a failed solve.
 Result<PoseGraphResult> optimise_pose_graph(const std::vector<Pose>& initial_T_world_node, const std::vector<PoseGraphEdge>& edges,
-                                            int anchor, const PoseGraphConfig& config);
+                                            int anchor, const PoseGraphConfig& config, const std::vector<double>& level_sigma_rad = {});
 
 // The residual of one edge at the given poses: rotation (deg) and translation (mm) of
 // E = (T_world_from^-1 * T_world_to) * T_from_to^-1, the left error in the `from` frame.

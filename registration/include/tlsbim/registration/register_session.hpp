@@ -91,6 +91,13 @@ struct RegistrationConfig {
   std::size_t max_loop_edges_per_station = 8;
   // Verification of a station that hangs on one edge: ICP restarted this far around the match.
   double uniqueness_offset_m = 0.4, uniqueness_yaw_deg = 8.0;
+  // A scan levelled by its dual-axis compensator keeps its z axis in the pose graph within
+  // this sigma (survey scanners specify 1.5-7 arc seconds, 0.0004-0.002 deg; this leaves room
+  // for a head that settles on its mount), where the pairs are less sure of their tilt: the
+  // pose graph's rotation floor for the data (DataThresholds) at least 3 times this. Noisy
+  // pairs tilt by a few hundredths of a degree and that adds up along a corridor; pairs of
+  // clean scans are surer than the compensator, whose noise would only bend them. 0: never.
+  double compensator_sigma_deg = 0.005;
   double uniqueness_score = 0.9;      // another solution with this share of the match's inliers makes it ambiguous
   // Free space refutes such a solution only where the pair's geometry pins the pose: ICP's
   // condition (smallest over largest eigenvalue of its information, per block) above this.
