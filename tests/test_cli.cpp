@@ -523,12 +523,13 @@ TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
     EXPECT_LT(r.value("trans_err_mm_max", 1e9), 50.0) << name;
     EXPECT_LT(r.value("rot_err_deg_max", 1e9), 0.5) << name;
     // Lines no surface backs are unobserved boundaries, not walls (3 false walls in the noisy
-    // school's partial model before). The noisy school keeps 1: the corridor's west end is
-    // seen 5-6 m away at 1 deg steps, its top view runs jagged there, and the north wall's last
-    // metre, fitted on 396 points 3.5 deg off, is cut from the rest of it by a 0.4 m
-    // unobserved stretch: a second model wall on one true wall.
-    EXPECT_LE((*metrics)["walls"].value("false", -1), name == "noisy" ? 1 : 0) << name << ": " << (*metrics)["walls"]["false_ids"].dump();
-    EXPECT_GE((*metrics)["walls"].value("false", -1), 0) << name;
+    // school's partial model before). The noisy school's corridor west end is seen 5-6 m away
+    // at 1 deg steps and its top view runs jagged there: the north wall's last metre, fitted on
+    // the classroom's face behind it and cut from the rest by a 0.4 m unobserved stretch, was a
+    // false wall (d_w 14.3 cm) until unbacked runs were dropped as one (measured: 0, 0.41 cm).
+    EXPECT_EQ((*metrics)["walls"].value("false", -1), 0) << name << ": " << (*metrics)["walls"]["false_ids"].dump();
+    EXPECT_EQ((*metrics)["walls"].value("missed", -1), 0) << name << ": " << (*metrics)["walls"]["missed_ids"].dump();
+    EXPECT_LE((*metrics)["walls"].value("dw_cm_mean", 1e9), 2.0) << name;
   }
 
   // Issue 12's default-profile figures through the devices: doors within 1 cm (centre, width,

@@ -178,6 +178,20 @@ TEST(NoisyProfile, TrapTwinOfficesRegistersEveryStationAndModelsWithinTheTargets
   expect_structure_targets(o, 0.3, 2.0, 1.0);
 }
 
+// The corridor's ends 6 and 5 m from the nearest stations at 1 deg steps: the ceiling there is
+// sampled in rings ~0.3 m apart, so the top view stops up to 0.6 m short of the end walls and
+// runs jagged at the corners, and the room behind the north wall shows that wall's far face.
+// Measured: 8/8 walls, 0 false, alpha 0.037 deg, d_w 0.28 cm. Before the structure looked
+// beyond the top view (refit_beyond_the_top_view) and dropped whole unbacked runs: 7/8, the
+// east wall missed ("too few planar patches"), d_w 10.2 cm.
+TEST(NoisyProfile, TrapFarEndCorridorModelsEveryWall) {
+  auto s = session_of("trap-far-end-corridor", "noisy");
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  const Outcome o = run_pipeline(*s, true);
+  expect_registration_targets(o, 0.1, 10.0);
+  expect_structure_targets(o, 0.3, 2.0, 1.0);
+}
+
 // A corridor with few features along its axis: what cannot be pinned along the corridor is
 // reported unverified (with its reason), and what is reported registered is right. The bridge
 // 2-3 has a slide 0.48 m along the axis with more inliers and only 6 points in the other

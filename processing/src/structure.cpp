@@ -325,6 +325,72 @@ void assign_points(Work& w) {
   }
 }
 
+// 6a'. A line whose band holds no wall surface at all may lie short of its wall: far from the
+// stations the ceiling is sampled in rings farther apart than its closing bridges, so the top
+// view stops short of the wall (rooms.cpp; at 1 deg steps a ceiling 6 m from the nearest
+// station is sampled in rings 0.45 m apart). Such a line is fitted again on bands reaching one
+// ceiling gap further out at a time (the nearest surface first), up to
+// StructureConfig::wall_search_beyond_m, without the points of another room's region (the far
+// face of a shared wall).
+void refit_beyond_the_top_view(const Work& w, std::vector<std::vector<WallFit>>& room_fits) {
+  struct Retry {
+    std::size_t room, line;
+    std::vector<std::size_t> band;
+  };
+  std::vector<Retry> retries;
+  for (std::size_t r = 0; r < w.rooms.size(); ++r) {
+    for (std::size_t k = 0; k < room_fits[r].size(); ++k) {
+      if (!room_fits[r][k].ok && room_fits[r][k].inliers == 0) retries.push_back({r, k, {}});
+    }
+  }
+  if (retries.empty()) return;
+  const double gap = std::max(w.scale.ceiling_gap_m, w.grid.pixel);
+  const int stages = std::max(3, static_cast<int>(std::ceil(w.config.wall_search_beyond_m / gap)));
+  const double reach = w.scale.wall_band_outside_m + stages * gap;
+  for (std::size_t i = 0; i < w.cloud.size(); ++i) {
+    const Eigen::Vector2d q = w.cloud.points[i].head<2>().cast<double>();
+    const int room = w.room_of(w.cloud.points[i]);
+    for (Retry& retry : retries) {
+      if (room >= 0 && static_cast<std::size_t>(room) != retry.room) continue;
+      const WallCandidate& c = w.rooms[retry.room].candidates[retry.line];
+      const double u = (q - c.point).dot(c.direction), t = (q - c.point).dot(c.inward);
+      if (u < c.u0 - w.config.wall_band_extension_m || u > c.u1 + w.config.wall_band_extension_m) continue;
+      if (t > w.scale.wall_band_inside_m || t < -reach) continue;
+      retry.band.push_back(i);
+    }
+  }
+  parallel_for_each_index(retries.size(), w.config.threads, [&](std::size_t j) {
+    const Retry& retry = retries[j];
+    const RoomWork& room = w.rooms[retry.room];
+    const WallCandidate& c = room.candidates[retry.line];
+    const double zf = z_on(room.slabs.floor_plane, c.point), zc = z_on(room.slabs.ceiling_plane, c.point);
+    for (int stage = 1; stage <= stages; ++stage) {
+      const double outside = w.scale.wall_band_outside_m + stage * gap;
+      std::vector<std::size_t> band;
+      for (const std::size_t i : retry.band) {
+        if ((w.cloud.points[i].head<2>().cast<double>() - c.point).dot(c.inward) >= -outside) band.push_back(i);
+      }
+      WallFit fit = detail::fit_wall(w.cloud, band, c, zf, zc, c.u1 - c.u0, w.config, w.scale,
+                                     derive_seed(w.config.seed, retry.room, retry.line));
+      const double offset = -(fit.plane.head<2>().dot(c.point) + fit.plane.w());
+      spdlog::debug("structure: room-{} line {} refitted on a band {:.2f} m beyond its top view: {}{:.2f} m out", retry.room + 1,
+                    retry.line, outside, fit.ok ? "a wall " : "nothing, ", fit.ok ? offset : 0.0);
+      if (!fit.ok) continue;
+      // The top-view line may run askew of the wall it stopped short of: fitted once more on
+      // the band about the plane found, the whole wall's length holds the plane.
+      std::vector<std::size_t> about;
+      for (const std::size_t i : retry.band) {
+        const double d = fit.plane.head<3>().dot(w.cloud.points[i].cast<double>()) + fit.plane.w();
+        if (d < w.scale.wall_band_inside_m && d > -w.scale.wall_band_outside_m) about.push_back(i);
+      }
+      WallFit whole = detail::fit_wall(w.cloud, about, c, zf, zc, c.u1 - c.u0, w.config, w.scale,
+                                       derive_seed(w.config.seed, retry.room, retry.line));
+      room_fits[retry.room][retry.line] = whole.ok && whole.inliers >= fit.inliers ? whole : fit;
+      break;
+    }
+  });
+}
+
 // 6a. Every wall of every room fitted at once, on the threads given.
 std::vector<std::vector<WallFit>> fit_walls(const Work& w) {
   std::vector<std::vector<WallFit>> room_fits(w.rooms.size());
@@ -341,6 +407,7 @@ std::vector<std::vector<WallFit>> fit_walls(const Work& w) {
     room_fits[r][k] = detail::fit_wall(w.cloud, w.bands[static_cast<std::size_t>(room.wall_index[k])], c, zf, zc, c.u1 - c.u0, w.config,
                                        w.scale, derive_seed(w.config.seed, r, k));
   });
+  refit_beyond_the_top_view(w, room_fits);
   return room_fits;
 }
 
@@ -400,9 +467,27 @@ struct RoomLines {
     if (std::abs(dk.dot(dj)) < std::cos(deg(w.config.wall_end_max_angle_deg))) return false;
     const std::size_t on_neighbour = band_points_on(k, plane(j), fits[j].threshold);
     const std::size_t on_own = fits[k].ok ? band_points_on(k, plane(k), fits[k].threshold, &fits[j]) : 0;
-    spdlog::debug("structure: line {} ({:.2f} m) beside line {}: {} band points on its own plane (in front of the neighbour's), {} on "
-                  "the neighbour's", k, length(k), j, on_own, on_neighbour);
+    spdlog::debug("structure: line {} ({:.2f} m) beside line {} ({:.2f} m): {} band points on its own plane (in front of the "
+                  "neighbour's), {} on the neighbour's", k, length(k), j, length(j), on_own, on_neighbour);
     return on_neighbour >= std::max<std::size_t>(on_own, 30);
+  }
+  // Line k is the far face of its neighbour j's wall: parallel to j, shorter, behind j's plane
+  // (outside the room) by more than j's threshold, and none of its band's points on its plane
+  // in front of j's. From inside the room nothing behind the plane of its wall is seen, but a
+  // sparse near face lets the top view reach into the wall, and the band then holds the face
+  // the room beyond shows (a niche would be bounded by backed sides, which an unbacked run is
+  // not).
+  bool far_face_of(std::size_t k, std::size_t j) const {
+    if (!fits[k].ok || !fits[j].ok || length(k) >= length(j)) return false;
+    const Eigen::Vector4d a = plane(k), b = plane(j);
+    if (a.head<2>().normalized().dot(b.head<2>().normalized()) < std::cos(deg(w.config.collinear_angle_deg))) return false;
+    const Eigen::Vector2d mid = on_plane(k);
+    const double behind = -(b.head<2>().dot(mid) + b.w()) / b.head<2>().norm();
+    if (behind <= fits[j].threshold) return false;
+    const std::size_t in_front = band_points_on(k, a, fits[k].threshold, &fits[j]);
+    spdlog::debug("structure: line {} ({:.2f} m) lies {:.3f} m behind line {} ({:.2f} m); {} of its points in front of it", k, length(k),
+                  behind, j, length(j), in_front);
+    return in_front == 0;
   }
   void erase(std::size_t k) {
     room.candidates.erase(room.candidates.begin() + static_cast<std::ptrdiff_t>(k));
@@ -429,37 +514,66 @@ void drop_unbacked_steps(RoomLines& lines) {
   }
 }
 
-// A line no wall surface backs (no planar patch, no point on its plane) is the raster's
-// raggedness at a corner or a door when its neighbours close the outline without it: they
-// meet near it, or they are one line (merged below). Otherwise it stays, said so.
+// A run of lines no wall surface backs (no planar patch, no point on its plane) is the
+// raster's raggedness at a corner or a door when the backed lines on either side close the
+// outline without it: they meet near it, they are one line, or the shorter is the end of the
+// longer's wall drawn askew (merged below). Otherwise it stays, said so.
 void drop_unbacked_lines(RoomLines& lines, const std::string& room_id, std::vector<std::string>& notes) {
   const StructureConfig& config = lines.w.config;
-  for (std::size_t k = 0; k < lines.size() && lines.size() > 3;) {
-    if (lines.fits[k].ok) {
-      ++k;
-      continue;
-    }
+  for (bool dropped = true; dropped;) {
+    dropped = false;
     const std::size_t m = lines.size();
-    const std::size_t before = (k + m - 1) % m, after = (k + 1) % m;
-    const WallCandidate& c = lines.room.candidates[k];
-    const Eigen::Vector4d a = lines.plane(before), b = lines.plane(after);
-    const double normals_dot = a.head<2>().normalized().dot(b.head<2>().normalized());
-    const bool one_line = lines.one_wall(before, after);
-    Eigen::Vector2d corner;
-    const double z_mid = 0.5 * (z_on(lines.room.slabs.floor_plane, c.point) + z_on(lines.room.slabs.ceiling_plane, c.point));
-    const bool crossing = intersect(line_at(a, z_mid), line_at(b, z_mid), config.min_corner_angle_deg, corner);
-    const double reach = 0.5 * lines.length(k) + std::max(config.corner_reach_m, config.corner_reach_fraction * lines.length(k));
-    const bool meet_near = std::abs(normals_dot) < std::cos(deg(config.corner_angle_deg)) && crossing && (corner - c.point).norm() < reach;
-    spdlog::debug("structure: unbacked line {} ({:.2f} m): neighbours' normals dot {:.5f}, corner {:.2f} m away", k, lines.length(k),
-                  normals_dot, crossing ? (corner - c.point).norm() : -1.0);
-    if (!one_line && !meet_near) {
-      ++k;
-      continue;
+    for (std::size_t k = 0; k < m && !dropped; ++k) {
+      const std::size_t before = (k + m - 1) % m;
+      if (lines.fits[k].ok || !lines.fits[before].ok) continue;  // k does not start a run
+      std::size_t count = 1;
+      while (!lines.fits[(k + count) % m].ok) ++count;
+      const std::size_t after = (k + count) % m;
+      if (m - count < 3 || before == after) continue;
+      double run_length = 0.0;
+      Eigen::Vector2d run_mid = Eigen::Vector2d::Zero();
+      for (std::size_t i = 0; i < count; ++i) {
+        run_length += lines.length((k + i) % m);
+        run_mid += lines.length((k + i) % m) * lines.room.candidates[(k + i) % m].point;
+      }
+      run_mid /= std::max(run_length, 1e-9);
+      const Eigen::Vector4d a = lines.plane(before), b = lines.plane(after);
+      const double normals_dot = a.head<2>().normalized().dot(b.head<2>().normalized());
+      const double z_mid = 0.5 * (z_on(lines.room.slabs.floor_plane, run_mid) + z_on(lines.room.slabs.ceiling_plane, run_mid));
+      Eigen::Vector2d corner;
+      const bool crossing = intersect(line_at(a, z_mid), line_at(b, z_mid), config.min_corner_angle_deg, corner);
+      // A neighbour fitted away from its top-view line (found beyond it) moves the corner as far.
+      const double moved = std::max((lines.on_plane(before) - lines.room.candidates[before].point).norm(),
+                                    (lines.on_plane(after) - lines.room.candidates[after].point).norm());
+      const double reach = 0.5 * run_length + std::max(config.corner_reach_m, config.corner_reach_fraction * run_length) + moved;
+      const bool meet_near = std::abs(normals_dot) < std::cos(deg(config.corner_angle_deg)) && crossing && (corner - run_mid).norm() < reach;
+      const bool one_line = lines.one_wall(before, after);
+      const bool wall_end = !one_line && !meet_near && (lines.end_of(before, after) || lines.end_of(after, before));
+      const bool far_before = !one_line && !meet_near && !wall_end && lines.far_face_of(before, after);
+      const bool far_after = !one_line && !meet_near && !wall_end && !far_before && lines.far_face_of(after, before);
+      spdlog::debug("structure: unbacked run of {} from line {} ({:.2f} m): neighbours' normals dot {:.5f}, corner {:.2f} m away{}{}", count,
+                    k, run_length, normals_dot, crossing ? (corner - run_mid).norm() : -1.0, wall_end ? ", one the end of the other's wall" : "",
+                    far_before || far_after ? ", one the far face of the other's wall" : "");
+      if (!one_line && !meet_near && !wall_end && !far_before && !far_after) continue;
+      for (std::size_t i = count; i-- > 0;) {
+        const std::size_t g = (k + i) % m;
+        notes.push_back(room_id + ": a top-view line of " + fmt("%.2f m", lines.length(g)) + " that no wall surface backs (" + lines.fits[g].why +
+                        ") is dropped; the walls on either side " +
+                        (one_line ? "are one wall" : wall_end ? "are one wall, the shorter its end drawn askew" : "meet at a corner"));
+      }
+      std::vector<std::size_t> gone;
+      for (std::size_t i = 0; i < count; ++i) gone.push_back((k + i) % m);
+      if (far_before || far_after) {
+        const std::size_t far = far_before ? before : after;
+        notes.push_back(room_id + ": a wall line of " + fmt("%.2f m", lines.length(far)) + " behind its neighbour's plane, joined to it by no surface, " +
+                        "is the far face of that wall seen from the room beyond; dropped");
+        gone.push_back(far);
+      }
+      if (m - gone.size() < 3) continue;
+      std::sort(gone.rbegin(), gone.rend());
+      for (const std::size_t g : gone) lines.erase(g);
+      dropped = true;
     }
-    notes.push_back(room_id + ": a top-view line of " + fmt("%.2f m", lines.length(k)) + " that no wall surface backs (" +
-                    lines.fits[k].why + ") is dropped; its neighbours " + (one_line ? "are one wall" : "meet at a corner"));
-    lines.erase(k);
-    k = 0;
   }
 }
 
@@ -553,9 +667,11 @@ void model_rooms(Work& w) {
     RoomLines lines{work, std::move(room_fits[r]), w};
     for (std::size_t k = 0; k < lines.size(); ++k) {
       const WallCandidate& c = work.candidates[k];
-      spdlog::debug("structure: {} line {} at ({:.2f}, {:.2f}) dir ({:.3f}, {:.3f}) {:.2f} m: {} inliers {} sigma {:.4f} {}", room.id, k,
-                    c.point.x(), c.point.y(), c.direction.x(), c.direction.y(), lines.length(k), lines.fits[k].ok ? "fit" : "no fit",
-                    lines.fits[k].inliers, lines.fits[k].sigma, lines.fits[k].why);
+      const Eigen::Vector4d& plane = lines.fits[k].plane;
+      spdlog::debug("structure: {} line {} at ({:.2f}, {:.2f}) dir ({:.3f}, {:.3f}) {:.2f} m: {} inliers {} sigma {:.4f} plane ({:.4f}, "
+                    "{:.4f}, {:.4f}) {}", room.id, k, c.point.x(), c.point.y(), c.direction.x(), c.direction.y(), lines.length(k),
+                    lines.fits[k].ok ? "fit" : "no fit", lines.fits[k].inliers, lines.fits[k].sigma, plane.x(), plane.y(), plane.w(),
+                    lines.fits[k].why);
     }
     drop_unbacked_steps(lines);
     drop_unbacked_lines(lines, room.id, w.model.notes);

@@ -77,6 +77,9 @@ struct StructureConfig {
   double column_slice_top_m = 0.05;               // ... in the slice from this far below the ceiling ...
   double column_slice_bottom_m = 0.35;            // ... to this far
   double wall_band_extension_m = 0.30;            // a wall's point band reaches this beyond its top-view line
+  double wall_search_beyond_m = 1.0;              // a line with no wall surface in its band looks for one up to
+                                                  // max(this, 3 ceiling gaps) beyond it, a ceiling gap at a time
+                                                  // (a far, sparse ceiling stops the top view short of its wall)
   double collinear_angle_deg = 5.0;               // neighbouring wall planes this parallel ...
   double collinear_offset_pixels = 3.0;           // ... and within max(this many pixels,
   double collinear_offset_sigmas = 4.0;           //     this many noise sigmas) of each other are one wall
