@@ -47,11 +47,10 @@ Result<std::string> encode_png(const cv::Mat& bgr) {
   if (Status s = check_bgr(bgr, "PNG"); !s) return s.error();
   png_image image = png_header(bgr);
   const auto stride = static_cast<png_int_32>(bgr.step[0]);
-  png_alloc_size_t size = 0;
-  // First the size, then the bytes (libpng's simplified API).
-  if (!png_image_write_to_memory(&image, nullptr, &size, 0, bgr.data, stride, nullptr)) {
-    return make_error(Errc::invalid_argument, std::string("PNG: ") + image.message);
-  }
+  // One pass into a buffer of libpng's bound for the image (asking for the size first
+  // compresses twice); the fast deflate: error maps and opening images are flat colour areas.
+  image.flags |= PNG_IMAGE_FLAG_FAST;
+  png_alloc_size_t size = PNG_IMAGE_PNG_SIZE_MAX(image);
   std::string bytes(size, '\0');
   if (!png_image_write_to_memory(&image, bytes.data(), &size, 0, bgr.data, stride, nullptr)) {
     return make_error(Errc::invalid_argument, std::string("PNG: ") + image.message);

@@ -5,6 +5,7 @@
 #include <array>
 #include <chrono>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <unordered_set>
 #include <cmath>
@@ -31,7 +32,7 @@ constexpr double kSamplesPerM2 = 10000.0;
 // ICP: correspondences within this distance, shrinking to the last, iterations per stage.
 constexpr double kIcpReach[] = {0.08, 0.04, 0.02};
 constexpr int kIcpIterations = 15;
-constexpr std::size_t kIcpSamples = 2000;
+constexpr std::size_t kIcpSamples = 1000;
 // Every start is first aligned coarsely (the widest stage, this many samples); the best few
 // are refined fully: symmetric starts that the coarse stage already tells apart cost no more.
 constexpr std::size_t kCoarseSamples = 600;
@@ -214,9 +215,10 @@ struct Fit {
 // Point-to-plane ICP of the model's visible samples against the room's points, in yaw and
 // translation (furniture stands upright on the floor); the model's normals carry the planes.
 // coarse: only the widest stage on a small subset, scored on that subset — to rank the starts
-// before the full refinement of the best few.
+// before the full refinement of the best few. from_coarse: T is a coarse stage's result, whose
+// widest reach is not run again.
 Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& target, const std::vector<V3>& stations,
-           Eigen::Isometry3d T, double inlier_m, bool coarse = false) {
+           Eigen::Isometry3d T, double inlier_m, bool coarse = false, bool from_coarse = false) {
   // Visible samples: facing a station of the room, not the underside.
   std::vector<std::size_t> visible;
   for (std::size_t i = 0; i < s.p.size(); ++i) {
@@ -235,6 +237,7 @@ Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& tar
   for (std::size_t k = 0; k < visible.size(); k += stride) subset.push_back(visible[k]);
   for (const double reach : kIcpReach) {
     if (coarse && reach != kIcpReach[0]) break;
+    if (from_coarse && reach == kIcpReach[0]) continue;
     for (int it = 0; it < kIcpIterations; ++it) {
       Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
       Eigen::Vector4d b = Eigen::Vector4d::Zero();
@@ -259,7 +262,7 @@ Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& tar
       step.linear() = Eigen::AngleAxisd(x(0), V3::UnitZ()).toRotationMatrix();
       step.translation() = x.tail<3>();
       T = step * T;
-      if (x.head<1>().norm() < 1e-6 && x.tail<3>().norm() < 1e-5) break;
+      if (std::abs(x(0)) < 1e-5 && x.tail<3>().norm() < 5e-5) break;
     }
   }
   double sum = 0.0;
@@ -702,60 +705,91 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
   const V3& model_hi = shape.hi;
   auto tp = std::chrono::steady_clock::now();
   std::vector<PlaceFit> tried;
-  for (const Proposal& proposal : proposals) {
-    const double err = proposal.err;
+  // Every proposal's starts in one batch on the threads given, then every refinement in one:
+  // a proposal has only a few starts worth refining, too few to keep the threads busy alone.
+  struct ProposalWork {
     std::vector<V3> target;
     std::vector<std::size_t> target_index;
-    const double reach = 0.5 * std::hypot(extent.x(), extent.y()) + 0.15;
+    std::unique_ptr<reg::KdTree> tree;
+    double floor_z = 0.0;
+    std::vector<Fit> coarse, fits;
+    std::vector<char> refined;
+  };
+  std::vector<ProposalWork> work(proposals.size());
+  const double target_reach = 0.5 * std::hypot(extent.x(), extent.y()) + 0.15;
+  parallel_for_each_index(proposals.size(), config.threads, [&](std::size_t p) {
+    ProposalWork& pw = work[p];
+    std::vector<Eigen::Vector3f> tf;
     for (std::size_t i = 0; i < rc.points.size(); ++i) {
-      if (rc.alive[i] && (rc.points[i].head<2>() - proposal.centre).norm() < reach) {
-        target.push_back(rc.points[i]);
-        target_index.push_back(i);
+      if (rc.alive[i] && (rc.points[i].head<2>() - proposals[p].centre).norm() < target_reach) {
+        pw.target.push_back(rc.points[i]);
+        pw.target_index.push_back(i);
+        tf.push_back(rc.points[i].cast<float>());
       }
     }
-    std::vector<Eigen::Vector3f> tf;
-    for (const auto& p : target) tf.push_back(p.cast<float>());
-    const reg::KdTree tree(std::move(tf));
-    const double floor_z = proc::z_on(rc.floor, proposal.centre);
-    const std::vector<std::pair<V2, double>>& starts = proposal.starts;
-    std::vector<Fit> coarse(starts.size());
-    parallel_for_each_index(starts.size(), config.threads, [&](std::size_t k) {
-      coarse[k] = refine(samples, tree, target, rc.stations, pose_xy_yaw(starts[k].first, floor_z, starts[k].second), config.fit_inlier_m, true);
-    });
-    std::vector<std::size_t> ranked(starts.size());
+    pw.tree = std::make_unique<reg::KdTree>(std::move(tf));
+    pw.floor_z = proc::z_on(rc.floor, proposals[p].centre);
+    pw.coarse.resize(proposals[p].starts.size());
+    pw.fits.resize(proposals[p].starts.size());
+    pw.refined.assign(proposals[p].starts.size(), 0);
+  });
+  std::vector<std::pair<std::size_t, std::size_t>> jobs;
+  for (std::size_t p = 0; p < proposals.size(); ++p) {
+    for (std::size_t k = 0; k < proposals[p].starts.size(); ++k) jobs.emplace_back(p, k);
+  }
+  parallel_for_each_index(jobs.size(), config.threads, [&](std::size_t j) {
+    const auto [p, k] = jobs[j];
+    ProposalWork& pw = work[p];
+    const auto& start = proposals[p].starts[k];
+    pw.coarse[k] = refine(samples, *pw.tree, pw.target, rc.stations, pose_xy_yaw(start.first, pw.floor_z, start.second), config.fit_inlier_m, true);
+  });
+  for (ProposalWork& pw : work) {
+    std::vector<std::size_t> ranked(pw.coarse.size());
     std::iota(ranked.begin(), ranked.end(), std::size_t{0});
-    std::stable_sort(ranked.begin(), ranked.end(), [&](std::size_t a, std::size_t b) { return coarse[a].d < coarse[b].d; });
-    std::vector<char> refined(starts.size(), 0);
-    for (std::size_t k = 0; k < std::min(kStartsRefined, ranked.size()); ++k) refined[ranked[k]] = 1;
-    std::vector<Fit> fits(starts.size());
-    parallel_for_each_index(starts.size(), config.threads, [&](std::size_t k) {
-      if (!refined[k]) {
-        fits[k] = coarse[k];
-        fits[k].d = 1e9;  // not among the best after the coarse stage
-        return;
-      }
-      Fit f = refine(samples, tree, target, rc.stations, coarse[k].T, config.fit_inlier_m);
-      // A wardrobe's back stands to a wall: of the two ways round a plain box, the one
-      // whose back (the model's -y face) is nearer a wall.
-      if (c.model.cls == "wardrobe") {
-        const auto back_gap = [&](const Eigen::Isometry3d& T) {
-          const V3 back = T * V3(0, -0.5 * c.model.geometry.width, 0.5 * c.model.geometry.height);
-          double gap = 1e9;
-          for (const auto& w : rc.walls) gap = std::min(gap, std::abs(w.head<3>().dot(back) + w.w()));
-          return gap;
-        };
-        const Eigen::Isometry3d turned = f.T * Eigen::AngleAxisd(M_PI, V3::UnitZ());
-        if (back_gap(turned) < back_gap(f.T)) f = refine(samples, tree, target, rc.stations, turned, config.fit_inlier_m);
-      }
-      fits[k] = f;
-    });
+    std::stable_sort(ranked.begin(), ranked.end(), [&](std::size_t a, std::size_t b) { return pw.coarse[a].d < pw.coarse[b].d; });
+    // The best few, but a start the coarse stage brought to where a better one already is
+    // (within a centimetre and a degree) would only be refined to the same place again.
+    std::vector<std::size_t> chosen;
+    for (std::size_t k = 0; k < std::min(kStartsRefined, ranked.size()); ++k) {
+      const Eigen::Isometry3d& T = pw.coarse[ranked[k]].T;
+      const bool again = std::any_of(chosen.begin(), chosen.end(), [&](std::size_t q) {
+        const Eigen::Isometry3d& U = pw.coarse[q].T;
+        return (T.translation() - U.translation()).norm() < 0.01 && Eigen::AngleAxisd(T.linear().transpose() * U.linear()).angle() < M_PI / 180.0;
+      });
+      if (again) continue;
+      pw.refined[ranked[k]] = 1;
+      chosen.push_back(ranked[k]);
+    }
+  }
+  jobs.erase(std::remove_if(jobs.begin(), jobs.end(), [&](const auto& job) { return !work[job.first].refined[job.second]; }), jobs.end());
+  parallel_for_each_index(jobs.size(), config.threads, [&](std::size_t j) {
+    const auto [p, k] = jobs[j];
+    ProposalWork& pw = work[p];
+    Fit f = refine(samples, *pw.tree, pw.target, rc.stations, pw.coarse[k].T, config.fit_inlier_m, false, true);
+    // A wardrobe's back stands to a wall: of the two ways round a plain box, the one whose
+    // back (the model's -y face) is nearer a wall.
+    if (c.model.cls == "wardrobe") {
+      const auto back_gap = [&](const Eigen::Isometry3d& T) {
+        const V3 back = T * V3(0, -0.5 * c.model.geometry.width, 0.5 * c.model.geometry.height);
+        double gap = 1e9;
+        for (const auto& w : rc.walls) gap = std::min(gap, std::abs(w.head<3>().dot(back) + w.w()));
+        return gap;
+      };
+      const Eigen::Isometry3d turned = f.T * Eigen::AngleAxisd(M_PI, V3::UnitZ());
+      if (back_gap(turned) < back_gap(f.T)) f = refine(samples, *pw.tree, pw.target, rc.stations, turned, config.fit_inlier_m);
+    }
+    pw.fits[k] = f;
+  });
+  for (std::size_t p = 0; p < proposals.size(); ++p) {
+    const ProposalWork& pw = work[p];
+    const auto& starts = proposals[p].starts;
     for (std::size_t k = 0; k < starts.size(); ++k) {
-      const Fit& f = fits[k];
+      const Fit& f = pw.fits[k];
       spdlog::debug("  start ({:.2f}, {:.2f}) yaw {:.0f}: coarse d {:.2f} cm, {}", starts[k].first.x(), starts[k].first.y(), starts[k].second * 180 / M_PI,
-                    100 * coarse[k].d, refined[k] ? "refined: d " + std::to_string(100 * f.d).substr(0, 4) + " cm, P " + std::to_string(f.p).substr(0, 4) + " %" : "pruned");
-      if (!refined[k]) continue;
+                    100 * pw.coarse[k].d, pw.refined[k] ? "refined: d " + std::to_string(100 * f.d).substr(0, 4) + " cm, P " + std::to_string(f.p).substr(0, 4) + " %" : "pruned");
+      if (!pw.refined[k]) continue;
       const double yaw_deg = std::remainder(starts[k].second, 2.0 * M_PI) * 180.0 / M_PI;
-      tried.push_back({f, err, target_index, proposal.how + ", start yaw " + std::to_string(static_cast<int>(std::lround(yaw_deg))) + " deg"});
+      tried.push_back({f, proposals[p].err, pw.target_index, proposals[p].how + ", start yaw " + std::to_string(static_cast<int>(std::lround(yaw_deg))) + " deg"});
     }
   }
   spdlog::debug("  fits in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
