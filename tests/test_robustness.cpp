@@ -154,12 +154,15 @@ void expect_structure_targets(const Outcome& o, double alpha_deg, double dw_cm, 
   EXPECT_LE(m.dh_cm_mean, dh_cm);
 }
 
+// Alpha within 0.2 deg: measured 0.172 deg with the pilaster's and the protrusion's short faces
+// aligned with the storey's axes where their fit cannot tell them apart (3 of 16), 0.221 deg
+// without; the 45 and 60 deg walls keep their own directions (they vote for no axis).
 TEST(NoisyProfile, LivingRoomRegistersAndModelsWithinTheTargets) {
   auto s = session_of("living-room", "noisy");
   ASSERT_TRUE(s.ok()) << s.error().message;
   const Outcome o = run_pipeline(*s, true);
   expect_registration_targets(o, 0.1, 10.0);
-  expect_structure_targets(o, 0.3, 2.0, 1.0);
+  expect_structure_targets(o, 0.2, 2.0, 1.0);
 }
 
 TEST(NoisyProfile, TrapOneDoorRegistersAndModelsWithinTheTargets) {

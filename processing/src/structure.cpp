@@ -2,11 +2,13 @@
 // removing what it explains (floor/ceiling slabs, walls) before the next looks (columns).
 #include "tlsbim/processing/structure.hpp"
 
+#include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -471,6 +473,21 @@ struct RoomLines {
                   "neighbour's), {} on the neighbour's", k, length(k), j, length(j), on_own, on_neighbour);
     return on_neighbour >= std::max<std::size_t>(on_own, 30);
   }
+  // The top-view centroid of line k's band points between floor and ceiling on its plane.
+  Eigen::Vector2d centroid_on_plane(std::size_t k) const {
+    const WallCandidate& c = room.candidates[k];
+    const double zf = z_on(room.slabs.floor_plane, c.point) + w.scale.slab_clearance_m;
+    const double zc = z_on(room.slabs.ceiling_plane, c.point) - w.scale.slab_clearance_m;
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    std::size_t n = 0;
+    for (const std::size_t i : w.bands[static_cast<std::size_t>(room.wall_index[k])]) {
+      const Eigen::Vector3d p = w.cloud.points[i].cast<double>();
+      if (p.z() <= zf || p.z() >= zc || std::abs(fits[k].plane.head<3>().dot(p) + fits[k].plane.w()) >= fits[k].threshold) continue;
+      sum += p.head<2>();
+      ++n;
+    }
+    return n > 0 ? Eigen::Vector2d(sum / static_cast<double>(n)) : on_plane(k);
+  }
   // Line k is the far face of its neighbour j's wall: parallel to j, shorter, behind j's plane
   // (outside the room) by more than j's threshold, and none of its band's points on its plane
   // in front of j's. From inside the room nothing behind the plane of its wall is seen, but a
@@ -597,6 +614,68 @@ void merge_collinear_lines(RoomLines& lines) {
 // along it, nothing was seen there: the outline only closes where the data ends.
 bool observed(const WallFit& fit) { return fit.ok || fit.inliers > 0; }
 
+// 6b'. The storey's axes and the walls aligned with them (seed 000, "Manhattan World Fitting",
+// there applied to every plane): here only a wall whose fitted direction lies within
+// axis_alignment_sigmas of its own uncertainty from an axis, so that what the data can tell
+// apart keeps its own direction. A short face's direction is poorly pinned by its points (a
+// 0.25 m pilaster face at 10 mm noise: about 1.3 deg, one sigma); the storey's long walls pin
+// the axes to thousandths of a degree.
+double direction_sigma(const WallFit& fit, double length) {
+  if (!fit.ok || fit.inliers < 3 || !(length > 0.0)) return std::numeric_limits<double>::infinity();
+  // The slope of a line fitted to N points spread evenly over `length`, each off by sigma.
+  return std::max(fit.sigma, 1e-4) / (length * std::sqrt(static_cast<double>(fit.inliers) / 12.0));
+}
+
+// The axes: from the best-pinned wall, then the weighted four-fold mean (1/sigma^2) of the
+// walls within kAxisCapture of them, twice: a chamfer or a 45 deg wall votes for no axis.
+std::optional<double> storey_axes(const Work& w, const std::vector<std::vector<WallFit>>& room_fits) {
+  if (!w.config.vertical_walls || !(w.config.axis_alignment_sigmas > 0.0)) return std::nullopt;
+  constexpr double kAxisCapture = 5.0 * M_PI / 180.0;
+  struct Direction {
+    double theta, weight;
+  };
+  std::vector<Direction> walls;
+  for (std::size_t r = 0; r < w.rooms.size(); ++r) {
+    for (std::size_t k = 0; k < room_fits[r].size(); ++k) {
+      const WallFit& f = room_fits[r][k];
+      const double sigma = direction_sigma(f, w.rooms[r].candidates[k].u1 - w.rooms[r].candidates[k].u0);
+      if (std::isfinite(sigma)) walls.push_back({std::atan2(f.plane.y(), f.plane.x()), 1.0 / (sigma * sigma)});
+    }
+  }
+  if (walls.empty()) return std::nullopt;
+  double axes = std::max_element(walls.begin(), walls.end(), [](const Direction& a, const Direction& b) { return a.weight < b.weight; })->theta;
+  for (int pass = 0; pass < 2; ++pass) {
+    double c = 0.0, s = 0.0;
+    for (const Direction& d : walls) {
+      if (std::abs(std::remainder(d.theta - axes, 0.5 * M_PI)) > kAxisCapture) continue;
+      c += d.weight * std::cos(4.0 * d.theta);  // four-fold: the axes modulo 90 deg
+      s += d.weight * std::sin(4.0 * d.theta);
+    }
+    axes = 0.25 * std::atan2(s, c);
+  }
+  return axes;
+}
+
+void align_with_axes(RoomLines& lines, std::optional<double> axes, const std::string& room_id, std::vector<std::string>& notes) {
+  if (!axes) return;
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    WallFit& fit = lines.fits[k];
+    const double sigma = direction_sigma(fit, lines.length(k));
+    if (!std::isfinite(sigma)) continue;
+    const double theta = std::atan2(fit.plane.y(), fit.plane.x());
+    const double to_axis = std::remainder(*axes - theta, 0.5 * M_PI);
+    if (std::abs(to_axis) >= lines.w.config.axis_alignment_sigmas * sigma || std::abs(to_axis) < 1e-9) continue;
+    const Eigen::Vector2d pivot = lines.centroid_on_plane(k);
+    const Eigen::Vector2d n = Eigen::Rotation2Dd(to_axis) * Eigen::Vector2d(fit.plane.x(), fit.plane.y());
+    fit.plane << n.x(), n.y(), 0.0, -n.dot(pivot);
+    if (std::abs(to_axis) >= deg(0.05)) {
+      notes.push_back(room_id + ": wall line " + std::to_string(k) + " (" + fmt("%.2f m", lines.length(k)) + ") aligned with the storey's axes, " +
+                      fmt("%.2f deg off, within %.0f sigmas of its fit", std::abs(to_axis) * 180.0 / M_PI, lines.w.config.axis_alignment_sigmas) +
+                      fmt(" (%.2f deg)", sigma * 180.0 / M_PI));
+    }
+  }
+}
+
 // 6c. Corners (consecutive walls intersected at mid height) and the walls between them,
 // named from the corner with the lowest y (then x), counter-clockwise.
 void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
@@ -657,6 +736,7 @@ void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
 // 6. The rooms with their walls.
 void model_rooms(Work& w) {
   std::vector<std::vector<WallFit>> room_fits = fit_walls(w);
+  const std::optional<double> axes = storey_axes(w, room_fits);
   for (std::size_t r = 0; r < w.rooms.size(); ++r) {
     RoomWork& work = w.rooms[r];
     Room room;
@@ -676,6 +756,7 @@ void model_rooms(Work& w) {
     drop_unbacked_steps(lines);
     drop_unbacked_lines(lines, room.id, w.model.notes);
     merge_collinear_lines(lines);
+    align_with_axes(lines, axes, room.id, w.model.notes);
     close_outline(lines, room, w.model);
     Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
     for (const auto& p : room.outline) centroid += p;

@@ -89,6 +89,9 @@ struct StructureConfig {
   double corner_reach_m = 0.5;                    // ... within half its length plus max(this,
   double corner_reach_fraction = 0.1;             //     this fraction of its length): the line goes
   double min_corner_angle_deg = 5.0;              // consecutive walls meeting flatter than this leave the outline open
+  double axis_alignment_sigmas = 3.0;             // a wall whose direction lies within this many sigmas of its own fit
+                                                  // from the storey's axes is aligned with them (seed 000's Manhattan
+                                                  // fitting, where the data cannot tell); 0: never
   double volumetric_angle_deg = 3.0;              // faces of two rooms anti-parallel within this ...
   double min_wall_thickness = 0.03;               // ... min_wall_thickness..max_wall_thickness apart ...
   double min_volumetric_overlap_m = 0.20;         // ... and overlapping this much are one volumetric wall
