@@ -572,21 +572,23 @@ void drop_unbacked_lines(RoomLines& lines, const std::string& room_id, std::vect
                     k, run_length, normals_dot, crossing ? (corner - run_mid).norm() : -1.0, wall_end ? ", one the end of the other's wall" : "",
                     far_before || far_after ? ", one the far face of the other's wall" : "");
       if (!one_line && !meet_near && !wall_end && !far_before && !far_after) continue;
+      std::vector<std::size_t> gone;
+      for (std::size_t i = 0; i < count; ++i) gone.push_back((k + i) % m);
+      if (far_before || far_after) gone.push_back(far_before ? before : after);
+      if (m - gone.size() < 3) continue;
+      const char* why = one_line ? "are one wall"
+                        : wall_end ? "are one wall, the shorter its end drawn askew"
+                        : meet_near ? "meet at a corner"
+                                    : "are one wall: the shorter is its far face, seen from the room beyond";
       for (std::size_t i = count; i-- > 0;) {
         const std::size_t g = (k + i) % m;
         notes.push_back(room_id + ": a top-view line of " + fmt("%.2f m", lines.length(g)) + " that no wall surface backs (" + lines.fits[g].why +
-                        ") is dropped; the walls on either side " +
-                        (one_line ? "are one wall" : wall_end ? "are one wall, the shorter its end drawn askew" : "meet at a corner"));
+                        ") is dropped; the walls on either side " + why);
       }
-      std::vector<std::size_t> gone;
-      for (std::size_t i = 0; i < count; ++i) gone.push_back((k + i) % m);
       if (far_before || far_after) {
-        const std::size_t far = far_before ? before : after;
-        notes.push_back(room_id + ": a wall line of " + fmt("%.2f m", lines.length(far)) + " behind its neighbour's plane, joined to it by no surface, " +
-                        "is the far face of that wall seen from the room beyond; dropped");
-        gone.push_back(far);
+        notes.push_back(room_id + ": a wall line of " + fmt("%.2f m", lines.length(gone.back())) +
+                        " behind its neighbour's plane, joined to it by no surface, is the far face of that wall seen from the room beyond; dropped");
       }
-      if (m - gone.size() < 3) continue;
       std::sort(gone.rbegin(), gone.rend());
       for (const std::size_t g : gone) lines.erase(g);
       dropped = true;
