@@ -446,17 +446,23 @@ struct RoomLines {
   // Points of line k's band between floor and ceiling within `threshold` of `plane`, leaving out
   // those behind `front` (the far face of a wall: the room beyond it) when given.
   std::size_t band_points_on(std::size_t k, const Eigen::Vector4d& plane, double threshold, const WallFit* front = nullptr) const {
+    std::size_t n = 0;
+    for_points_on(k, plane, threshold, front, [&](const Eigen::Vector3d&) { ++n; });
+    return n;
+  }
+  // Calls `visit` with each of line k's band points between floor and ceiling within
+  // `threshold` of `plane` (and not behind `front`, when given).
+  template <typename Visit>
+  void for_points_on(std::size_t k, const Eigen::Vector4d& plane, double threshold, const WallFit* front, Visit visit) const {
     const WallCandidate& c = room.candidates[k];
     const double zf = z_on(room.slabs.floor_plane, c.point) + w.scale.slab_clearance_m;
     const double zc = z_on(room.slabs.ceiling_plane, c.point) - w.scale.slab_clearance_m;
-    std::size_t n = 0;
     for (const std::size_t i : w.bands[static_cast<std::size_t>(room.wall_index[k])]) {
       const Eigen::Vector3d p = w.cloud.points[i].cast<double>();
       if (p.z() <= zf || p.z() >= zc || std::abs(plane.head<3>().dot(p) + plane.w()) >= threshold) continue;
       if (front && front->plane.head<3>().dot(p) + front->plane.w() < -front->threshold) continue;
-      ++n;
+      visit(p);
     }
-    return n;
   }
   // Line k is the end of its neighbour j's wall, which the top view drew askew at a ragged
   // corner: j's plane holds at least as many of k's band points as k's own plane does, and
@@ -475,17 +481,12 @@ struct RoomLines {
   }
   // The top-view centroid of line k's band points between floor and ceiling on its plane.
   Eigen::Vector2d centroid_on_plane(std::size_t k) const {
-    const WallCandidate& c = room.candidates[k];
-    const double zf = z_on(room.slabs.floor_plane, c.point) + w.scale.slab_clearance_m;
-    const double zc = z_on(room.slabs.ceiling_plane, c.point) - w.scale.slab_clearance_m;
     Eigen::Vector2d sum = Eigen::Vector2d::Zero();
     std::size_t n = 0;
-    for (const std::size_t i : w.bands[static_cast<std::size_t>(room.wall_index[k])]) {
-      const Eigen::Vector3d p = w.cloud.points[i].cast<double>();
-      if (p.z() <= zf || p.z() >= zc || std::abs(fits[k].plane.head<3>().dot(p) + fits[k].plane.w()) >= fits[k].threshold) continue;
+    for_points_on(k, fits[k].plane, fits[k].threshold, nullptr, [&](const Eigen::Vector3d& p) {
       sum += p.head<2>();
       ++n;
-    }
+    });
     return n > 0 ? Eigen::Vector2d(sum / static_cast<double>(n)) : on_plane(k);
   }
   // Line k is the far face of its neighbour j's wall: parallel to j, shorter, behind j's plane
