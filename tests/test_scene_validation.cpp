@@ -129,12 +129,22 @@ INSTANTIATE_TEST_SUITE_P(
         BadScene{"bad_scene_name", with("scene: two-rooms", "scene: Two Rooms"), SceneErrc::bad_value, "bad.yaml:1:", {"[a-z0-9-]+"}},
         // The base drives straight between stations (issue 15): through the wall below door D1,
         // through it but 10 cm from its jamb, and through the door once it is closed.
-        BadScene{"leg_through_wall", with("  - [6.5, 1.6]\n", "  - [6.5, 1.0]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"plan leg stations[0] (2.5, 1.6) -> stations[1] (6.5, 1) crosses wall living/w1 at (5, 1.23)", "not through an open door"}},
-        BadScene{"leg_grazing_a_jamb", with("  - [2.5, 1.6]\n  - [6.5, 1.6]\n", "  - [2.5, 1.3]\n  - [6.5, 1.3]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"plan leg stations[0]", "crosses wall living/w1 at (5, 1.3)"}},
+        BadScene{"leg_through_wall", with("  - [6.5, 1.6]\n", "  - [6.5, 0.8]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"plan leg stations[0] (2.5, 1.6) -> stations[1] (6.5, 0.8) crosses wall living/w1 at (5, 1.1)", "not through an open door"}},
+        BadScene{"leg_grazing_a_jamb", with("  - [2.5, 1.6]\n  - [6.5, 1.6]\n", "  - [2.5, 1.3]\n  - [6.5, 1.3]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"plan leg stations[0]", "passes living/w1's doorway at (5, 1.3), 0.1 m from a jamb"}},
+        // 0.25 m from the jamb clears the base's 0.15 m, but 4.5 m into the leg the odometry's
+        // heading drift (1 deg/m, two sigmas) can carry it 0.35 m sideways.
+        BadScene{"leg_drifting_into_a_jamb", with("  - [2.5, 1.6]\n  - [6.5, 1.6]\n", "  - [0.5, 1.45]\n  - [6.5, 1.45]\n"), SceneErrc::bad_station, "bad.yaml:45:", {"passes living/w1's doorway at (5, 1.45), 0.25 m from a jamb and 4.5 m into the leg", "carries the base up to 0.353 m sideways: it needs 0.503 m", "start the leg on the door's axis"}},
         BadScene{"leg_through_closed_door", with("    state: open\n    leaf_angle_deg: 75\n", "    state: closed\n"), SceneErrc::bad_station, "bad.yaml:44:", {"crosses wall living/w1", "not through an open door"}},
         BadScene{"leg_from_the_start", with("stations:\n", "robot: {start: [7.0, 3.0, 0]}\nstations:\n"), SceneErrc::bad_station, "bad.yaml:", {"plan leg robot.start (7, 3) -> stations[0] (2.5, 1.6) crosses wall"}},
         BadScene{"door_without_state", with("    state: open\n    leaf_angle_deg: 75\n", ""), SceneErrc::missing_key, "bad.yaml:", {"openings[0].state"}}),
     [](const ::testing::TestParamInfo<BadScene>& param_info) { return std::string(param_info.param.name); });
+
+// The same leg with odometry that does not drift in heading passes: the margin is the drift's.
+TEST(SceneValidation, ALegNearAJambPassesWhenTheOdometryHoldsItsHeading) {
+  const std::string yaml = with("  - [2.5, 1.6]\n  - [6.5, 1.6]\n", "  - [0.5, 1.45]\n  - [6.5, 1.45]\n") + "robot: {start: [0.5, 1.45, 0], odometry_drift: {distance_pct: 2.0, yaw_deg_per_m: 0.0}}\n";
+  auto scene = parse_scene(yaml, "steady.yaml");
+  EXPECT_TRUE(scene.ok()) << scene.error().message;
+}
 
 // An opening declared on one room's face is cut through the neighbour's face too, so a
 // second opening there, overlapping it, is rejected.

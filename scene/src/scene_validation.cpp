@@ -263,11 +263,23 @@ class Validator {
     for (std::size_t i = 0; i < s_.stations.size(); ++i) {
       const Eigen::Vector2d to(s_.stations[i].x, s_.stations[i].y);
       const std::string to_label = "stations[" + std::to_string(i) + "]";
+      const std::string leg = "plan leg " + from_label + " " + at_xy(from.x(), from.y()) + " -> " + to_label + " " + at_xy(to.x(), to.y());
+      const double length = (to - from).norm();
       const WallFace* first = nullptr;  // the wall the base would hit first along the leg
       double first_t = 2.0, first_u = 0.0;
       for (const WallFace& w : walls_) {
         const auto crossing = crossing_of(from, to, w);
-        if (!crossing || passable_at(w, crossing->second) || crossing->first >= first_t) continue;
+        if (!crossing || crossing->first >= first_t) continue;
+        const double drift = sideways_drift(crossing->first * length);
+        if (const auto jamb = doorway_clearance(w, crossing->second); jamb && *jamb < kDoorwayClearance + drift) {
+          const Eigen::Vector2d at = w.p0 + crossing->second * w.direction;
+          fail(SceneErrc::bad_station, lines_.stations, i,
+               leg + " passes " + w.id + "'s doorway at " + at_xy(at.x(), at.y()) + ", " + fmt(*jamb) + " m from a jamb and " +
+                   fmt(crossing->first * length) + " m into the leg, where the odometry's heading drift (" + fmt(s_.robot.odometry_drift.yaw_deg_per_m) +
+                   " deg/m) carries the base up to " + fmt(drift) + " m sideways: it needs " + fmt(kDoorwayClearance + drift) +
+                   " m (start the leg on the door's axis or add a station in front of the door)");
+        }
+        if (doorway_clearance(w, crossing->second)) continue;
         first = &w;
         std::tie(first_t, first_u) = *crossing;
       }
@@ -275,8 +287,8 @@ class Validator {
       if (first != nullptr) {
         const Eigen::Vector2d at = first->p0 + first_u * first->direction;
         fail(SceneErrc::bad_station, lines_.stations, i,
-             "plan leg " + from_label + " " + at_xy(from.x(), from.y()) + " -> " + to_label + " " + at_xy(to.x(), to.y()) + " crosses wall " +
-                 first->id + " at " + at_xy(at.x(), at.y()) + ", not through an open door (the base drives straight between stations; add a station in the doorway)");
+             leg + " crosses wall " + first->id + " at " + at_xy(at.x(), at.y()) +
+                 ", not through an open door (the base drives straight between stations; add a station in the doorway)");
       }
       from = to;
       from_label = to_label;
@@ -311,10 +323,22 @@ class Validator {
     return std::make_pair(t, s * w.length);
   }
 
-  bool passable_at(const WallFace& w, double u) const {
-    return std::any_of(w.holes.begin(), w.holes.end(), [&](const WallHole& h) {
-      return sim::passable(s_.openings[static_cast<std::size_t>(h.opening)]) && h.v0 <= 1e-6 && u >= h.u0 + kDoorwayClearance && u <= h.u1 - kDoorwayClearance;
-    });
+  // Where the face is crossed `u` along it through the floor-level hole of an open door or a
+  // passage: the distance from there to the nearer jamb; none elsewhere.
+  std::optional<double> doorway_clearance(const WallFace& w, double u) const {
+    for (const WallHole& h : w.holes) {
+      if (sim::passable(s_.openings[static_cast<std::size_t>(h.opening)]) && h.v0 <= 1e-6 && u >= h.u0 && u <= h.u1) {
+        return std::min(u - h.u0, h.u1 - u);
+      }
+    }
+    return std::nullopt;
+  }
+
+  // How far sideways the base may have drifted `distance` into a leg: its odometry's heading
+  // error grows by a bias drawn per leg (sigma yaw_deg_per_m, odometry.cpp), so the track
+  // bends away by bias * d^2 / 2; two sigmas of that.
+  double sideways_drift(double distance) const {
+    return 2.0 * 0.5 * deg_to_rad(s_.robot.odometry_drift.yaw_deg_per_m) * distance * distance;
   }
 
   const Scene& s_;

@@ -37,6 +37,6 @@ stations:
   - [5.95, 3.30]   # 3 office, just inside
   - [7.30, 5.40]   # 4 office, north-east
   - [5.40, 4.80]   # 5 office, west of the door (the leg back out passes the door, not the wall)
-  - [5.95, 1.00]   # 6 corridor, back out through the door
+  - [6.23, 1.00]   # 6 corridor, back out through the door (the leg crosses it on its axis)
   - [8.80, 1.10]   # 7 corridor
   - [11.00, 1.10]  # 8 corridor, east end

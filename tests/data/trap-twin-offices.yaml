@@ -47,9 +47,9 @@ stations:
   - [5.05, 1.45]   # 1 corridor, in front of door DA
   - [5.05, 3.30]   # 2 office A, just inside
   - [4.40, 5.20]   # 3 office A (the leg back out passes door DA)
-  - [5.05, 1.00]   # 4 corridor, back out of A
+  - [5.33, 1.00]   # 4 corridor, back out of A (the leg crosses door DA on its axis)
   - [10.20, 1.45]  # 5 corridor, in front of door DB
   - [10.20, 3.30]  # 6 office B, just inside
   - [9.55, 5.20]   # 7 office B, as station 3 in A (the leg back out passes door DB)
-  - [10.20, 1.00]  # 8 corridor, back out of B
+  - [10.48, 1.00]  # 8 corridor, back out of B (the leg crosses door DB on its axis)
   - [12.20, 1.10]  # 9 corridor, east end

@@ -15,7 +15,7 @@ namespace tlsbim::sim {
 
 // The simulated base collides as a disc of this radius about its centre. Its 0.58 m track
 // would not pass a 0.8 m door off-centre; a station's planner keeps it in the middle, and the
-// plan check keeps its centre line this far from the jambs.
+// plan check keeps its centre line this far from the jambs, plus what the odometry drifts.
 inline constexpr double kBaseCollisionRadius = 0.15;
 
 struct FloorObstacles {
