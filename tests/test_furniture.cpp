@@ -26,7 +26,7 @@ namespace tlsbim {
 namespace {
 
 TEST(FurnitureAccuracy, LivingRoom) {
-  if (std::getenv("TLSBIM_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);  // the recognisers' regions, for a failing case
+  if (std::getenv("TLSBIM_TEST_DEBUG") != nullptr) spdlog::set_level(std::getenv("TLSBIM_TEST_TRACE") ? spdlog::level::trace : spdlog::level::debug);  // the recognisers' regions (trace: every leg spot and pattern), for a failing case
   auto session = test::simulate_session(std::string(TLSBIM_SCENE_DIR) + "/living-room.yaml");
   ASSERT_TRUE(session.ok()) << session.error().message;
   const auto [cloud_world, stations] = test::merge_at_true_poses(*session);

@@ -205,10 +205,16 @@ TEST(NoisyProfile, TrapFarEndCorridorModelsEveryWall) {
 TEST(NoisyProfile, TrapLongCorridorIsRightOrReportedUnverified) {
   auto s = session_of("trap-long-corridor", "noisy");
   ASSERT_TRUE(s.ok()) << s.error().message;
-  const Outcome o = run_pipeline(*s, false);
+  const Outcome o = run_pipeline(*s, true);
   expect_never_silently_wrong(o);
   EXPECT_EQ(o.registered, o.stations);
   expect_registration_targets(o, 0.1, 10.0);
+  // The pilaster's 0.5 m front, seen at 73 deg from two stations in four columns each, was
+  // taken for mixed pixels and its wall lost (7/8) until a plane needed one side only; then
+  // its 0.21 m east side stood 3.24 deg off (alpha 0.407 deg) until a wall's direction
+  // uncertainty came from its inliers' spread (2.7 deg one sigma), not its length (1.0 deg).
+  // Measured: 8/8, 0 false, alpha 0.002 deg, d_w 0.15 cm, d_h 0.02 cm.
+  expect_structure_targets(o, 0.3, 2.0, 1.0);
   // Each station says how it is tied in: in a cycle of edges with the anchor (station 0), or
   // past the bridge 2-3, whose match is unique, and in a cycle beyond it.
   ASSERT_EQ(o.verification.size(), 6u);

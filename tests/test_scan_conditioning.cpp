@@ -70,14 +70,48 @@ TEST(MixedPixels, FoundAgainstTheNoiselessRayAtDefaultAndNoisyProfiles) {
     const double false_share = static_cast<double>(flagged_on_surface) / static_cast<double>(scan.size());
     std::printf("%s: %zu points, %zu off their surface, %zu flagged (%zu of them off: recall %.3f), %zu on-surface points flagged (%.4f %%)\n",
                 profile, scan.size(), off_count, mixed.count, found, recall, flagged_on_surface, 100.0 * false_share);
-    // Measured: default recall 0.955 at 0.58 % of the points flagged on their surface (edges of
-    // thin geometry, where one removed point costs nothing), noisy 0.756 at 1.15 %.
+    // Measured: default recall 0.969 at 0.05 % of the points flagged on their surface (edges of
+    // thin geometry, where one removed point costs nothing), noisy 0.919 at 0.34 % (one side
+    // continuing the line is a plane: 0.973 / 0.26 % and 0.933 / 1.20 % when both had to).
     const bool noisy = std::string(profile) == "noisy";
     EXPECT_GE(recall, noisy ? 0.7 : 0.9) << profile;
     EXPECT_LE(false_share, noisy ? 0.015 : 0.008) << profile;
   }
 }
 
+
+// A narrow face at grazing incidence is a surface, not a row of mixed pixels: a pilaster's
+// 0.5 m front seen 2 m along the wall at 1 deg steps (68-71 deg incidence) holds five columns
+// 10 cm apart in range, so no sample has two more on the face on both sides. Judged by both
+// sides, the filter took the face for a depth edge and dropped most of it (116 of 198 here;
+// the trap corridor's front face: 170 points in the scan, 11 in registered.pcd, and the wall
+// was lost). Three columns (2.5 m along, 73 deg) are still taken for an edge: nothing there
+// tells them from a mixed pixel between two surfaces.
+TEST(MixedPixels, ANarrowFaceAtGrazingIncidenceIsKept) {
+  auto scene = sim::parse_scene(R"(scene: pilaster-room
+seed: 9
+rooms:
+  - {id: room, floor: 0.0, ceiling: 2.7, outline: [[0, 0], [4.75, 0], [4.75, 0.25], [5.25, 0.25], [5.25, 0], [10, 0], [10, 2], [0, 2]]}
+stations: [[7.0, 1.0]]
+)", "pilaster-room");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  scene->scanner.horizontal_step_deg = scene->scanner.vertical_step_deg = 1.0;
+  auto s = test::simulate_session(std::move(scene).value(), 9);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  const PointCloud scan = s->scan(0);
+  const reg::MixedPixels mixed = reg::find_mixed_pixels(scan.points, measure_surfaces(scan.points, Eigen::Vector3f::Zero()));
+  ASSERT_TRUE(mixed.organised) << mixed.note;
+  std::size_t on_face = 0, flagged = 0;
+  for (std::size_t i = 0; i < scan.size(); ++i) {
+    const Eigen::Vector3d w = s->T_world_scan_true[0] * scan.points[i].cast<double>();
+    if (std::abs(w.y() - 0.25) > 0.02 || w.x() < 4.77 || w.x() > 5.23 || w.z() < 0.2 || w.z() > 2.5) continue;
+    ++on_face;
+    flagged += mixed.mixed[i] != 0 ? 1u : 0u;
+  }
+  std::printf("pilaster front: %zu points, %zu flagged mixed\n", on_face, flagged);
+  ASSERT_GE(on_face, 100u);
+  EXPECT_LE(static_cast<double>(flagged), 0.1 * static_cast<double>(on_face));
+}
 
 // A room written for these tests (not a built-in scene): 7 x 5 m, a table and a cabinet, one
 // station off centre. The scanner's values are set per test.

@@ -590,6 +590,7 @@ std::vector<Proposal> chair_proposals(const RoomCloud& rc, const fmdb::ModelReco
     const auto min_points = static_cast<std::size_t>(std::max(3.0, 0.1 * (z1 - z0) * leg / (spacing * spacing)));
     std::vector<Spot> spots;
     for (const Spot& s : find_spots(cloud_slice, pixel, std::max(2.0 * leg, leg + 3.0 * pixel))) {
+      spdlog::trace("  spot at ({:.3f}, {:.3f}): {} points, {:.3f} m", s.centre.x(), s.centre.y(), s.points, s.extent);
       if (s.points >= min_points) spots.push_back(s);
     }
     const int n = static_cast<int>(model_legs.size());
@@ -606,6 +607,8 @@ std::vector<Proposal> chair_proposals(const RoomCloud& rc, const fmdb::ModelReco
       p.centre = pose.centre;
       const double support = occupied.support(body, pose_xy_yaw(pose.centre, 0.0, pose.yaw), proc::z_on(rc.floor, pose.centre));
       p.err = (1.0 - support) + pose.score + 0.05 * (n - pose.matched);
+      spdlog::trace("  leg pattern at ({:.2f}, {:.2f}) yaw {:.0f} deg: {} of {} legs, score {:.3f}, body support {:.2f}", pose.centre.x(),
+                    pose.centre.y(), pose.yaw * 180.0 / M_PI, pose.matched, n, pose.score, support);
       p.how = "chair from its " + std::to_string(pose.matched) + " of " + std::to_string(n) + " leg spots in slice " + slice;
       for (const double yaw : symmetric_starts(model, pose.yaw)) p.starts.emplace_back(pose.centre, yaw);
       out.push_back(std::move(p));

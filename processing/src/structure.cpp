@@ -514,17 +514,25 @@ struct RoomLines {
   }
 };
 
+// A wall line some surface backs: a fitted plane, or one with too few points to fit (a short
+// stretch seen at a grazing angle is still a wall). With no planar patch near it, or none
+// along it, nothing was seen there: the outline only closes where the data ends.
+bool observed(const WallFit& fit) { return fit.ok || fit.inliers > 0; }
+
 // A step the top view put between two parallel walls that no wall surface backs was the
 // raster's raggedness: it goes, and so does the shorter of the two, the longer one's wall.
+// So does a step to a shorter line no surface backs at all, whatever the step's own fit: it
+// joins a wall to nothing (a 0.22 m spur at a classroom corner of the 1 deg school, whose
+// 0.21 m step caught 37 points of the corner 8.6 deg askew and stood as a false wall).
 void drop_unbacked_steps(RoomLines& lines) {
   for (std::size_t k = 0; k < lines.size() && lines.size() > 3;) {
-    if (!lines.room.candidates[k].step || lines.fits[k].ok) {
-      ++k;
-      continue;
-    }
     const std::size_t m = lines.size();
     const std::size_t before = (k + m - 1) % m, after = (k + 1) % m;
     const std::size_t shorter = lines.length(before) < lines.length(after) ? before : after;
+    if (!lines.room.candidates[k].step || (lines.fits[k].ok && observed(lines.fits[shorter]))) {
+      ++k;
+      continue;
+    }
     std::vector<std::size_t> gone = {k, shorter};
     std::sort(gone.rbegin(), gone.rend());
     for (std::size_t g : gone) lines.erase(g);
@@ -612,11 +620,6 @@ void merge_collinear_lines(RoomLines& lines) {
   }
 }
 
-// A wall line some surface backs: a fitted plane, or one with too few points to fit (a short
-// stretch seen at a grazing angle is still a wall). With no planar patch near it, or none
-// along it, nothing was seen there: the outline only closes where the data ends.
-bool observed(const WallFit& fit) { return fit.ok || fit.inliers > 0; }
-
 // 6b'. The storey's axes and the walls aligned with them (seed 000, "Manhattan World Fitting",
 // there applied to every plane): here only a wall whose fitted direction lies within
 // axis_alignment_sigmas of its own uncertainty from an axis, so that what the data can tell
@@ -627,6 +630,19 @@ double direction_sigma(const WallFit& fit, double length) {
   if (!fit.ok || fit.inliers < 3 || !(length > 0.0)) return std::numeric_limits<double>::infinity();
   // The slope of a line fitted to N points spread evenly over `length`, each off by sigma.
   return std::max(fit.sigma, 1e-4) / (length * std::sqrt(static_cast<double>(fit.inliers) / 12.0));
+}
+
+// The same from the inliers' own spread s along the wall, sigma / (s sqrt(N)): the fit leaves
+// out the ends (a quarter of a short face each side) and the points cluster where the stations
+// see the face best, so a short face is pinned worse than its length says (the noisy trap
+// corridor's 0.21 m pilaster side: 2.7 deg one sigma, not 1.0 deg, and it stood 3.24 deg off).
+// For the test of one wall against the axes; the axes keep the weights by length, which the
+// long walls dominate either way (by spread they moved 1e-5 rad on the living room, and that
+// alone turned its chair C3 from found to missed: a fragility of the chair's leg spots).
+double fitted_direction_sigma(const WallFit& fit, double length) {
+  if (!(fit.along_spread > 0.0)) return direction_sigma(fit, length);
+  if (!fit.ok || fit.inliers < 3) return std::numeric_limits<double>::infinity();
+  return std::max(fit.sigma, 1e-4) / (fit.along_spread * std::sqrt(static_cast<double>(fit.inliers)));
 }
 
 // The axes: from the best-pinned wall, then the weighted four-fold mean (1/sigma^2) of the
@@ -663,7 +679,7 @@ void align_with_axes(RoomLines& lines, std::optional<double> axes, const std::st
   if (!axes) return;
   for (std::size_t k = 0; k < lines.size(); ++k) {
     WallFit& fit = lines.fits[k];
-    const double sigma = direction_sigma(fit, lines.length(k));
+    const double sigma = fitted_direction_sigma(fit, lines.length(k));
     if (!std::isfinite(sigma)) continue;
     const double theta = std::atan2(fit.plane.y(), fit.plane.x());
     const double to_axis = std::remainder(*axes - theta, 0.5 * M_PI);

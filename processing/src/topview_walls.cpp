@@ -178,6 +178,13 @@ std::vector<WallCandidate> hough_wall_candidates(const RoomRegion& region, const
   };
   std::vector<WallCandidate> walls;
   for (const Run& run : runs) walls.push_back(fit_run(run));
+  const auto log_walls = [&](const char* stage) {
+    for (const WallCandidate& w : walls) {
+      const Eigen::Vector2d a = w.point + w.u0 * w.direction, b = w.point + w.u1 * w.direction;
+      spdlog::debug("top view {}: ({:.2f}, {:.2f}) -> ({:.2f}, {:.2f})", stage, a.x(), a.y(), b.x(), b.y());
+    }
+  };
+  log_walls("run");
   const auto merge_collinear = [&] {
     for (bool merged = true; merged && runs.size() > 3;) {
       merged = false;
@@ -223,6 +230,7 @@ std::vector<WallCandidate> hough_wall_candidates(const RoomRegion& region, const
       break;
     }
   }
+  log_walls("merged");
   if (walls.size() < 3) return {};
   // Orientation: counter-clockwise in world coordinates, so that the room is on the left.
   double area = 0.0;
@@ -259,13 +267,17 @@ std::vector<WallCandidate> hough_wall_candidates(const RoomRegion& region, const
   }
   // Two consecutive walls that run parallel, a step apart, meet through a wall too short for
   // the Hough lines (the side of a shallow pilaster or niche): it is put in between, across
-  // the step, where one run ends and the next begins.
+  // the step, where one run ends and the next begins. Parallel within 5 deg, or within what
+  // the raster lets the shorter run's direction stray (three pixels over its length: a
+  // pilaster's 0.48 m front on 2.2 cm pixels came out 5.3 deg off, and its sides were lost).
   std::vector<WallCandidate> stepped;
   for (std::size_t i = 0; i < walls.size(); ++i) {
     stepped.push_back(walls[i]);
     const WallCandidate& a = walls[i];
     const WallCandidate& b = walls[(i + 1) % walls.size()];
-    if (std::abs(a.direction.dot(b.direction)) < std::cos(5.0 * M_PI / 180.0) || a.direction.dot(b.direction) < 0.0) continue;
+    const double shorter = std::min(a.u1 - a.u0, b.u1 - b.u0);
+    const double parallel_tolerance = std::max(5.0 * M_PI / 180.0, std::atan2(3.0 * grid.pixel, shorter));
+    if (std::abs(a.direction.dot(b.direction)) < std::cos(parallel_tolerance) || a.direction.dot(b.direction) < 0.0) continue;
     const Eigen::Vector2d end_a = a.point + a.u1 * a.direction, start_b = b.point + b.u0 * b.direction;
     const double step = (start_b - a.point).dot(a.inward);  // b's line relative to a's, positive into the room
     if (std::abs(step) < 3.0 * grid.pixel) continue;

@@ -30,9 +30,9 @@ struct Cell {
   bool planar = false;
 };
 
-std::uint64_t cell_key(double u, double z, double w, double cell, double depth) {
-  const auto iu = static_cast<std::int64_t>(std::floor(u / cell)) + (1 << 20);
-  const auto iz = static_cast<std::int64_t>(std::floor(z / cell)) + (1 << 20);
+std::uint64_t cell_key(double u, double z, double w, double cell_u, double cell_z, double depth) {
+  const auto iu = static_cast<std::int64_t>(std::floor(u / cell_u)) + (1 << 20);
+  const auto iz = static_cast<std::int64_t>(std::floor(z / cell_z)) + (1 << 20);
   const auto iw = static_cast<std::int64_t>(std::floor(w / depth + 0.5)) + (1 << 20);
   return (static_cast<std::uint64_t>(iu) << 42) | (static_cast<std::uint64_t>(iz) << 21) | static_cast<std::uint64_t>(iw);
 }
@@ -64,7 +64,7 @@ PlaneFit fit_vertical_plane(const std::vector<Eigen::Vector3d>& points) {
 
 WallFit fit_wall_with_cells(const PointCloud& cloud, const std::vector<std::size_t>& band, const WallCandidate& candidate,
                             double z_floor, double z_ceiling, double length, const StructureConfig& config, const StructureScale& scale,
-                            std::uint64_t seed, double cell_m) {
+                            std::uint64_t seed, double cell_u, double cell_z) {
   WallFit fit;
   const Eigen::Vector3d origin(candidate.point.x(), candidate.point.y(), 0.0);
   const Eigen::Vector3d u_axis(candidate.direction.x(), candidate.direction.y(), 0.0);
@@ -79,7 +79,7 @@ WallFit fit_wall_with_cells(const PointCloud& cloud, const std::vector<std::size
     const Eigen::Vector3d p = cloud.points[band[k]].cast<double>();
     if (p.z() < z_floor + scale.slab_clearance_m || p.z() > z_ceiling - scale.slab_clearance_m) continue;
     const Eigen::Vector3d q = p - origin;
-    const auto [it, fresh] = cell_of_key.emplace(cell_key(q.dot(u_axis), p.z(), q.dot(w_axis), cell_m, scale.wall_cell_depth_m),
+    const auto [it, fresh] = cell_of_key.emplace(cell_key(q.dot(u_axis), p.z(), q.dot(w_axis), cell_u, cell_z, scale.wall_cell_depth_m),
                                                  static_cast<int>(cells.size()));
     if (fresh) cells.emplace_back();
     Cell& c = cells[static_cast<std::size_t>(it->second)];
@@ -183,11 +183,13 @@ WallFit fit_wall_with_cells(const PointCloud& cloud, const std::vector<std::size
     plane = ls.plane;
     if (plane.head<3>().dot(w_axis) < 0) plane = -plane;
   }
-  double sum = 0.0, sum2 = 0.0;
+  double sum = 0.0, sum2 = 0.0, along = 0.0, along2 = 0.0;
   for (const auto& q : inliers) {
     const double e = plane.head<3>().dot(q) + plane.w();
     sum += std::abs(e);
     sum2 += e * e;
+    along += q.dot(u_axis);
+    along2 += q.dot(u_axis) * q.dot(u_axis);
   }
   fit.inliers = inliers.size();
   if (fit.inliers < 30) {  // a vertical plane has two degrees of freedom: 30 points pin it
@@ -196,6 +198,8 @@ WallFit fit_wall_with_cells(const PointCloud& cloud, const std::vector<std::size
   }
   fit.delta = sum / static_cast<double>(fit.inliers);
   fit.rms = std::sqrt(sum2 / static_cast<double>(fit.inliers));
+  const double mean_along = along / static_cast<double>(fit.inliers);
+  fit.along_spread = std::sqrt(std::max(0.0, along2 / static_cast<double>(fit.inliers) - mean_along * mean_along));
   // Back to world coordinates: n.(x - o) + d = 0  ->  n.x + (d - n.o) = 0.
   fit.plane << plane.head<3>(), plane.w() - plane.head<3>().dot(origin);
   fit.ok = true;
@@ -207,17 +211,26 @@ WallFit fit_wall_with_cells(const PointCloud& cloud, const std::vector<std::size
 // The cells come from the cloud's sparse end (StructureScale), but a wall far from every
 // station at grazing incidence is sparser still (the end wall of a long corridor at 1 deg
 // steps: 10 cm between points, one or two per cell): where no plane is found, the cells are
-// doubled, up to twice, as long as the wall holds a few of them.
+// doubled, up to twice, as long as the wall holds a few of them. A short face seen at grazing
+// incidence holds too few for that (a pilaster's 0.48 m front 2.6 m from the stations at
+// 73 deg and 1 deg steps: columns 13-16 cm apart, one per cell, and a single column has no
+// normal): then its cells span half its length, so that each holds two or three columns, and
+// stack up its height.
 WallFit fit_wall(const PointCloud& cloud, const std::vector<std::size_t>& band, const WallCandidate& candidate,
                  double z_floor, double z_ceiling, double length, const StructureConfig& config, const StructureScale& scale,
                  std::uint64_t seed) {
-  WallFit first = fit_wall_with_cells(cloud, band, candidate, z_floor, z_ceiling, length, config, scale, seed, scale.wall_cell_m);
-  double cell_m = scale.wall_cell_m;
+  const double cell = scale.wall_cell_m;
+  WallFit first = fit_wall_with_cells(cloud, band, candidate, z_floor, z_ceiling, length, config, scale, seed, cell, cell);
+  double cell_m = cell;
   for (int doubling = 0; !first.ok && doubling < 2; ++doubling) {
     cell_m *= 2.0;
     if (cell_m > 0.25 * length || cell_m > kMaxWallCell) break;
-    WallFit coarser = fit_wall_with_cells(cloud, band, candidate, z_floor, z_ceiling, length, config, scale, seed, cell_m);
+    WallFit coarser = fit_wall_with_cells(cloud, band, candidate, z_floor, z_ceiling, length, config, scale, seed, cell_m, cell_m);
     if (coarser.ok) return coarser;
+  }
+  if (!first.ok && 0.5 * length > cell && 0.5 * length <= kMaxWallCell) {
+    WallFit halves = fit_wall_with_cells(cloud, band, candidate, z_floor, z_ceiling, length, config, scale, seed, 0.5 * length, cell);
+    if (halves.ok) return halves;
   }
   return first;
 }

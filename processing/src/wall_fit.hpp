@@ -14,6 +14,7 @@ struct WallFit {
   double delta = 0.0, rms = 0.0;      // mean |distance| and RMS of the inliers
   double sigma = 0.0;                 // noise across the wall (robust)
   double threshold = 0.0;             // max(DIN 18202 tolerance, 3 sigma)
+  double along_spread = 0.0;          // standard deviation of the inliers along the wall, m
   bool ok = false;
   std::string why;                    // when not ok
 };

@@ -121,14 +121,19 @@ MixedPixels find_mixed_pixels(const std::vector<Eigen::Vector3f>& points, const 
     if (!(std::abs(ra - rb) > config.min_jump_m && r > std::min(ra, rb) + margin && r < std::max(ra, rb) - margin)) return false;
     const double tol = config.continuity_sigmas * sigma * std::sqrt(1.5);
     if (std::abs(r - 2.0 / (1.0 / ra + 1.0 / rb)) > tol) return true;
-    // Near the middle: on a plane only if the samples beyond continue the line too.
+    // Near the middle: on a plane only if a sample beyond continues the line too. One side
+    // is enough: four samples on one line of inverse ranges are a plane, and a narrow face at
+    // grazing incidence (a pilaster's 0.5 m front at 73 deg and 1 deg steps: four columns) has
+    // no sample beyond its second column on one side or the other; a mixed pixel that sits on
+    // its neighbours' line by chance is off the line on both sides, where each neighbour
+    // continues its own surface.
     const double q = 1.0 / r, qa = 1.0 / ra, qb = 1.0 / rb;
     const auto continues_line = [&](std::int32_t outer, double q_near) {
-      if (outer < 0) return true;
       const double predicted = 2.0 * q_near - q;
       return predicted > 0.0 && std::abs(range[static_cast<std::size_t>(outer)] - 1.0 / predicted) <= tol * std::sqrt(6.0);
     };
-    return !(continues_line(a2, qa) && continues_line(b2, qb));
+    if (a2 < 0 || b2 < 0) return a2 >= 0 ? !continues_line(a2, qa) : b2 >= 0 && !continues_line(b2, qb);
+    return !(continues_line(a2, qa) || continues_line(b2, qb));
   };
   // One side supports a point when its nearer neighbour's range (a surface seen head on), or
   // the line of its two neighbours' inverse ranges extended (a plane at any incidence), predicts the point's
