@@ -132,8 +132,10 @@ MixedPixels find_mixed_pixels(const std::vector<Eigen::Vector3f>& points, const 
       const double predicted = 2.0 * q_near - q;
       return predicted > 0.0 && std::abs(range[static_cast<std::size_t>(outer)] - 1.0 / predicted) <= tol * std::sqrt(6.0);
     };
-    if (a2 < 0 || b2 < 0) return a2 >= 0 ? !continues_line(a2, qa) : b2 >= 0 && !continues_line(b2, qb);
-    return !(continues_line(a2, qa) || continues_line(b2, qb));
+    // A side with no sample beyond is no evidence either way: with none on both, a plane.
+    const bool a_continues = a2 >= 0 && continues_line(a2, qa), b_continues = b2 >= 0 && continues_line(b2, qb);
+    if (a2 < 0 && b2 < 0) return false;
+    return !(a_continues || b_continues);
   };
   // One side supports a point when its nearer neighbour's range (a surface seen head on), or
   // the line of its two neighbours' inverse ranges extended (a plane at any incidence), predicts the point's

@@ -270,16 +270,22 @@ class Validator {
       for (const WallFace& w : walls_) {
         const auto crossing = crossing_of(from, to, w);
         if (!crossing || crossing->first >= first_t) continue;
-        const double drift = sideways_drift(crossing->first * length);
-        if (const auto jamb = doorway_clearance(w, crossing->second); jamb && *jamb < kDoorwayClearance + drift) {
-          const Eigen::Vector2d at = w.p0 + crossing->second * w.direction;
-          fail(SceneErrc::bad_station, lines_.stations, i,
-               leg + " passes " + w.id + "'s doorway at " + at_xy(at.x(), at.y()) + ", " + fmt(*jamb) + " m from a jamb and " +
-                   fmt(crossing->first * length) + " m into the leg, where the odometry's heading drift (" + fmt(s_.robot.odometry_drift.yaw_deg_per_m) +
-                   " deg/m) carries the base up to " + fmt(drift) + " m sideways: it needs " + fmt(kDoorwayClearance + drift) +
-                   " m (start the leg on the door's axis or add a station in front of the door)");
+        if (const auto along_face = doorway_clearance(w, crossing->second)) {
+          // Clearance across the leg: a leg crossing the face obliquely passes the jamb closer
+          // than the distance along the face.
+          const Eigen::Vector2d leg_direction = (to - from) / length;
+          const double jamb = *along_face * std::abs(leg_direction.x() * w.direction.y() - leg_direction.y() * w.direction.x());
+          const double drift = sideways_drift(crossing->first * length);
+          if (jamb < kDoorwayClearance + drift) {
+            const Eigen::Vector2d at = w.p0 + crossing->second * w.direction;
+            fail(SceneErrc::bad_station, lines_.stations, i,
+                 leg + " passes " + w.id + "'s doorway at " + at_xy(at.x(), at.y()) + ", " + fmt(jamb) + " m from a jamb and " +
+                     fmt(crossing->first * length) + " m into the leg, where the odometry's heading drift (" +
+                     fmt(s_.robot.odometry_drift.yaw_deg_per_m) + " deg/m) carries the base up to " + fmt(drift) + " m sideways: it needs " +
+                     fmt(kDoorwayClearance + drift) + " m (start the leg on the door's axis or add a station in front of the door)");
+          }
+          continue;
         }
-        if (doorway_clearance(w, crossing->second)) continue;
         first = &w;
         std::tie(first_t, first_u) = *crossing;
       }
