@@ -626,24 +626,20 @@ void merge_collinear_lines(RoomLines& lines) {
 // apart keeps its own direction. A short face's direction is poorly pinned by its points (a
 // 0.25 m pilaster face at 10 mm noise: about 1.3 deg, one sigma); the storey's long walls pin
 // the axes to thousandths of a degree.
-double direction_sigma(const WallFit& fit, double length) {
-  if (!fit.ok || fit.inliers < 3 || !(length > 0.0)) return std::numeric_limits<double>::infinity();
-  // The slope of a line fitted to N points spread evenly over `length`, each off by sigma.
-  return std::max(fit.sigma, 1e-4) / (length * std::sqrt(static_cast<double>(fit.inliers) / 12.0));
+// The slope of a line fitted to N points with spread s along it (their standard deviation),
+// each off by sigma: sigma / (s sqrt(N)); points spread evenly over a length L have s = L/sqrt(12).
+double direction_sigma(const WallFit& fit, double spread) {
+  if (!fit.ok || fit.inliers < 3 || !(spread > 0.0)) return std::numeric_limits<double>::infinity();
+  return std::max(fit.sigma, 1e-4) / (spread * std::sqrt(static_cast<double>(fit.inliers)));
 }
 
-// The same from the inliers' own spread s along the wall, sigma / (s sqrt(N)): the fit leaves
-// out the ends (a quarter of a short face each side) and the points cluster where the stations
-// see the face best, so a short face is pinned worse than its length says (the noisy trap
-// corridor's 0.21 m pilaster side: 2.7 deg one sigma, not 1.0 deg, and it stood 3.24 deg off).
-// For the test of one wall against the axes; the axes keep the weights by length, which the
-// long walls dominate either way (by spread they moved 1e-5 rad on the living room, and that
-// alone turned its chair C3 from found to missed: a fragility of the chair's leg spots).
-double fitted_direction_sigma(const WallFit& fit, double length) {
-  if (!(fit.along_spread > 0.0)) return direction_sigma(fit, length);
-  if (!fit.ok || fit.inliers < 3) return std::numeric_limits<double>::infinity();
-  return std::max(fit.sigma, 1e-4) / (fit.along_spread * std::sqrt(static_cast<double>(fit.inliers)));
-}
+// The spread for the test of one wall against the axes: the inliers' own (the fit leaves out
+// the ends, a quarter of a short face each side, and the points cluster where the stations see
+// the face best: the noisy trap corridor's 0.21 m pilaster side is 2.7 deg one sigma, not the
+// 1.0 deg its length gives, and it stood 3.24 deg off). The axes keep the weights by length,
+// which the long walls dominate either way (by spread they moved 1e-5 rad on the living room,
+// and that alone turned its chair C3 from found to missed: a fragility of the chair's leg spots).
+double spread_of_length(double length) { return length / std::sqrt(12.0); }
 
 // The axes: from the best-pinned wall, then the weighted four-fold mean (1/sigma^2) of the
 // walls within kAxisCapture of them, twice: a chamfer or a 45 deg wall votes for no axis.
@@ -657,7 +653,7 @@ std::optional<double> storey_axes(const Work& w, const std::vector<std::vector<W
   for (std::size_t r = 0; r < w.rooms.size(); ++r) {
     for (std::size_t k = 0; k < room_fits[r].size(); ++k) {
       const WallFit& f = room_fits[r][k];
-      const double sigma = direction_sigma(f, w.rooms[r].candidates[k].u1 - w.rooms[r].candidates[k].u0);
+      const double sigma = direction_sigma(f, spread_of_length(w.rooms[r].candidates[k].u1 - w.rooms[r].candidates[k].u0));
       if (std::isfinite(sigma)) walls.push_back({std::atan2(f.plane.y(), f.plane.x()), 1.0 / (sigma * sigma)});
     }
   }
@@ -679,7 +675,7 @@ void align_with_axes(RoomLines& lines, std::optional<double> axes, const std::st
   if (!axes) return;
   for (std::size_t k = 0; k < lines.size(); ++k) {
     WallFit& fit = lines.fits[k];
-    const double sigma = fitted_direction_sigma(fit, lines.length(k));
+    const double sigma = direction_sigma(fit, fit.along_spread > 0.0 ? fit.along_spread : spread_of_length(lines.length(k)));
     if (!std::isfinite(sigma)) continue;
     const double theta = std::atan2(fit.plane.y(), fit.plane.x());
     const double to_axis = std::remainder(*axes - theta, 0.5 * M_PI);
