@@ -3,6 +3,9 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <thread>
+
+#include "tlsbim/common/parallel.hpp"
 
 namespace tlsbim {
 namespace {
@@ -47,20 +50,24 @@ SurfaceStatistics measure_surfaces(const std::vector<Eigen::Vector3f>& points, c
   out.points = finite;
   if (finite == 0) return out;
   const std::size_t stride = std::max<std::size_t>(1, (finite + config.max_points - 1) / std::max<std::size_t>(config.max_points, 1));
-  std::vector<double> sigmas, spacings, ranges, angles;
-  std::vector<std::pair<double, double>> range_sigma;
   const double stride_correction = std::sqrt(static_cast<double>(stride));
   constexpr std::int64_t kOffset = std::int64_t{1} << 20;
-  std::vector<KeyIndex> items;
-  std::vector<double> residuals;
-  items.reserve(finite / stride + 1);
+  // What one grid of cubes measured.
+  struct Grid {
+    std::vector<double> sigmas, spacings, ranges, angles;
+    std::vector<std::pair<double, double>> range_sigma;
+    std::vector<SurfacePatch> patches;
+  };
   // Two grids of cubes, the second shifted by half a cube. A plane lying in a cube face of
   // one grid (a wall at x = 0, a floor at a round height) is split there, each half keeping
   // one side of its noise: sigma reads sqrt(1 - 2/pi) = 0.60 of the truth and the spacing
   // sqrt(2) too wide. Such a cut patch (normal along an axis, centroid within 3 of its sigmas
-  // of that axis' face) is left out; the other grid holds the plane whole mid-cube.
-  for (const double shift : {0.0, 0.5 * h}) {
-    items.clear();
+  // of that axis' face) is left out; the other grid holds the plane whole mid-cube. The two
+  // grids are measured side by side and their patches taken in grid order.
+  const auto measure_grid = [&](double shift, Grid& g) {
+    std::vector<KeyIndex> items;
+    std::vector<double> residuals;
+    items.reserve(finite / stride + 1);
     std::size_t seen = 0;
     for (std::size_t i = 0; i < points.size(); ++i) {
       const Eigen::Vector3f& p = points[i];
@@ -118,20 +125,38 @@ SurfaceStatistics measure_surfaces(const std::vector<Eigen::Vector3f>& points, c
           patch.sigma = static_cast<float>(sigma);
           patch.spacing = static_cast<float>(spacing);
           patch.points = static_cast<std::uint32_t>(n * stride);
-          sigmas.push_back(sigma);
-          spacings.push_back(spacing);
+          g.sigmas.push_back(sigma);
+          g.spacings.push_back(spacing);
           if (viewpoint && cos_incidence > 0.3) {
             const double range = (centroid - viewpoint->cast<double>()).norm();
-            ranges.push_back(range);
-            range_sigma.emplace_back(range, sigma / cos_incidence);
-            if (range > 1e-3) angles.push_back(spacing * std::sqrt(cos_incidence) / range);
+            g.ranges.push_back(range);
+            g.range_sigma.emplace_back(range, sigma / cos_incidence);
+            if (range > 1e-3) g.angles.push_back(spacing * std::sqrt(cos_incidence) / range);
           }
-          if (patches_out != nullptr) patches_out->push_back(patch);
+          if (patches_out != nullptr) g.patches.push_back(patch);
         }
       }
       b = e;
     }
+  };
+  Grid grids[2];
+  if (resolve_threads(config.threads) > 1) {
+    std::thread shifted([&] { measure_grid(0.5 * h, grids[1]); });
+    measure_grid(0.0, grids[0]);
+    shifted.join();
+  } else {
+    measure_grid(0.0, grids[0]);
+    measure_grid(0.5 * h, grids[1]);
   }
+  const auto joined = [&grids](auto member) {
+    auto all = grids[0].*member;
+    all.insert(all.end(), (grids[1].*member).begin(), (grids[1].*member).end());
+    return all;
+  };
+  const std::vector<double> sigmas = joined(&Grid::sigmas), spacings = joined(&Grid::spacings), ranges = joined(&Grid::ranges),
+                            angles = joined(&Grid::angles);
+  std::vector<std::pair<double, double>> range_sigma = joined(&Grid::range_sigma);
+  if (patches_out != nullptr) *patches_out = joined(&Grid::patches);
   out.planar_patches = sigmas.size();
   out.noise_m = median(sigmas);
   out.spacing_m = median(spacings);

@@ -36,6 +36,7 @@ constexpr std::size_t kIcpSamples = 1000;
 // Every start is first aligned coarsely (the widest stage, this many samples); the best few
 // are refined fully: symmetric starts that the coarse stage already tells apart cost no more.
 constexpr std::size_t kCoarseSamples = 600;
+constexpr std::size_t kScoreSamples = 4000;  // a refined fit's score
 constexpr std::size_t kStartsRefined = 3;
 // Regions of a model's size fitted, closest in size first; a fit is an item when its visible
 // surface lies this close to the cloud on average, with this share within fit_inlier_m.
@@ -267,7 +268,15 @@ Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& tar
   }
   double sum = 0.0;
   int within = 0;
-  const std::vector<std::size_t>& scored = coarse ? subset : visible;
+  // Scored on a strided subset as large as visible_score's: the score only ranks the places
+  // (the kept ones are scored again on what the stations saw), and a wardrobe's 40 000
+  // visible samples would cost more than all its iterations.
+  std::vector<std::size_t> scored = subset;
+  if (!coarse) {
+    scored.clear();
+    const std::size_t score_stride = std::max<std::size_t>(1, visible.size() / kScoreSamples);
+    for (std::size_t k = 0; k < visible.size(); k += score_stride) scored.push_back(visible[k]);
+  }
   for (const std::size_t i : scored) {
     std::uint32_t k = 0;
     float d2 = 0;
@@ -814,7 +823,9 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
     }
     tried = std::move(places);
   }
-  for (PlaceFit& t : tried) {
+  // Each place scored on its own (its own occluders): side by side on the threads given.
+  parallel_for_each_index(tried.size(), config.threads, [&](std::size_t place) {
+    PlaceFit& t = tried[place];
     // Everything of the room near it, taken or not, may hide a part of it from a station.
     std::vector<Eigen::Vector3f> near, alive_near;
     const V2 at = t.fit.T.translation().head<2>();
@@ -835,7 +846,7 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
     spdlog::debug("  {} at ({:.2f}, {:.2f}): fit d {:.2f} cm P {:.1f} % on its facing surface, d {:.2f} cm P {:.1f} % on what the stations saw",
                   c.item.fm_id, at.x(), at.y(), 100 * t.fit.d, t.fit.p, 100 * scored.d, scored.p);
     t.fit = scored;
-  }
+  });
   spdlog::debug("  scored in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
   std::stable_sort(tried.begin(), tried.end(), [](const PlaceFit& x, const PlaceFit& y) { return x.fit.d < y.fit.d; });
   return tried;

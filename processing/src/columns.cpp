@@ -65,7 +65,8 @@ std::vector<ColumnCandidate> find_column_candidates(const PointCloud& cloud, con
     const auto [circle, circle_share] = trimmed(fit_circle_kasa, [](const CircleFit& f, const Eigen::Vector2d& p) {
       return (p - f.center).norm() - f.radius;
     });
-    const auto [rect, rect_share] = trimmed(fit_rectangle, [](const RectangleFit& f, const Eigen::Vector2d& p) {
+    const auto fit_rectangle_on_threads = [&config](const std::vector<Eigen::Vector2d>& p) { return fit_rectangle(p, config.threads); };
+    const auto [rect, rect_share] = trimmed(fit_rectangle_on_threads, [](const RectangleFit& f, const Eigen::Vector2d& p) {
       const double cs = std::cos(f.yaw), sn = std::sin(f.yaw);
       const Eigen::Vector2d q = p - f.center;
       const Eigen::Vector2d uv(std::abs(cs * q.x() + sn * q.y()), std::abs(-sn * q.x() + cs * q.y()));

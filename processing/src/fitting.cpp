@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
+
+#include "tlsbim/common/parallel.hpp"
 
 namespace tlsbim::proc {
 namespace {
@@ -79,14 +82,22 @@ CircleFit fit_circle_kasa(const std::vector<Eigen::Vector2d>& points) {
   return fit;
 }
 
-RectangleFit fit_rectangle(const std::vector<Eigen::Vector2d>& points) {
+RectangleFit fit_rectangle(const std::vector<Eigen::Vector2d>& points, int threads) {
   RectangleFit fit;
   if (points.size() < 4) return fit;
   // Orientation of the minimum-area bounding rectangle: coarse scan, then refine.
+  constexpr int kYaws = 180;
+  std::vector<double> areas(kYaws);
+  parallel_for(
+      kYaws, threads,
+      [&](std::size_t begin, std::size_t end, std::size_t) {
+        for (std::size_t i = begin; i < end; ++i) areas[i] = bounding_area(points, M_PI_2 * static_cast<double>(i) / kYaws);
+      },
+      points.size() > 2000 ? 1 : kYaws);
   double best = 0.0, best_area = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < 180; ++i) {
-    const double yaw = M_PI_2 * i / 180.0;
-    const double a = bounding_area(points, yaw);
+  for (int i = 0; i < kYaws; ++i) {
+    const double yaw = M_PI_2 * i / kYaws;
+    const double a = areas[static_cast<std::size_t>(i)];
     if (a < best_area) {
       best_area = a;
       best = yaw;

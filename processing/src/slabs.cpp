@@ -8,6 +8,7 @@
 #include <string>
 
 #include "structure_internal.hpp"
+#include "tlsbim/common/parallel.hpp"
 #include <Eigen/Eigenvalues>
 
 namespace tlsbim::proc::detail {
@@ -71,7 +72,7 @@ double height_above(const Eigen::Vector4d& plane, const Eigen::Vector3f& p) {
 
 Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>& subset, double fixed_epsilon,
                          const Slabs* hint, const std::vector<Eigen::Vector3d>& stations, double self_return_radius, double noise_hint,
-                         std::vector<std::string>* notes) {
+                         std::vector<std::string>* notes, int threads) {
   const std::size_t n = subset.empty() ? cloud.size() : subset.size();
   if (n < 1000) return make_error(Errc::invalid_data, "too few points (" + std::to_string(n) + ") to find a floor and a ceiling");
   double z_lo = std::numeric_limits<double>::infinity(), z_hi = -z_lo;
@@ -122,27 +123,44 @@ Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>
     const double r2 = self_return_radius * self_return_radius;
     std::vector<Peak> kept;
     for (const Peak& peak : peaks) {
-      double in_layer = 0, near_in_layer = 0, around = 0, near_around = 0;
-      std::vector<double> per_station(stations.size(), 0.0);  // the layer's excess near each station
+      // Counts in quarters, exact in any order: each worker sums a chunk of the points.
+      struct Tally {
+        double in_layer = 0, near_in_layer = 0, around = 0, near_around = 0;
+        std::vector<double> per_station;  // the layer's excess near each station
+      };
       const std::size_t stride = std::max<std::size_t>(1, n / 400000);
-      std::size_t seen = 0;
-      for_each_index(cloud, subset, [&](std::size_t i) {
-        if (seen++ % stride != 0) return;
-        const Eigen::Vector3f& p = cloud.points[i];
-        const double dz = std::abs(static_cast<double>(p.z()) - peak.z);
-        const bool layer = dz <= 0.01, beside = dz > 0.02 && dz <= 0.06;  // 2 cm, and 8 cm around it
-        if (!layer && !beside) return;
-        bool near = false;
-        for (std::size_t k = 0; k < stations.size(); ++k) {
-          if ((p.head<2>().cast<double>() - stations[k].head<2>()).squaredNorm() < r2) {
-            near = true;
-            per_station[k] += layer ? 1.0 : -0.25;
-            break;
-          }
-        }
-        (layer ? in_layer : around) += 1.0;
-        (layer ? near_in_layer : near_around) += near ? 1.0 : 0.0;
-      });
+      std::vector<Tally> tallies(worker_count(n, threads, 65536), Tally{0, 0, 0, 0, std::vector<double>(stations.size(), 0.0)});
+      parallel_for(
+          n, threads,
+          [&](std::size_t begin, std::size_t end, std::size_t worker) {
+            Tally& t = tallies[worker];
+            for (std::size_t k = begin + (stride - begin % stride) % stride; k < end; k += stride) {
+              const Eigen::Vector3f& p = cloud.points[subset.empty() ? k : subset[k]];
+              const double dz = std::abs(static_cast<double>(p.z()) - peak.z);
+              const bool layer = dz <= 0.01, beside = dz > 0.02 && dz <= 0.06;  // 2 cm, and 8 cm around it
+              if (!layer && !beside) continue;
+              bool near = false;
+              for (std::size_t s = 0; s < stations.size(); ++s) {
+                if ((p.head<2>().cast<double>() - stations[s].head<2>()).squaredNorm() < r2) {
+                  near = true;
+                  t.per_station[s] += layer ? 1.0 : -0.25;
+                  break;
+                }
+              }
+              (layer ? t.in_layer : t.around) += 1.0;
+              (layer ? t.near_in_layer : t.near_around) += near ? 1.0 : 0.0;
+            }
+          },
+          65536);
+      double in_layer = 0, near_in_layer = 0, around = 0, near_around = 0;
+      std::vector<double> per_station(stations.size(), 0.0);
+      for (const Tally& t : tallies) {
+        in_layer += t.in_layer;
+        near_in_layer += t.near_in_layer;
+        around += t.around;
+        near_around += t.near_around;
+        for (std::size_t s = 0; s < stations.size(); ++s) per_station[s] += t.per_station[s];
+      }
       const double excess = in_layer - around / 4.0, near_excess = near_in_layer - near_around / 4.0;
       // The ring is the platform's own: at every station, about as dense at each (the head
       // stands at one height on its floor); chair seats or a table beside some stations are not.

@@ -56,6 +56,7 @@ StructureScale structure_scale(const PointCloud& cloud, const StructureConfig& c
   if (!config.adapt_to_data) return s;
   SurfaceStatisticsConfig sc;
   sc.max_points = 600000;
+  sc.threads = config.threads;
   const SurfaceStatistics m = measure_surfaces(cloud.points, std::nullopt, sc);
   if (!m.measured()) return s;
   s.noise_m = m.noise_m;
@@ -185,7 +186,7 @@ StructureConfig adapted(const StructureConfig& given, const StructureScale& scal
 // 1. Floor and ceiling of the whole cloud, and the voxel size.
 Status find_storey_slabs(Work& w) {
   auto global = detail::find_slabs(w.cloud, {}, w.config.voxel_size, nullptr, w.stations, w.config.self_return_radius_m, w.scale.noise_m,
-                                   &w.model.notes);
+                                   &w.model.notes, w.config.threads);
   if (!global) return make_error(Errc::invalid_data, "structure: " + global.error().message);
   w.global = *global;
   w.model.voxel_size = global->epsilon;

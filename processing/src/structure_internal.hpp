@@ -42,7 +42,7 @@ struct Slabs {
 // platform's own returns and is never taken (none when `stations` is empty).
 Result<Slabs> find_slabs(const PointCloud& cloud, const std::vector<std::size_t>& subset, double fixed_epsilon,
                          const Slabs* hint, const std::vector<Eigen::Vector3d>& stations = {}, double self_return_radius = 0.0,
-                         double noise_hint = 0.0, std::vector<std::string>* notes = nullptr);
+                         double noise_hint = 0.0, std::vector<std::string>* notes = nullptr, int threads = 1);
 
 double height_above(const Eigen::Vector4d& plane, const Eigen::Vector3f& p);
 

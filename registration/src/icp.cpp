@@ -264,8 +264,7 @@ Result<IcpResult> align(const ScanPyramid& target, const ScanPyramid& source, co
     IcpLevel light = config.levels[level];
     light.max_source_points = std::min<std::size_t>(light.max_source_points, 1500);
     light.max_iterations = std::min(light.max_iterations, 15);
-    double best_score = -1.0;
-    Pose best = T;
+    std::vector<Pose> starts;
     for (int sx = -shift_steps; sx <= shift_steps; ++sx) {
       for (int sy = -shift_steps; sy <= shift_steps; ++sy) {
         const Eigen::Vector3d shift(sx * config.translation_search_step_m, sy * config.translation_search_step_m, 0.0);
@@ -273,13 +272,23 @@ Result<IcpResult> align(const ScanPyramid& target, const ScanPyramid& source, co
         for (int s = full_turn ? 1 - yaw_steps : -yaw_steps; s <= yaw_steps; ++s) {
           Pose start = rotate_about_target_z(T, deg_to_rad(s * config.yaw_search_step_deg));
           start.translation() += shift;
-          const LevelOutcome o = run_level(target.levels[level], source.levels[level], light, start, config);
-          result.iterations += o.iterations;
-          if (!o.failed && !outside_gate(o.T) && o.last.weight_sum > best_score) {
-            best_score = o.last.weight_sum;
-            best = o.T;
-          }
+          starts.push_back(start);
         }
+      }
+    }
+    // The hypotheses are independent (and each too small to split): side by side, judged in
+    // their order, so the first of equal consensus wins whatever the thread count.
+    std::vector<LevelOutcome> outcomes(starts.size());
+    parallel_for_each_index(starts.size(), config.threads, [&](std::size_t h) {
+      outcomes[h] = run_level(target.levels[level], source.levels[level], light, starts[h], config);
+    });
+    double best_score = -1.0;
+    Pose best = T;
+    for (const LevelOutcome& o : outcomes) {
+      result.iterations += o.iterations;
+      if (!o.failed && !outside_gate(o.T) && o.last.weight_sum > best_score) {
+        best_score = o.last.weight_sum;
+        best = o.T;
       }
     }
     T = best;

@@ -5,10 +5,13 @@
 #include <cmath>
 #include <cstdint>
 
+#include "tlsbim/common/parallel.hpp"
+
 namespace tlsbim::reg {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr std::size_t kMinPerWorker = 65536;  // points: a thread start costs more than fewer
 
 double median(std::vector<double>& v) {
   if (v.empty()) return 0.0;
@@ -34,12 +37,14 @@ MixedPixels find_mixed_pixels(const std::vector<Eigen::Vector3f>& points, const 
     return out;
   }
   std::vector<double> az(n), el(n), range(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d p = points[i].cast<double>();
-    range[i] = p.norm();
-    az[i] = std::atan2(p.y(), p.x());
-    el[i] = range[i] > 0.0 ? std::asin(std::clamp(p.z() / range[i], -1.0, 1.0)) : 0.0;
-  }
+  parallel_for(n, config.threads, [&](std::size_t begin, std::size_t end, std::size_t) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const Eigen::Vector3d p = points[i].cast<double>();
+      range[i] = p.norm();
+      az[i] = std::atan2(p.y(), p.x());
+      el[i] = range[i] > 0.0 ? std::asin(std::clamp(p.z() / range[i], -1.0, 1.0)) : 0.0;
+    }
+  }, kMinPerWorker);
   // The steps from the scanner's own order: consecutive points of a row differ by one
   // vertical step; a row's first point follows the last of the previous one by one
   // horizontal step (and the whole field of view back in elevation).
@@ -197,19 +202,29 @@ MixedPixels find_mixed_pixels(const std::vector<Eigen::Vector3f>& points, const 
   };
   std::vector<std::size_t> to_judge(n);
   std::iota(to_judge.begin(), to_judge.end(), std::size_t{0});
-  for (std::size_t i = 0; i < n; ++i) judge_sides(i);
+  // Every point's first judgement reads only the grid (nothing is mixed yet), and each pass's
+  // verdicts read only the previous pass: both split over the threads, the points found
+  // gathered in their order, so any thread count finds the same.
+  parallel_for(n, config.threads, [&](std::size_t begin, std::size_t end, std::size_t) {
+    for (std::size_t i = begin; i < end; ++i) judge_sides(i);
+  }, kMinPerWorker);
   for (int pass = 0; pass < 3; ++pass) {
-    std::vector<std::size_t> found;
-    for (std::size_t i : to_judge) {
-      if (inside[i] == 0 || out.mixed[i] != 0) continue;
-      const Sides& sd = sides[i];
-      const double sigma = std::max(stats.range_noise_at(range[i]), 1e-4);
-      if (supports(i, sd.b1, sd.b2, sigma) || supports(i, sd.a1, sd.a2, sigma) || supports(i, sd.l1, sd.l2, sigma) ||
-          supports(i, sd.r1, sd.r2, sigma)) {
-        continue;
+    std::vector<std::vector<std::size_t>> found_by_worker(worker_count(to_judge.size(), config.threads, kMinPerWorker));
+    parallel_for(to_judge.size(), config.threads, [&](std::size_t begin, std::size_t end, std::size_t worker) {
+      for (std::size_t k = begin; k < end; ++k) {
+        const std::size_t i = to_judge[k];
+        if (inside[i] == 0 || out.mixed[i] != 0) continue;
+        const Sides& sd = sides[i];
+        const double sigma = std::max(stats.range_noise_at(range[i]), 1e-4);
+        if (supports(i, sd.b1, sd.b2, sigma) || supports(i, sd.a1, sd.a2, sigma) || supports(i, sd.l1, sd.l2, sigma) ||
+            supports(i, sd.r1, sd.r2, sigma)) {
+          continue;
+        }
+        found_by_worker[worker].push_back(i);
       }
-      found.push_back(i);
-    }
+    }, kMinPerWorker);
+    std::vector<std::size_t> found;
+    for (const auto& part : found_by_worker) found.insert(found.end(), part.begin(), part.end());
     for (std::size_t i : found) out.mixed[i] = 1;
     out.count += found.size();
     if (found.empty() || pass == 2) break;

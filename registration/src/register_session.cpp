@@ -97,6 +97,8 @@ struct Work {
 class Registrar {
  public:
   Registrar(const std::vector<StationInput>& stations, const RegistrationConfig& config) : in_(stations), config_(config) {
+    config_.conditioning.mixed_pixels.threads = config.threads;
+    config_.conditioning.statistics.threads = config.threads;
     work_.resize(stations.size());
     statistics_.resize(stations.size());
     parent_.resize(stations.size());

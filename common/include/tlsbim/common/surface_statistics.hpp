@@ -35,6 +35,7 @@ struct SurfaceStatisticsConfig {
   double max_flatness = 0.125;     // lambda_min / lambda_mid above this: not a plane
   double min_spread = 0.2;         // lambda_mid / lambda_max below this: a line (an edge, a comet tail), not a plane
   std::size_t max_points = 400000; // a strided subset beyond this (spacing corrected for the stride)
+  int threads = 0;                 // the two grids side by side when > 1 (0 = every core)
 };
 
 struct SurfaceStatistics {

@@ -30,6 +30,8 @@ struct RectangleFit {
   double rms = 0.0;  // of the distance to the nearest side
   bool ok = false;
 };
-RectangleFit fit_rectangle(const std::vector<Eigen::Vector2d>& points);
+// The minimum-area rectangle's orientation is searched over 180 yaws; `threads` share them
+// (0 = every core), with the same result for any count.
+RectangleFit fit_rectangle(const std::vector<Eigen::Vector2d>& points, int threads = 1);
 
 }  // namespace tlsbim::proc

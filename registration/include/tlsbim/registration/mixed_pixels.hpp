@@ -28,6 +28,7 @@ struct MixedPixelConfig {
   double continuity_sigmas = 3.0;  // the tolerance in sigmas of three ranges' noise (see above)
   double min_jump_m = 0.05;        // neighbours closer in range than this are no depth edge
   double max_collisions = 0.05;    // more grid cells shared than this: not an organised scan
+  int threads = 0;                 // per-point work split over this many (0 = every core); the same result for any
 };
 
 struct MixedPixels {
