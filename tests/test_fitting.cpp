@@ -51,6 +51,34 @@ TEST(Fitting, RectangleIgnoresStrayPoints) {
   EXPECT_LT(std::min(angle, M_PI_2 - angle), 0.01);
 }
 
+// A box column seen from one corner shows two faces: an L, whose minimum-area rectangle is as
+// small turned 45 degrees as aligned (the school's corridor column on the noisy profile: 169
+// points, 7 mm noise, fitted 44 degrees off with 5 cm rms, and taken for no column).
+TEST(Fitting, RectangleFromTwoNoisyFacesOfABox) {
+  Rng rng(11);
+  const double yaw = 0.1, half = 0.15, sigma = 0.007;
+  const Eigen::Vector2d c(28.9, 4.2), ax(std::cos(yaw), std::sin(yaw)), ay(-std::sin(yaw), std::cos(yaw));
+  std::vector<Eigen::Vector2d> pts;
+  for (int i = 0; i < 170; ++i) {
+    const double t = rng.uniform(-1, 1), e = sigma * rng.normal();
+    if (i % 3 == 2) {
+      pts.push_back(c + t * half * ax - (half + e) * ay);  // the face seen obliquely: fewer points
+    } else {
+      pts.push_back(c - (half + e) * ax + t * half * ay);
+    }
+  }
+  const RectangleFit r = fit_rectangle(pts);
+  ASSERT_TRUE(r.ok);
+  const double angle = std::fmod(std::abs(r.yaw - yaw), M_PI_2);
+  EXPECT_LT(std::min(angle, M_PI_2 - angle), 2.0 * M_PI / 180.0);
+  EXPECT_LT(r.rms, 2.0 * sigma);
+  // The faces seen fix the corner they meet in: the centre lies half a side from each.
+  const Eigen::Vector2d corner = c - half * ax - half * ay;
+  const Eigen::Vector2d to_centre = r.center - corner;
+  EXPECT_NEAR(to_centre.dot(ax), 0.5 * std::max(r.size.x(), r.size.y()), 0.03);
+  EXPECT_NEAR(to_centre.dot(ay), 0.5 * std::min(r.size.x(), r.size.y()), 0.03);
+}
+
 TEST(Fitting, PlaneByPca) {
   Rng rng(5);
   std::vector<Eigen::Vector3d> pts;

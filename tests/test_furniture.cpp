@@ -73,13 +73,16 @@ TEST(FurnitureAccuracy, LivingRoom) {
 // placed, could claim a place it fits better.
 TEST(FurnitureAccuracy, LivingRoomOnSparserAndNoisierProfiles) {
   if (std::getenv("TLSBIM_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);
-  for (const auto& [profile, at_least] : {std::pair{std::string("sparse"), 11u}, std::pair{std::string("noisy"), 10u}}) {
+  for (const auto& [profile, at_least] : {std::pair{std::string("sparse"), 11u}, std::pair{std::string("noisy"), 11u}}) {
     auto session = test::simulate_session(std::string(TLSBIM_SCENE_DIR) + "/living-room.yaml", std::nullopt, profile);
     ASSERT_TRUE(session.ok()) << session.error().message;
     const auto [cloud_world, stations] = test::merge_at_true_poses(*session);
     auto model = proc::extract_structure(cloud_world, stations);
     ASSERT_TRUE(model.ok()) << model.error().message;
-    const furn::FurnitureResult found = furn::recognise_furniture(cloud_world, *model, stations, test::candidates_of(session->scene, *model));
+    // As `tlsbim model` passes poses.json's measured step: the scanner's here.
+    furn::FurnitureConfig config;
+    config.angular_step_rad = session->scene.scanner.horizontal_step_deg * M_PI / 180.0;
+    const furn::FurnitureResult found = furn::recognise_furniture(cloud_world, *model, stations, test::candidates_of(session->scene, *model), config);
     std::vector<eval::PlacedItem> placed;
     for (const auto& p : found.placed) placed.push_back({p.fm_id, p.T_world_item});
     const eval::FurnitureMetrics m = eval::evaluate_furniture(placed, session->scene);

@@ -168,10 +168,11 @@ struct FurnitureStage {
 };
 
 // Tag reads of DIR/session, the FM database `fm_file`, the recognisers, the run recorded in
-// the database and DIR/inventory.json. `station_indices`: the session index of each station.
+// the database and DIR/inventory.json. `station_indices`: the session index of each station;
+// `angular_step_rad`: the scans' angular step (0 = unknown).
 Result<FurnitureStage> run_furniture(const std::filesystem::path& dir, const std::filesystem::path& fm_file, const PointCloud& cloud_world,
                                      const proc::BuildingModel& model, const std::vector<Eigen::Vector3d>& stations,
-                                     const std::vector<int>& station_indices, int threads);
+                                     const std::vector<int>& station_indices, double angular_step_rad, int threads);
 
 struct FmdbOptions {
   std::string action;  // init | import | list | show | export

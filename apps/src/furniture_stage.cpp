@@ -32,7 +32,8 @@ double turn_deg(double a, double b, double period) {
 }  // namespace
 
 Result<FurnitureStage> run_furniture(const fs::path& dir, const fs::path& fm_file, const PointCloud& cloud_world, const proc::BuildingModel& model,
-                                     const std::vector<Eigen::Vector3d>& stations, const std::vector<int>& station_indices, int threads) {
+                                     const std::vector<Eigen::Vector3d>& stations, const std::vector<int>& station_indices,
+                                     double angular_step_rad, int threads) {
   FurnitureStage out;
   auto db = fmdb::Database::open(fm_file);
   if (!db) return std::move(db).error();
@@ -55,6 +56,7 @@ Result<FurnitureStage> run_furniture(const fs::path& dir, const fs::path& fm_fil
   if (!candidates) return std::move(candidates).error();
   furn::FurnitureConfig config;
   config.threads = threads;
+  config.angular_step_rad = angular_step_rad;
   out.result = furn::recognise_furniture(cloud_world, model, stations, candidates->candidates, config);
   out.unknown_tags = candidates->unknown_tags;
   for (const auto& n : candidates->notes) out.notes.push_back(n);

@@ -25,8 +25,9 @@ namespace {
 namespace fs = std::filesystem;
 
 // Scanner positions of the registered stations in DIR/poses.json; `indices` gets each one's
-// station index in the session.
-Result<std::vector<Eigen::Vector3d>> read_stations(const fs::path& path, std::vector<int>* indices = nullptr) {
+// station index in the session, `angular_step_rad` the scans' measured step (0 where the file
+// has none).
+Result<std::vector<Eigen::Vector3d>> read_stations(const fs::path& path, std::vector<int>& indices, double& angular_step_rad) {
   auto doc = read_json(path);
   if (!doc) return std::move(doc).error();
   if (!doc->contains("stations") || !(*doc)["stations"].is_array()) {
@@ -39,7 +40,12 @@ Result<std::vector<Eigen::Vector3d>> read_stations(const fs::path& path, std::ve
     auto T = pose_from_json(list[i], "T_world_scan", path.string() + " stations[" + std::to_string(i) + "]");
     if (!T) return std::move(T).error();
     stations.push_back(T->translation());
-    if (indices != nullptr) indices->push_back(list[i].value("index", static_cast<int>(i)));
+    indices.push_back(list[i].value("index", static_cast<int>(i)));
+  }
+  angular_step_rad = 0.0;
+  if (const auto data = doc->find("data"); data != doc->end() && data->is_object()) {
+    const auto step = data->find("angular_step_deg");
+    if (step != data->end() && step->is_number() && step->get<double>() > 0.0) angular_step_rad = step->get<double>() * M_PI / 180.0;
   }
   if (stations.empty()) return make_error(Errc::invalid_data, path.string() + ": no registered station");
   return stations;
@@ -86,7 +92,8 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   auto cloud = read_pcd(dir / "registered.pcd");
   if (!cloud) return std::move(cloud).error();
   std::vector<int> station_indices;
-  auto stations = read_stations(dir / "poses.json", &station_indices);
+  double angular_step_rad = 0.0;
+  auto stations = read_stations(dir / "poses.json", station_indices, angular_step_rad);
   if (!stations) return std::move(stations).error();
   proc::StructureConfig config;
   config.threads = global.threads;
@@ -103,7 +110,7 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   FurnitureStage furniture;
   const fs::path fm_file = fm_database.empty() ? dir / "site.fmdb" : fs::path(fm_database);
   if (fs::exists(fm_file)) {
-    auto stage = run_furniture(dir, fm_file, cloud.value(), *model, stations.value(), station_indices, global.threads);
+    auto stage = run_furniture(dir, fm_file, cloud.value(), *model, stations.value(), station_indices, angular_step_rad, global.threads);
     if (!stage) return std::move(stage).error();
     furniture = std::move(stage).value();
   }

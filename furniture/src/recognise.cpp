@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <numeric>
+#include <optional>
 #include <unordered_set>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -292,11 +293,10 @@ Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& tar
 }
 
 // How far the cloud lies from a model point along its normal: the median normal distance of
-// the cloud points within `reach` (the sampling's lateral gap, not an error of the fit), or
-// the cap when none is there. The paper's d and P over a cloud sparser than its 2.5 cm would
-// otherwise count the gaps between scan lines as misfit.
-double support_distance(const reg::KdTree& cloud, const V3& p, const V3& n, double reach) {
-  constexpr double kCap = 0.05;
+// the cloud points within `reach` (the sampling's lateral gap, not an error of the fit), at most
+// `cap`; none when no cloud point is that near. The paper's d and P over a cloud sparser than
+// its 2.5 cm would otherwise count the gaps between scan lines as misfit.
+std::optional<double> support_distance(const reg::KdTree& cloud, const V3& p, const V3& n, double reach, double cap) {
   constexpr std::size_t kNeighbours = 8;
   std::array<std::uint32_t, kNeighbours> idx{};
   std::array<float, kNeighbours> d2{};
@@ -307,17 +307,23 @@ double support_distance(const reg::KdTree& cloud, const V3& p, const V3& n, doub
     if (d2[k] > reach * reach) continue;
     along[m++] = std::abs(n.dot(cloud.points()[idx[k]].cast<double>() - p));
   }
-  if (m == 0) return kCap;
+  if (m == 0) return std::nullopt;
   std::nth_element(along.begin(), along.begin() + static_cast<std::ptrdiff_t>(m / 2), along.begin() + static_cast<std::ptrdiff_t>(m));
-  return std::min(kCap, along[m / 2]);
+  return std::min(cap, along[m / 2]);
 }
 
 // The fit's scores over the surface the stations could see: a sample facing a station counts
 // only when nothing of the room (placed items included) stands between them — a chair behind
-// a desk shows its upper half, and its hidden legs are no evidence against it.
+// a desk shows its upper half, and its hidden legs are no evidence against it. Nor is a sample
+// with no cloud point near it where the nearest station that sees it lays its scan lines
+// farther apart than the support is looked for (angular step x range): a 3 cm chair rail 4 m
+// from a scanner stepping 1 degree falls between two lines as often as not. Those are left out
+// only while they are fewer than the samples with support, so a fit in empty space or on
+// a few stray points keeps the verdict of its misses.
 Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, const reg::KdTree& occluders, const std::vector<V3>& stations,
-                  double inlier_m, double step, double spacing) {
+                  double inlier_m, double step, double spacing, double angular_step_rad) {
   constexpr double kReach = 1.2;  // occluders this far along the ray toward the station
+  constexpr double kCap = 0.05;
   // A surface the scanner sampled every `spacing` has a point within spacing / sqrt(2) of any
   // spot on it: the cloud's support is looked for that far, and measured along the normal.
   const double reach = std::max(inlier_m, 0.75 * spacing);
@@ -329,16 +335,20 @@ Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, co
     if (nw.z() >= -0.5) facing.push_back(i);
   }
   const std::size_t stride = std::max<std::size_t>(1, facing.size() / kSamples);
+  std::vector<std::size_t> nearest_first(stations.size());
   double sum = 0.0;
-  int within = 0, counted = 0;
+  int within = 0, counted = 0, unresolved = 0;
   for (std::size_t k = 0; k < facing.size(); k += stride) {
     const std::size_t i = facing[k];
     const V3 pw = fit.T * s.p[i], nw = fit.T.linear() * s.n[i];
-    bool seen = false;
-    for (const V3& st : stations) {
-      const V3 ray = st - pw;
+    std::iota(nearest_first.begin(), nearest_first.end(), std::size_t{0});
+    std::sort(nearest_first.begin(), nearest_first.end(),
+              [&](std::size_t a, std::size_t b) { return (stations[a] - pw).squaredNorm() < (stations[b] - pw).squaredNorm(); });
+    double seen_from = -1.0;  // the range of the nearest station that sees the sample
+    for (const std::size_t at : nearest_first) {
+      const V3 ray = stations[at] - pw;
       const double length = ray.norm();
-      if (seen || nw.dot(ray) <= 0.0 || length < 1e-6) continue;
+      if (nw.dot(ray) <= 0.0 || length < 1e-6) continue;
       const V3 dir = ray / length;
       bool blocked = false;
       for (double t = 0.04; t < std::min(length, kReach) && !blocked; t += step) {
@@ -346,13 +356,26 @@ Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, co
         float d2 = 0;
         blocked = occluders.nearest((pw + t * dir).cast<float>(), hit2, idx, d2);
       }
-      seen = !blocked;
+      if (!blocked) {
+        seen_from = length;
+        break;
+      }
     }
-    if (!seen) continue;
-    const double d = support_distance(cloud, pw, nw, reach);
+    if (seen_from < 0.0) continue;
+    const std::optional<double> support = support_distance(cloud, pw, nw, reach, kCap);
+    if (!support && angular_step_rad * seen_from > reach) {
+      ++unresolved;
+      continue;
+    }
+    const double d = support.value_or(kCap);
     sum += d;
     within += d <= inlier_m;
     ++counted;
+  }
+  spdlog::debug("    visible: {} with support, {} between scan lines", counted, unresolved);
+  if (unresolved > counted) {  // too few with support to leave the rest out
+    sum += kCap * unresolved;
+    counted += unresolved;
   }
   Fit out = fit;
   if (counted < 20) return out;  // too little seen to say more than the fit did
@@ -842,7 +865,7 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
     }
     const reg::KdTree occluders(std::move(near)), cloud_near(std::move(alive_near));
     const Fit scored = visible_score(samples, t.fit, cloud_near, occluders, rc.stations, config.fit_inlier_m, pixel,
-                                     spacing);
+                                     spacing, config.angular_step_rad);
     spdlog::debug("  {} at ({:.2f}, {:.2f}): fit d {:.2f} cm P {:.1f} % on its facing surface, d {:.2f} cm P {:.1f} % on what the stations saw",
                   c.item.fm_id, at.x(), at.y(), 100 * t.fit.d, t.fit.p, 100 * scored.d, scored.p);
     t.fit = scored;

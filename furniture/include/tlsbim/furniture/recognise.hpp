@@ -22,6 +22,8 @@ struct FurnitureConfig {
   double pixel = 0.0;            // slice images; 0 = clamp(2 s90, 1 cm, 3 cm)
   double size_tolerance = 0.0;   // a region's lengths vs the model's; 0 = max(4 cm, 3 pixels)
   double fit_inlier_m = 0.025;   // P: the share of model points within this of the cloud (the paper's 2.5 cm)
+  double angular_step_rad = 0.0; // the scans' angular step (poses.json's data.angular_step_deg); 0 = unknown:
+                                 // every visible sample without cloud support counts as a miss
   int threads = 0;
 };
 
