@@ -96,6 +96,7 @@ double sharpest_projection_yaw(const std::vector<Eigen::Vector2d>& points) {
   mean /= static_cast<double>(points.size());
   double reach = 0.0;
   for (const auto& p : points) reach = std::max(reach, (p - mean).norm());
+  if (!std::isfinite(reach)) return 0.0;  // a non-finite point: the minimum-area yaw decides
   const auto bins = static_cast<std::size_t>(2.0 * reach / kBin) + 2;
   std::vector<int> u_bins(bins), v_bins(bins);
   const auto sharpness = [&](double yaw) {

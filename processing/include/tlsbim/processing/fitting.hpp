@@ -30,8 +30,10 @@ struct RectangleFit {
   double rms = 0.0;  // of the distance to the nearest side
   bool ok = false;
 };
-// The minimum-area rectangle's orientation is searched over 180 yaws; `threads` share them
-// (0 = every core), with the same result for any count.
+// The orientation: the minimum-area rectangle's (searched over 180 yaws, which `threads`
+// share: 0 = every core, the same result for any count) or the one at which the points'
+// projections pile up sharpest (a box seen from one corner: two faces, an L), whichever
+// leaves the smaller median distance to the sides.
 RectangleFit fit_rectangle(const std::vector<Eigen::Vector2d>& points, int threads = 1);
 
 }  // namespace tlsbim::proc
