@@ -461,14 +461,20 @@ TEST(Cli, NoisyLivingRoomThroughTheDevicesFindsWallsOpeningsAndFurniture) {
       EXPECT_LE(o.value("dw_cm", 1e9), 3.0) << id;
     }
   }
-  // Issue 13 on the same run. Its target is all 12 items; asserted is what is reached (9, was
-  // 3 when a fit was chosen by its facing surface alone and its support counted the gaps
-  // between 1 deg scan lines as misfit), with none false: the round basket B1 fitted the square
-  // basket B2's place nearly as well as its own until the best places were scored on what the
-  // stations saw.
+  // Issue 13 on the same run, its noisy target: every item, d <= 1.5 cm, no flips (12: the
+  // third identical dining chair scored P 68.9 % against 70 % while the samples between two
+  // 1 deg scan lines counted as misses; 9 before that rule, 3 when a fit was chosen by its
+  // facing surface alone), none false: the round basket B1 fitted the square basket B2's
+  // place nearly as well as its own until the best places were scored on what the stations saw.
   const auto& furniture = (*metrics)["furniture"];
-  EXPECT_GE(furniture.value("matched", 0), 9);
+  EXPECT_EQ(furniture.value("matched", 0), 12);
   EXPECT_EQ(furniture.value("false", -1), 0);
+  ASSERT_TRUE(furniture.contains("per_item"));
+  for (const auto& item : furniture["per_item"]) {
+    const std::string id = item.value("fm_id", std::string("?"));
+    EXPECT_LE(item.value("d_cm", 1e9), 1.5) << id;
+    EXPECT_LT(item.value("mu_deg", 1e9), 10.0) << id << ": flipped";
+  }
   fs::remove_all(out);
 }
 
