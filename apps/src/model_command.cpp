@@ -24,31 +24,36 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Scanner positions of the registered stations in DIR/poses.json; `indices` gets each one's
-// station index in the session, `angular_step_rad` the scans' measured step (0 where the file
+// What the model stage takes from DIR/poses.json: each registered station's scanner position
+// and its station index in the session, and the scans' measured angular step (0 where the file
 // has none).
-Result<std::vector<Eigen::Vector3d>> read_stations(const fs::path& path, std::vector<int>& indices, double& angular_step_rad) {
+struct RegisteredStations {
+  std::vector<Eigen::Vector3d> positions;
+  std::vector<int> indices;
+  double angular_step_rad = 0.0;
+};
+
+Result<RegisteredStations> read_stations(const fs::path& path) {
   auto doc = read_json(path);
   if (!doc) return std::move(doc).error();
   if (!doc->contains("stations") || !(*doc)["stations"].is_array()) {
     return make_error(Errc::invalid_data, path.string() + ": no 'stations' list");
   }
-  std::vector<Eigen::Vector3d> stations;
+  RegisteredStations out;
   const auto& list = (*doc)["stations"];
   for (std::size_t i = 0; i < list.size(); ++i) {
     if (list[i].contains("registered") && !list[i]["registered"].get<bool>()) continue;
     auto T = pose_from_json(list[i], "T_world_scan", path.string() + " stations[" + std::to_string(i) + "]");
     if (!T) return std::move(T).error();
-    stations.push_back(T->translation());
-    indices.push_back(list[i].value("index", static_cast<int>(i)));
+    out.positions.push_back(T->translation());
+    out.indices.push_back(list[i].value("index", static_cast<int>(i)));
   }
-  angular_step_rad = 0.0;
   if (const auto data = doc->find("data"); data != doc->end() && data->is_object()) {
     const auto step = data->find("angular_step_deg");
-    if (step != data->end() && step->is_number() && step->get<double>() > 0.0) angular_step_rad = step->get<double>() * M_PI / 180.0;
+    if (step != data->end() && step->is_number() && step->get<double>() > 0.0) out.angular_step_rad = step->get<double>() * M_PI / 180.0;
   }
-  if (stations.empty()) return make_error(Errc::invalid_data, path.string() + ": no registered station");
-  return stations;
+  if (out.positions.empty()) return make_error(Errc::invalid_data, path.string() + ": no registered station");
+  return out;
 }
 
 // The scene to evaluate against: given, or the one the session next to the cloud was
@@ -91,18 +96,17 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   const auto t0 = std::chrono::steady_clock::now();
   auto cloud = read_pcd(dir / "registered.pcd");
   if (!cloud) return std::move(cloud).error();
-  std::vector<int> station_indices;
-  double angular_step_rad = 0.0;
-  auto stations = read_stations(dir / "poses.json", station_indices, angular_step_rad);
-  if (!stations) return std::move(stations).error();
+  auto registered = read_stations(dir / "poses.json");
+  if (!registered) return std::move(registered).error();
+  const std::vector<Eigen::Vector3d>& stations = registered->positions;
   proc::StructureConfig config;
   config.threads = global.threads;
-  auto model = proc::extract_structure(cloud.value(), stations.value(), config);
+  auto model = proc::extract_structure(cloud.value(), stations, config);
   if (!model) return Error{model.error().code, (dir / "registered.pcd").string() + ": " + model.error().message};
   const double structure_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   proc::OpeningsConfig openings_config;
   openings_config.threads = global.threads;
-  const proc::OpeningsResult openings = proc::find_openings(cloud.value(), stations.value(), *model, openings_config);
+  const proc::OpeningsResult openings = proc::find_openings(cloud.value(), stations, *model, openings_config);
   const auto t_regularise = std::chrono::steady_clock::now();
   const proc::RegularisationReport regularised = proc::regularise_openings(*model);
   const double openings_seconds = openings.seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t_regularise).count();
@@ -110,7 +114,7 @@ Result<ModelSummary> run_model_stage(const GlobalOptions& global, const fs::path
   FurnitureStage furniture;
   const fs::path fm_file = fm_database.empty() ? dir / "site.fmdb" : fs::path(fm_database);
   if (fs::exists(fm_file)) {
-    auto stage = run_furniture(dir, fm_file, cloud.value(), *model, stations.value(), station_indices, angular_step_rad, global.threads);
+    auto stage = run_furniture(dir, fm_file, cloud.value(), *model, stations, registered->indices, registered->angular_step_rad, global.threads);
     if (!stage) return std::move(stage).error();
     furniture = std::move(stage).value();
   }

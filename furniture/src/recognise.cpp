@@ -341,9 +341,12 @@ Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, co
   for (std::size_t k = 0; k < facing.size(); k += stride) {
     const std::size_t i = facing[k];
     const V3 pw = fit.T * s.p[i], nw = fit.T.linear() * s.n[i];
+    // Which station sees it matters only for the line spacing; whether one does, in any order.
     std::iota(nearest_first.begin(), nearest_first.end(), std::size_t{0});
-    std::sort(nearest_first.begin(), nearest_first.end(),
-              [&](std::size_t a, std::size_t b) { return (stations[a] - pw).squaredNorm() < (stations[b] - pw).squaredNorm(); });
+    if (angular_step_rad > 0.0) {
+      std::sort(nearest_first.begin(), nearest_first.end(),
+                [&](std::size_t a, std::size_t b) { return (stations[a] - pw).squaredNorm() < (stations[b] - pw).squaredNorm(); });
+    }
     double seen_from = -1.0;  // the range of the nearest station that sees the sample
     for (const std::size_t at : nearest_first) {
       const V3 ray = stations[at] - pw;
