@@ -290,6 +290,54 @@ TEST(StationOrder, TwinOfficesInAnotherOrderAreAllPlacedRight) {
   expect_registration_targets(o, 0.02, 2.0);
 }
 
+// A wall that steps out 0.12 m half way along (tests/data/trap-stepped-wall.yaml), the step's
+// face turned away from both stations: the two halves stay two walls, each within 2 cm of its
+// width, and the outline closes across the step as an unobserved face, said so; the truth's
+// step counts as missed, never as found. Before: one line 2 deg askew through both halves, or
+// the shorter half dropped in silence and the other drawn 4 m long (4/6, d_w 51 cm).
+// Measured: default 5/6, d_w 0.37 cm, alpha 0.002 deg; noisy 5/6, d_w 0.41 cm, alpha 0.06 deg.
+class SteppedWall : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(SteppedWall, AStepNoStationFacesIsClosedUnobservedAndSaid) {
+  auto s = session_of("trap-stepped-wall", GetParam());
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  const Outcome o = run_pipeline(*s, true);
+  expect_registration_targets(o, 0.1, 10.0);
+  ASSERT_TRUE(o.structure.has_value());
+  const auto& m = *o.structure;
+  EXPECT_EQ(m.walls.gt, 6u);
+  EXPECT_EQ(m.walls.matched, 5u);
+  EXPECT_EQ(m.walls.false_positive, 0u);
+  EXPECT_EQ(m.missed_walls, std::vector<std::string>{"room/w2"});
+  EXPECT_EQ(m.unobserved_walls.size(), 1u);
+  for (const auto& w : m.per_wall) {
+    SCOPED_TRACE(w.gt);
+    EXPECT_LE(w.dw_cm, 2.0);
+    EXPECT_LE(w.alpha_deg, 0.3);
+  }
+  EXPECT_TRUE(std::any_of(o.structure_notes.begin(), o.structure_notes.end(),
+                          [](const std::string& n) { return n.find("faces away from every station") != std::string::npos; }));
+}
+
+INSTANTIATE_TEST_SUITE_P(Profiles, SteppedWall, ::testing::Values("default", "noisy"));
+
+// The same room with a third station north of the step, facing it: the step is a wall like
+// the others. Measured: 6/6, d_w 0.03 cm, alpha 0.006 deg.
+TEST(SteppedWall, AStepAStationFacesIsAWall) {
+  auto path = sim::find_scene(std::string(TLSBIM_TEST_DATA) + "/trap-stepped-wall.yaml");
+  ASSERT_TRUE(path.ok()) << path.error().message;
+  auto scene = sim::load_scene(*path);
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  scene->stations.push_back({4.00, 3.20, std::nullopt});
+  const std::uint64_t seed = scene->seed;
+  auto s = test::simulate_session(std::move(scene).value(), seed);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  const Outcome o = run_pipeline(*s, true);
+  expect_registration_targets(o, 0.1, 10.0);
+  expect_structure_targets(o, 0.3, 2.0, 1.0);
+  EXPECT_TRUE(o.structure->unobserved_walls.empty());
+}
+
 class DensitySweep : public ::testing::TestWithParam<double> {};
 
 // The living room from 0.4 deg (sparser than the default) to 0.14 deg (twice its density):

@@ -500,6 +500,7 @@ struct RoomLines {
     if (!fits[k].ok || !fits[j].ok || length(k) >= length(j)) return false;
     const Eigen::Vector4d a = plane(k), b = plane(j);
     if (a.head<2>().normalized().dot(b.head<2>().normalized()) < std::cos(deg(w.config.collinear_angle_deg))) return false;
+    if (overlap_along(k, j) < 0.5 * length(k)) return false;  // beside j, not behind it: a step of the room's outline
     const Eigen::Vector2d mid = on_plane(k);
     const double behind = -(b.head<2>().dot(mid) + b.w()) / b.head<2>().norm();
     if (behind <= fits[j].threshold) return false;
@@ -507,6 +508,43 @@ struct RoomLines {
     spdlog::debug("structure: line {} ({:.2f} m) lies {:.3f} m behind line {} ({:.2f} m); {} of its points in front of it", k, length(k),
                   behind, j, length(j), in_front);
     return in_front == 0;
+  }
+  // How much of line k's top-view extent lies alongside line j's, measured along j.
+  double overlap_along(std::size_t k, std::size_t j) const {
+    const WallCandidate& a = room.candidates[k];
+    const WallCandidate& b = room.candidates[j];
+    const Eigen::Vector2d d = b.direction.normalized();
+    const double s0 = d.dot(a.point + a.u0 * a.direction - b.point), s1 = d.dot(a.point + a.u1 * a.direction - b.point);
+    return std::max(0.0, std::min(std::max(s0, s1), b.u1) - std::max(std::min(s0, s1), b.u0));
+  }
+  // Whether some station of the room lies in front of line k's face, off its plane by more than
+  // a grazing angle: a face turned away from every station leaves no point however real it is.
+  bool faced_by_a_station(std::size_t k) const {
+    constexpr double kGrazingDeg = 5.0;
+    const WallCandidate& c = room.candidates[k];
+    for (const int s : room.region.stations) {
+      if (s < 0 || static_cast<std::size_t>(s) >= w.stations.size()) continue;
+      const Eigen::Vector2d to_station = w.stations[static_cast<std::size_t>(s)].head<2>() - c.point;
+      if (c.inward.dot(to_station) > std::sin(deg(kGrazingDeg)) * to_station.norm()) return true;
+    }
+    return false;
+  }
+  // Line k's plane is a face of another room's wall, turned the other way: the far face of a
+  // wall between rooms, which a ragged top view reaches through at its end (the school's
+  // corridor west end at 1 deg, its last 1.8 m 0.15 m behind the corridor's face).
+  bool face_of_another_room(std::size_t k) const {
+    const Eigen::Vector4d p = plane(k);
+    const Eigen::Vector2d n = p.head<2>().normalized();
+    const double tolerance = std::max(w.config.collinear_offset_pixels * w.grid.pixel, w.config.collinear_offset_sigmas * w.scale.noise_m);
+    for (const RoomWork& other : w.rooms) {
+      if (&other == &room) continue;
+      for (const WallCandidate& c : other.candidates) {
+        if (c.inward.normalized().dot(n) > -std::cos(deg(w.config.collinear_angle_deg))) continue;
+        if (std::abs(n.dot(c.point) + p.w() / p.head<2>().norm()) > tolerance) continue;
+        return true;
+      }
+    }
+    return false;
   }
   void erase(std::size_t k) {
     room.candidates.erase(room.candidates.begin() + static_cast<std::ptrdiff_t>(k));
@@ -525,12 +563,61 @@ bool observed(const WallFit& fit) { return fit.ok || fit.inliers > 0; }
 // So does a step to a shorter line no surface backs at all, whatever the step's own fit: it
 // joins a wall to nothing (a 0.22 m spur at a classroom corner of the 1 deg school, whose
 // 0.21 m step caught 37 points of the corner 8.6 deg askew and stood as a false wall).
+// A step no station saw stands where the wall on the room's side of it ends: that end is the
+// corner the room wraps around, in every station's view, where the other wall's start lies in
+// its shadow. Its last points along the wall (the third from the end, past a stray mixed pixel)
+// place the step better than the top view's pixels.
+void place_hidden_step(RoomLines& lines, std::size_t k) {
+  const std::size_t m = lines.size();
+  const std::size_t before = (k + m - 1) % m, after = (k + 1) % m;
+  WallCandidate& step = lines.room.candidates[k];
+  const WallCandidate& a = lines.room.candidates[before];
+  const WallCandidate& b = lines.room.candidates[after];
+  const Eigen::Vector2d end_a = a.point + a.u1 * a.direction, start_b = b.point + b.u0 * b.direction;
+  const bool after_in_front = (start_b - end_a).dot(lines.plane(before).head<2>().normalized()) > 0.0;
+  const std::size_t front = after_in_front ? after : before;
+  const Eigen::Vector2d along = lines.room.candidates[before].direction.normalized();
+  std::vector<double> u;
+  lines.for_points_on(front, lines.plane(front), lines.fits[front].threshold, nullptr,
+                      [&](const Eigen::Vector3d& p) { u.push_back(along.dot(p.head<2>() - step.point)); });
+  constexpr std::size_t kPastStrays = 2;
+  if (u.size() <= 10 * kPastStrays) return;
+  // The front wall after the step starts there (its smallest u); before it, it ends there.
+  if (after_in_front) {
+    std::nth_element(u.begin(), u.begin() + kPastStrays, u.end());
+  } else {
+    std::nth_element(u.begin(), u.begin() + kPastStrays, u.end(), std::greater<>());
+  }
+  const double shift = u[kPastStrays];
+  step.point += shift * along;
+  spdlog::debug("structure: a hidden step placed where line {} {}, {:.3f} m from its top view", front, after_in_front ? "starts" : "ends", shift);
+}
+
+// A step that faces away from every station of the room between two fitted walls that are not
+// one stays, unobserved: the outline steps there though nothing could be seen of it (a wall
+// stepping out 0.2 m beyond the stations' side of the room).
 void drop_unbacked_steps(RoomLines& lines) {
   for (std::size_t k = 0; k < lines.size() && lines.size() > 3;) {
     const std::size_t m = lines.size();
     const std::size_t before = (k + m - 1) % m, after = (k + 1) % m;
     const std::size_t shorter = lines.length(before) < lines.length(after) ? before : after;
+    const bool hidden_step = !lines.fits[k].ok && lines.fits[before].ok && lines.fits[after].ok && !lines.one_wall(before, after) &&
+                             !lines.faced_by_a_station(k) && !lines.face_of_another_room(before) && !lines.face_of_another_room(after);
     if (!lines.room.candidates[k].step || (lines.fits[k].ok && observed(lines.fits[shorter]))) {
+      ++k;
+      continue;
+    }
+    if (hidden_step) {
+      {
+        const Eigen::Vector4d pa = lines.plane(before);
+        const double plane_gap = pa.head<2>().normalized().dot(lines.on_plane(after)) + pa.w() / pa.head<2>().norm();
+        spdlog::debug("structure: hidden step {} at ({:.2f}, {:.2f}) {:.2f} m between {} ({:.2f} m, {} inliers) and {} ({:.2f} m, {} inliers): planes {:.3f} m apart",
+                      k, lines.room.candidates[k].point.x(), lines.room.candidates[k].point.y(), lines.length(k), before, lines.length(before),
+                      lines.fits[before].inliers, after, lines.length(after), lines.fits[after].inliers, plane_gap);
+      }
+      lines.fits[k].why = "a step between two parallel walls that faces away from every station of the room, drawn where the wall on the "
+                          "room's side of it ends";
+      place_hidden_step(lines, k);
       ++k;
       continue;
     }
@@ -693,13 +780,20 @@ void align_with_axes(RoomLines& lines, std::optional<double> axes, const std::st
 }
 
 // 6c. Corners (consecutive walls intersected at mid height) and the walls between them,
-// named from the corner with the lowest y (then x), counter-clockwise.
+// named from the corner with the lowest y (then x), counter-clockwise. Two consecutive walls
+// left parallel (a step no top-view line found) are joined across the step by an unobserved
+// face at the top view's junction, so that the room keeps its walls.
 void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
-  const std::size_t n = lines.size();
+  struct Side {
+    Eigen::Vector4d plane;
+    WallFit fit;
+    Eigen::Vector2d point;  // top-view midpoint, for the height of its corners
+  };
   const RoomWork& work = lines.room;
-  std::vector<Eigen::Vector4d> planes(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    planes[k] = lines.plane(k);
+  const auto z_mid_at = [&](const Eigen::Vector2d& p) { return 0.5 * (z_on(work.slabs.floor_plane, p) + z_on(work.slabs.ceiling_plane, p)); };
+  std::vector<Side> sides;
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    sides.push_back({lines.plane(k), lines.fits[k], work.candidates[k].point});
     if (!lines.fits[k].ok) {
       model.notes.push_back(room.id + ": wall line " + std::to_string(k) + " (" + fmt("%.2f m", lines.length(k)) +
                             ") has no fitted plane: " + lines.fits[k].why +
@@ -707,16 +801,35 @@ void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
                                                      : "; the outline is closed there at its top-view position, an unobserved boundary "
                                                        "rather than a wall"));
     }
+    const std::size_t next = (k + 1) % lines.size();
+    Eigen::Vector2d corner;
+    const Eigen::Vector4d a = lines.plane(k), b = lines.plane(next);
+    const Eigen::Vector2d mid = 0.5 * (work.candidates[k].point + work.candidates[next].point);
+    if (lines.size() < 3 || intersect(line_at(a, z_mid_at(mid)), line_at(b, z_mid_at(mid)), lines.w.config.min_corner_angle_deg, corner)) continue;
+    const WallCandidate& ca = work.candidates[k];
+    const WallCandidate& cb = work.candidates[next];
+    const Eigen::Vector2d end_a = ca.point + ca.u1 * ca.direction, start_b = cb.point + cb.u0 * cb.direction;
+    const Eigen::Vector2d na = a.head<2>().normalized();
+    const double step = (start_b - end_a).dot(na);  // positive into the room
+    const Eigen::Vector2d along = step >= 0.0 ? na : Eigen::Vector2d(-na);
+    const Eigen::Vector2d inward(-along.y(), along.x());
+    const Eigen::Vector2d junction = 0.5 * (end_a + start_b);
+    Side across{Eigen::Vector4d(inward.x(), inward.y(), 0.0, -inward.dot(junction)), WallFit{}, junction};
+    across.fit.why = "walls " + std::to_string(k) + " and " + std::to_string(next) + " are parallel where they meet, " +
+                     fmt("%.2f m apart", std::abs(step)) + ", and no line was found across the step";
+    model.notes.push_back(room.id + ": " + across.fit.why + "; the outline is closed across it at the top view's junction, an unobserved face");
+    sides.push_back(across);
   }
-  std::vector<Eigen::Vector2d> corners(n);  // corner k joins wall k and wall k+1
+  const std::size_t n = sides.size();
   if (n < 3) return;
+  std::vector<Eigen::Vector2d> corners(n);  // corner k joins side k and side k+1
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t next = (k + 1) % n;
-    const Eigen::Vector2d mid = 0.5 * (work.candidates[k].point + work.candidates[next].point);
-    const double z_mid = 0.5 * (z_on(work.slabs.floor_plane, mid) + z_on(work.slabs.ceiling_plane, mid));
-    if (!intersect(line_at(planes[k], z_mid), line_at(planes[next], z_mid), lines.w.config.min_corner_angle_deg, corners[k])) {
+    const Eigen::Vector2d mid = 0.5 * (sides[k].point + sides[next].point);
+    const double z_mid = z_mid_at(mid);
+    if (!intersect(line_at(sides[k].plane, z_mid), line_at(sides[next].plane, z_mid), lines.w.config.min_corner_angle_deg, corners[k])) {
       model.notes.push_back(room.id + ": walls " + std::to_string(k) + " and " + std::to_string(next) +
-                            " are parallel where they meet; the room's outline is left open");
+                            " do not meet at a corner; the room's outline is left open");
       return;
     }
   }
@@ -731,16 +844,16 @@ void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
     Wall w;
     w.id = room.id + "/w" + std::to_string(j);
     w.room = room.id;
-    w.plane = planes[k];
+    w.plane = sides[k].plane;
     w.start = corners[(k + n - 1) % n];
     w.end = corners[k];
     w.width = (w.end - w.start).norm();
     const Eigen::Vector2d mid = 0.5 * (w.start + w.end);
     w.height = z_on(work.slabs.ceiling_plane, mid) - z_on(work.slabs.floor_plane, mid);
-    w.inliers = lines.fits[k].inliers;
-    w.delta = lines.fits[k].delta;
-    w.rms = lines.fits[k].rms;
-    w.observed = observed(lines.fits[k]);
+    w.inliers = sides[k].fit.inliers;
+    w.delta = sides[k].fit.delta;
+    w.rms = sides[k].fit.rms;
+    w.observed = observed(sides[k].fit);
     w.previous = room.id + "/w" + std::to_string((j + n - 1) % n);
     w.next = room.id + "/w" + std::to_string((j + 1) % n);
     room.walls.push_back(static_cast<int>(model.walls.size()));

@@ -162,7 +162,11 @@ std::vector<WallCandidate> hough_wall_candidates(const RoomRegion& region, const
   // Two consecutive runs are one wall when one line fits the pixels of both: their median
   // distance to the line through their union within 1.5 pixels (a raster step, a ragged
   // boundary of sparse data), and each run's own median within it too (a step of a wall
-  // a few pixels deep, a pilaster, stays two walls).
+  // a few pixels deep, a pilaster, stays two walls). The union's line must also run along each
+  // run of 20 pixels or more (whose direction the raster pins to 4 deg), within 1.5 pixels over
+  // the run's length: two long runs a step apart fit one line tilted across the step as
+  // closely (a wall stepping out 0.10 m half way along its 4 m, merged into one line 2.2 deg
+  // askew). Shorter runs are a ragged boundary's (a corner 6 m away at 1 deg steps).
   const auto collinear = [&](std::size_t i, std::size_t j, const std::vector<WallCandidate>&) {
     Run both = runs[i];
     both.points.insert(both.points.end(), runs[j].points.begin(), runs[j].points.end());
@@ -173,6 +177,10 @@ std::vector<WallCandidate> hough_wall_candidates(const RoomRegion& region, const
       for (const auto& p : run->points) d.push_back(std::abs(n.dot(grid.centre(p.x, p.y) - line.point)));
       std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
       if (d[d.size() / 2] >= 1.5 * grid.pixel) return false;
+      const WallCandidate own = fit_run(*run);
+      const double own_length = own.u1 - own.u0;
+      const double askew = std::acos(std::min(1.0, std::abs(own.direction.dot(line.direction))));
+      if (own_length >= 20.0 * grid.pixel && askew > std::atan2(1.5 * grid.pixel, own_length)) return false;
     }
     return true;
   };
