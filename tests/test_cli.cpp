@@ -297,7 +297,9 @@ TEST(Cli, ExportedE57ImportsBackToTheSameModel) {
 // Issue 13's inventory rounds: the site scanned again after one chair was moved and one
 // wardrobe taken away, modelled against the first run's FM database: its report names exactly
 // those two (the round basket's turn and the rest's centimetre-level differences between
-// two registrations are not moves).
+// two registrations are not moves; nor are the two identical tables T2 and T3 side by side
+// when they come out the other way round, each fitted on the other's place: measured so on
+// 2026-12-25, reported as two moves of 0.82 m before places were matched by model).
 TEST(Cli, ASecondInventoryRunNamesTheMovedChairAndTheRemovedWardrobe) {
   const fs::path dir = fresh_dir("inventory-rounds");
   const std::string first = std::string(TLSBIM_TEST_DATA) + "/furniture-room.yaml";

@@ -86,8 +86,35 @@ Result<FurnitureStage> run_furniture(const fs::path& dir, const fs::path& fm_fil
   if (!models) return std::move(models).error();
   std::map<std::string, double> yaw_period_of;  // model name -> the turn that leaves its shape as it was
   for (const auto& m : *models) yaw_period_of[m.name] = furn::shape_yaw_period(m);
-  std::map<std::string, std::string> fm_room_of_item;
-  for (const auto& it : *items) fm_room_of_item[it.fm_id] = it.room;
+  std::map<std::string, std::string> fm_room_of_item, model_of_item;
+  for (const auto& it : *items) {
+    fm_room_of_item[it.fm_id] = it.room;
+    model_of_item[it.fm_id] = it.model;
+  }
+  // Moved: no item of its model stood where it stands now at the last run. Items of one model
+  // look alike and their tags are read through the whole room, so two identical tables that
+  // came out the other way round between two runs (each fitted where the other was) have not
+  // moved: each place is matched to a sighting of the model there, its own first.
+  const auto apart = [&](const fmdb::Sighting& b, const furn::Placement& p) {
+    const double moved = (b.T_world_item.translation() - p.T_world_item.translation()).norm();
+    // Turned, up to the model's symmetry: a round basket never turns, a table turned half way is where it was.
+    const auto period = yaw_period_of.find(p.model);
+    const double turned = turn_deg(yaw_of(b.T_world_item), yaw_of(p.T_world_item), period == yaw_period_of.end() ? 2.0 * M_PI : period->second);
+    return std::pair{moved, turned};
+  };
+  const auto within = [&](const fmdb::Sighting& b, const furn::Placement& p) {
+    const auto [moved, turned] = apart(b, p);
+    return model_of_item[b.fm_id] == p.model && moved <= kMovedM && turned <= kMovedDeg;
+  };
+  std::vector<char> place_matched(out.result.placed.size(), 0), sighting_used(before.size(), 0);
+  for (int own_first = 1; own_first >= 0; --own_first) {
+    for (std::size_t i = 0; i < out.result.placed.size(); ++i) {
+      for (std::size_t j = 0; j < before.size() && !place_matched[i]; ++j) {
+        if (sighting_used[j] || (own_first && before[j].fm_id != out.result.placed[i].fm_id) || !within(before[j], out.result.placed[i])) continue;
+        place_matched[i] = sighting_used[j] = 1;
+      }
+    }
+  }
   std::map<std::string, std::map<std::string, int>> votes;
   for (const auto& p : out.result.placed) ++votes[p.room][fm_room_of_item[p.fm_id]];
   std::map<std::string, std::string> fm_name;
@@ -103,7 +130,8 @@ Result<FurnitureStage> run_furniture(const fs::path& dir, const fs::path& fm_fil
   nlohmann::json rooms = nlohmann::json::object();
   for (const auto& r : model.rooms) rooms[r.id] = {{"fm_room", fm_name.count(r.id) ? fm_name[r.id] : ""}, {"seen", nlohmann::json::array()},
                                                    {"elsewhere_in_records", nlohmann::json::array()}, {"moved", nlohmann::json::array()}};
-  for (const auto& p : out.result.placed) {
+  for (std::size_t i = 0; i < out.result.placed.size(); ++i) {
+    const furn::Placement& p = out.result.placed[i];
     nlohmann::json item = {{"fm_id", p.fm_id}, {"tag", p.tag}, {"class", p.cls}, {"model", p.model}, {"T_world_item", pose_to_json(p.T_world_item)},
                            {"d_cm", p.d_cm}, {"P_pct", p.p_pct}};
     out.json.push_back({{"fm_id", p.fm_id}, {"tag", p.tag}, {"class", p.cls}, {"model", p.model}, {"room", p.room},
@@ -114,15 +142,10 @@ Result<FurnitureStage> run_furniture(const fs::path& dir, const fs::path& fm_fil
       rooms[p.room]["elsewhere_in_records"].push_back({{"fm_id", p.fm_id}, {"recorded_room", recorded}});
     }
     for (const auto& b : before) {
-      if (b.fm_id != p.fm_id) continue;
-      const double moved = (b.T_world_item.translation() - p.T_world_item.translation()).norm();
-      // Turned, up to the model's symmetry: a round basket never turns, a table turned half way is where it was.
-      const auto period = yaw_period_of.find(p.model);
-      const double turned = turn_deg(yaw_of(b.T_world_item), yaw_of(p.T_world_item), period == yaw_period_of.end() ? 2.0 * M_PI : period->second);
-      if (moved > kMovedM || turned > kMovedDeg) {
-        rooms[p.room]["moved"].push_back({{"fm_id", p.fm_id}, {"moved_m", moved}, {"turned_deg", turned}});
-        out.moved.push_back(p.fm_id);
-      }
+      if (b.fm_id != p.fm_id || place_matched[i]) continue;
+      const auto [moved, turned] = apart(b, p);
+      rooms[p.room]["moved"].push_back({{"fm_id", p.fm_id}, {"moved_m", moved}, {"turned_deg", turned}});
+      out.moved.push_back(p.fm_id);
     }
   }
   // Seen last run, not seen now although the database still holds them: removed (or hidden).

@@ -4,10 +4,12 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <limits>
 #include <map>
 #include <memory>
 #include <numeric>
 #include <optional>
+#include <unordered_map>
 #include <unordered_set>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -177,6 +179,8 @@ std::vector<Region> slice_regions(const RoomCloud& rc, double z0, double z1, dou
 // The model's surface, sampled, with normals (item frame).
 struct Samples {
   std::vector<V3> p, n;
+  std::shared_ptr<const reg::KdTree> tree;  // of p, in the model's frame
+  V3 lo = V3::Zero(), hi = V3::Zero();       // p's bounds
 };
 
 Samples sample_surface(const TriangleMesh& mesh) {
@@ -196,6 +200,17 @@ Samples sample_surface(const TriangleMesh& mesh) {
         s.p.push_back(a + u * (b - a) + v * (c - a));
         s.n.push_back(n);
       }
+    }
+  }
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(s.p.size());
+  for (const V3& q : s.p) points.push_back(q.cast<float>());
+  s.tree = std::make_shared<const reg::KdTree>(std::move(points));
+  if (!s.p.empty()) {
+    s.lo = s.hi = s.p.front();
+    for (const V3& q : s.p) {
+      s.lo = s.lo.cwiseMin(q);
+      s.hi = s.hi.cwiseMax(q);
     }
   }
   return s;
@@ -220,7 +235,7 @@ struct Fit {
 // before the full refinement of the best few. from_coarse: T is a coarse stage's result, whose
 // widest reach is not run again.
 Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& target, const std::vector<V3>& stations,
-           Eigen::Isometry3d T, double inlier_m, bool coarse = false, bool from_coarse = false) {
+           Eigen::Isometry3d T, double inlier_m, bool both_ways, bool coarse = false, bool from_coarse = false) {
   // Visible samples: facing a station of the room, not the underside.
   std::vector<std::size_t> visible;
   for (std::size_t i = 0; i < s.p.size(); ++i) {
@@ -233,31 +248,71 @@ Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& tar
   Fit fit;
   fit.visible = visible.size();
   if (visible.size() < 20) return fit;
+  std::vector<char> is_visible(s.p.size(), 0);
+  for (const std::size_t i : visible) is_visible[i] = 1;
   // The iterations run on a strided subset; the score on every visible sample.
   std::vector<std::size_t> subset;
   const std::size_t stride = std::max<std::size_t>(1, visible.size() / (coarse ? kCoarseSamples : kIcpSamples));
   for (std::size_t k = 0; k < visible.size(); k += stride) subset.push_back(visible[k]);
+  // As many of the points the other way round (a dense room holds 10^5 near a wardrobe).
+  const std::size_t target_stride = std::max<std::size_t>(1, target.size() / subset.size());
   for (const double reach : kIcpReach) {
     if (coarse && reach != kIcpReach[0]) break;
     if (from_coarse && reach == kIcpReach[0]) continue;
     for (int it = 0; it < kIcpIterations; ++it) {
-      Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
-      Eigen::Vector4d b = Eigen::Vector4d::Zero();
-      int pairs = 0;
+      // both_ways (the scan lines at the item farther apart than the finest reach): each half
+      // the weight, the model's samples to their nearest points and the points near the model
+      // to their nearest samples. Most samples then have no point near and the few points
+      // pair with many samples each; every point of the item, though, lies on the model
+      // (noisy living room through the devices: mean d 0.31 -> 0.22 cm, worst 1.04 -> 0.68 cm).
+      Eigen::Matrix4d A = Eigen::Matrix4d::Zero(), A_back = Eigen::Matrix4d::Zero();
+      Eigen::Vector4d b = Eigen::Vector4d::Zero(), b_back = Eigen::Vector4d::Zero();
+      int pairs = 0, back_pairs = 0;
+      const auto add = [&](const V3& pw, const V3& nw, const V3& q, Eigen::Matrix4d& AA, Eigen::Vector4d& bb) {
+        const double e = (pw - q).dot(nw);
+        Eigen::Vector4d J;
+        J << pw.cross(nw).z(), nw.x(), nw.y(), nw.z();
+        const double w = 1.0 / (1.0 + (e * e) / (0.25 * reach * reach));  // Cauchy: clutter pulls little
+        AA += w * J * J.transpose();
+        bb -= w * J * e;
+      };
       for (const std::size_t i : subset) {
         const V3 pw = T * s.p[i], nw = T.linear() * s.n[i];
         std::uint32_t k = 0;
         float d2 = 0;
         if (!tree.nearest(pw.cast<float>(), static_cast<float>(reach * reach), k, d2)) continue;
-        const double e = (pw - target[k]).dot(nw);
-        Eigen::Vector4d J;
-        J << pw.cross(nw).z(), nw.x(), nw.y(), nw.z();
-        const double w = 1.0 / (1.0 + (e * e) / (0.25 * reach * reach));  // Cauchy: clutter pulls little
-        A += w * J * J.transpose();
-        b -= w * J * e;
+        add(pw, nw, target[k], A, b);
         ++pairs;
       }
+      if (both_ways && s.tree) {
+        const Eigen::Isometry3d inv = T.inverse();
+        for (std::size_t t = 0; t < target.size(); t += target_stride) {
+          const V3& q = target[t];
+          const V3 qi = inv * q;
+          if ((qi.array() < s.lo.array() - reach).any() || (qi.array() > s.hi.array() + reach).any()) continue;
+          // The nearest sample of a face a station sees: a thin wall's two faces lie within
+          // the noise of each other, and the one turned away was never scanned.
+          std::uint32_t k = 0;
+          float d2_nearest = 0;
+          if (!s.tree->nearest(qi.cast<float>(), static_cast<float>(reach * reach), k, d2_nearest)) continue;
+          if (!is_visible[k]) {
+            constexpr std::size_t kFaces = 4;
+            std::array<std::uint32_t, kFaces> idx{};
+            std::array<float, kFaces> d2{};
+            const std::size_t found = s.tree->knn(qi.cast<float>(), kFaces, idx.data(), d2.data());
+            const auto* seen = std::find_if(idx.begin(), idx.begin() + static_cast<std::ptrdiff_t>(found), [&](std::uint32_t j) { return is_visible[j] != 0; });
+            if (seen == idx.begin() + static_cast<std::ptrdiff_t>(found) || d2[static_cast<std::size_t>(seen - idx.begin())] > reach * reach) continue;
+            k = *seen;
+          }
+          add(T * s.p[k], T.linear() * s.n[k], q, A_back, b_back);
+          ++back_pairs;
+        }
+      }
       if (pairs < 10) break;
+      if (back_pairs >= 10) {
+        A = 0.5 * (A / pairs + A_back / back_pairs);
+        b = 0.5 * (b / pairs + b_back / back_pairs);
+      }
       A += 1e-6 * Eigen::Matrix4d::Identity();
       const Eigen::Vector4d x = A.ldlt().solve(b);
       Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
@@ -312,6 +367,46 @@ std::optional<double> support_distance(const reg::KdTree& cloud, const V3& p, co
   return std::min(cap, along[m / 2]);
 }
 
+// Per station, a range image of the item's own placed surface (azimuth x elevation cells).
+class SelfShadow {
+ public:
+  SelfShadow(const Samples& s, const Eigen::Isometry3d& T, const std::vector<V3>& stations) : stations_(stations), cells_(stations.size()) {
+    const V3 centre = T.translation();
+    for (std::size_t k = 0; k < stations.size(); ++k) {
+      const double range = std::max(0.5, (centre - stations[k]).norm());
+      cell_rad_.push_back(kCell / range);
+      for (const V3& p : s.p) {
+        const V3 w = T * p;
+        const auto [key, r] = key_of(k, w);
+        auto [it, inserted] = cells_[k].try_emplace(key, r);
+        if (!inserted) it->second = std::min(it->second, r);
+      }
+    }
+  }
+  // `cos_incidence`: the sample's normal against the ray to the station.
+  bool hidden(std::size_t k, const V3& w, double cos_incidence) const {
+    const auto [key, r] = key_of(k, w);
+    const auto it = cells_[k].find(key);
+    if (it == cells_[k].end()) return false;
+    const double c = std::clamp(cos_incidence, 0.05, 1.0);
+    const double depth = 0.01 + kCell * std::sqrt(1.0 - c * c) / c;  // its own surface across one cell
+    return r - it->second > std::min(depth, 0.10);
+  }
+
+ private:
+  static constexpr double kCell = 0.02;
+  std::pair<std::int64_t, double> key_of(std::size_t k, const V3& w) const {
+    const V3 d = w - stations_[k];
+    const double r = d.norm();
+    const auto az = static_cast<std::int64_t>(std::floor((std::atan2(d.y(), d.x()) + M_PI) / cell_rad_[k]));
+    const auto el = static_cast<std::int64_t>(std::floor((std::atan2(d.z(), std::hypot(d.x(), d.y())) + M_PI) / cell_rad_[k]));
+    return {az * 1000003 + el, r};
+  }
+  const std::vector<V3>& stations_;
+  std::vector<double> cell_rad_;
+  std::vector<std::unordered_map<std::int64_t, double>> cells_;
+};
+
 // The fit's scores over the surface the stations could see: a sample facing a station counts
 // only when nothing of the room (placed items included) stands between them — a chair behind
 // a desk shows its upper half, and its hidden legs are no evidence against it. Nor is a sample
@@ -335,6 +430,12 @@ Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, co
     if (nw.z() >= -0.5) facing.push_back(i);
   }
   const std::size_t stride = std::max<std::size_t>(1, facing.size() / kSamples);
+  // The item hides parts of itself (a chair's seat its legs' inner faces, a table's top its
+  // frame): per station, the nearest range of its placed surface in cells of 2 cm at the
+  // item's distance; a sample farther than that by more than its own surface's depth across
+  // a cell at its incidence is behind its own front, no evidence against the fit (two more
+  // four-leg chairs found on the noisy school).
+  const SelfShadow shadow(s, fit.T, stations);
   std::vector<std::size_t> nearest_first(stations.size());
   double sum = 0.0;
   int within = 0, counted = 0, unresolved = 0;
@@ -353,7 +454,7 @@ Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, co
       const double length = ray.norm();
       if (nw.dot(ray) <= 0.0 || length < 1e-6) continue;
       const V3 dir = ray / length;
-      bool blocked = false;
+      bool blocked = shadow.hidden(at, pw, nw.dot(dir));
       for (double t = 0.04; t < std::min(length, kReach) && !blocked; t += step) {
         std::uint32_t idx = 0;
         float d2 = 0;
@@ -750,6 +851,7 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
     std::vector<std::size_t> target_index;
     std::unique_ptr<reg::KdTree> tree;
     double floor_z = 0.0;
+    bool both_ways = false;  // ICP both ways round: the scan lines there farther apart than its finest reach
     std::vector<Fit> coarse, fits;
     std::vector<char> refined;
   };
@@ -767,6 +869,12 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
     }
     pw.tree = std::make_unique<reg::KdTree>(std::move(tf));
     pw.floor_z = proc::z_on(rc.floor, proposals[p].centre);
+    // The lines' spacing at the item: the angular step times the nearest station's range, or
+    // the cloud's own spacing where the step is not known (imported scans).
+    double nearest_station = std::numeric_limits<double>::infinity();
+    for (const V3& st : rc.stations) nearest_station = std::min(nearest_station, (st.head<2>() - proposals[p].centre).norm());
+    const double line_spacing = config.angular_step_rad > 0.0 && std::isfinite(nearest_station) ? config.angular_step_rad * nearest_station : spacing;
+    pw.both_ways = line_spacing > kIcpReach[std::size(kIcpReach) - 1];
     pw.coarse.resize(proposals[p].starts.size());
     pw.fits.resize(proposals[p].starts.size());
     pw.refined.assign(proposals[p].starts.size(), 0);
@@ -779,7 +887,8 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
     const auto [p, k] = jobs[j];
     ProposalWork& pw = work[p];
     const auto& start = proposals[p].starts[k];
-    pw.coarse[k] = refine(samples, *pw.tree, pw.target, rc.stations, pose_xy_yaw(start.first, pw.floor_z, start.second), config.fit_inlier_m, true);
+    pw.coarse[k] = refine(samples, *pw.tree, pw.target, rc.stations, pose_xy_yaw(start.first, pw.floor_z, start.second), config.fit_inlier_m,
+                          pw.both_ways, true);
   });
   for (ProposalWork& pw : work) {
     std::vector<std::size_t> ranked(pw.coarse.size());
@@ -803,7 +912,7 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
   parallel_for_each_index(jobs.size(), config.threads, [&](std::size_t j) {
     const auto [p, k] = jobs[j];
     ProposalWork& pw = work[p];
-    Fit f = refine(samples, *pw.tree, pw.target, rc.stations, pw.coarse[k].T, config.fit_inlier_m, false, true);
+    Fit f = refine(samples, *pw.tree, pw.target, rc.stations, pw.coarse[k].T, config.fit_inlier_m, pw.both_ways, false, true);
     // A wardrobe's back stands to a wall: of the two ways round a plain box, the one whose
     // back (the model's -y face) is nearer a wall.
     if (c.model.cls == "wardrobe") {
@@ -814,7 +923,7 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
         return gap;
       };
       const Eigen::Isometry3d turned = f.T * Eigen::AngleAxisd(M_PI, V3::UnitZ());
-      if (back_gap(turned) < back_gap(f.T)) f = refine(samples, *pw.tree, pw.target, rc.stations, turned, config.fit_inlier_m);
+      if (back_gap(turned) < back_gap(f.T)) f = refine(samples, *pw.tree, pw.target, rc.stations, turned, config.fit_inlier_m, pw.both_ways);
     }
     pw.fits[k] = f;
   });
@@ -869,8 +978,8 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
     const reg::KdTree occluders(std::move(near)), cloud_near(std::move(alive_near));
     const Fit scored = visible_score(samples, t.fit, cloud_near, occluders, rc.stations, config.fit_inlier_m, pixel,
                                      spacing, config.angular_step_rad);
-    spdlog::debug("  {} at ({:.2f}, {:.2f}): fit d {:.2f} cm P {:.1f} % on its facing surface, d {:.2f} cm P {:.1f} % on what the stations saw",
-                  c.item.fm_id, at.x(), at.y(), 100 * t.fit.d, t.fit.p, 100 * scored.d, scored.p);
+    spdlog::debug("  {} at ({:.2f}, {:.2f}) yaw {:.1f} deg: fit d {:.2f} cm P {:.1f} % on its facing surface, d {:.2f} cm P {:.1f} % on what the stations saw",
+                  c.item.fm_id, at.x(), at.y(), yaw_of(t.fit.T) * 180.0 / M_PI, 100 * t.fit.d, t.fit.p, 100 * scored.d, scored.p);
     t.fit = scored;
   });
   spdlog::debug("  scored in {:.3f} s", std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
