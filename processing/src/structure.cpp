@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <string>
@@ -558,11 +559,6 @@ struct RoomLines {
 // along it, nothing was seen there: the outline only closes where the data ends.
 bool observed(const WallFit& fit) { return fit.ok || fit.inliers > 0; }
 
-// A step the top view put between two parallel walls that no wall surface backs was the
-// raster's raggedness: it goes, and so does the shorter of the two, the longer one's wall.
-// So does a step to a shorter line no surface backs at all, whatever the step's own fit: it
-// joins a wall to nothing (a 0.22 m spur at a classroom corner of the 1 deg school, whose
-// 0.21 m step caught 37 points of the corner 8.6 deg askew and stood as a false wall).
 // A step no station saw stands where the wall on the room's side of it ends: that end is the
 // corner the room wraps around, in every station's view, where the other wall's start lies in
 // its shadow. Its last points along the wall (the third from the end, past a stray mixed pixel)
@@ -593,9 +589,14 @@ void place_hidden_step(RoomLines& lines, std::size_t k) {
   spdlog::debug("structure: a hidden step placed where line {} {}, {:.3f} m from its top view", front, after_in_front ? "starts" : "ends", shift);
 }
 
+// A step the top view put between two parallel walls that no wall surface backs was the
+// raster's raggedness: it goes, and so does the shorter of the two, the longer one's wall.
+// So does a step to a shorter line no surface backs at all, whatever the step's own fit: it
+// joins a wall to nothing (a 0.22 m spur at a classroom corner of the 1 deg school, whose
+// 0.21 m step caught 37 points of the corner 8.6 deg askew and stood as a false wall).
 // A step that faces away from every station of the room between two fitted walls that are not
 // one stays, unobserved: the outline steps there though nothing could be seen of it (a wall
-// stepping out 0.2 m beyond the stations' side of the room).
+// stepping out 0.12 m, the step turned away from both stations: trap-stepped-wall).
 void drop_unbacked_steps(RoomLines& lines) {
   for (std::size_t k = 0; k < lines.size() && lines.size() > 3;) {
     const std::size_t m = lines.size();
@@ -608,13 +609,9 @@ void drop_unbacked_steps(RoomLines& lines) {
       continue;
     }
     if (hidden_step) {
-      {
-        const Eigen::Vector4d pa = lines.plane(before);
-        const double plane_gap = pa.head<2>().normalized().dot(lines.on_plane(after)) + pa.w() / pa.head<2>().norm();
-        spdlog::debug("structure: hidden step {} at ({:.2f}, {:.2f}) {:.2f} m between {} ({:.2f} m, {} inliers) and {} ({:.2f} m, {} inliers): planes {:.3f} m apart",
-                      k, lines.room.candidates[k].point.x(), lines.room.candidates[k].point.y(), lines.length(k), before, lines.length(before),
-                      lines.fits[before].inliers, after, lines.length(after), lines.fits[after].inliers, plane_gap);
-      }
+      spdlog::debug("structure: hidden step {} at ({:.2f}, {:.2f}), {:.2f} m, between line {} ({:.2f} m, {} inliers) and line {} ({:.2f} m, {} inliers)",
+                    k, lines.room.candidates[k].point.x(), lines.room.candidates[k].point.y(), lines.length(k), before, lines.length(before),
+                    lines.fits[before].inliers, after, lines.length(after), lines.fits[after].inliers);
       lines.fits[k].why = "a step between two parallel walls that faces away from every station of the room, drawn where the wall on the "
                           "room's side of it ends";
       place_hidden_step(lines, k);
