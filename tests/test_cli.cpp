@@ -538,6 +538,15 @@ TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
     EXPECT_EQ((*metrics)["walls"].value("false", -1), 0) << name << ": " << (*metrics)["walls"]["false_ids"].dump();
     EXPECT_EQ((*metrics)["walls"].value("missed", -1), 0) << name << ": " << (*metrics)["walls"]["missed_ids"].dump();
     EXPECT_LE((*metrics)["walls"].value("dw_cm_mean", 1e9), 2.0) << name;
+    // Issue 13's noisy target on the school, not reached: measured 40 of 54, 0 false, worst d
+    // 1.16 cm (37 of 54 and the round basket B03 false on the square B02's place, worst 2.45 cm,
+    // before the two-way ICP, the self-shadow and the cloud's left-out bands in the score).
+    if (name == "noisy") {
+      const auto& f = (*metrics)["furniture"];
+      EXPECT_EQ(f.value("false", -1), 0) << f["false_ids"].dump();
+      EXPECT_GE(f.value("matched", 0), 40);
+      for (const auto& item : f["per_item"]) EXPECT_LE(item.value("d_cm", 1e9), 1.5) << item.dump();
+    }
   }
 
   // Issue 12's default-profile figures through the devices: doors within 1 cm (centre, width,

@@ -58,6 +58,24 @@ struct RoomCloud {
   std::vector<V3> stations;
   std::vector<Eigen::Vector4d> walls;  // planes, normal into the room
   Eigen::Vector4d floor{0, 0, 1, 0};
+  struct Band {
+    Eigen::Vector4d plane;
+    V2 start, end;
+  };
+  std::vector<Band> wall_bands;  // every wall of the room, whose points are left out near it
+
+  // Where the room's cloud was left out (the floor's margin, a wall's band): a model's surface
+  // there has no point near it whatever the fit, so it is no evidence either way (a basket in
+  // a corner, 1-2 cm off both walls).
+  bool left_out(const V3& p) const {
+    if (p.z() - proc::z_on(floor, p.head<2>()) < kFloorMargin) return true;
+    for (const Band& w : wall_bands) {
+      const V2 dir = (w.end - w.start).normalized();
+      const double u = dir.dot(p.head<2>() - w.start);
+      if (std::abs(w.plane.head<3>().dot(p) + w.plane.w()) < kWallMargin && u > -kWallMargin && u < (w.end - w.start).norm() + kWallMargin) return true;
+    }
+    return false;
+  }
 };
 
 RoomCloud room_cloud(const PointCloud& cloud, const proc::BuildingModel& model, const proc::Room& room, const std::vector<V3>& stations) {
@@ -70,6 +88,10 @@ RoomCloud room_cloud(const PointCloud& cloud, const proc::BuildingModel& model, 
   for (const int s : room.stations) {
     if (s >= 0 && static_cast<std::size_t>(s) < stations.size()) rc.stations.push_back(stations[static_cast<std::size_t>(s)]);
   }
+  for (const int wi : room.walls) {
+    const proc::Wall& w = model.walls[static_cast<std::size_t>(wi)];
+    rc.wall_bands.push_back({w.plane, w.start, w.end});
+  }
   V2 lo(1e30, 1e30), hi(-1e30, -1e30);
   for (const auto& p : room.outline) {
     lo = lo.cwiseMin(p);
@@ -80,19 +102,11 @@ RoomCloud room_cloud(const PointCloud& cloud, const proc::BuildingModel& model, 
     if (p.x() < lo.x() || p.y() < lo.y() || p.x() > hi.x() || p.y() > hi.y()) continue;
     const double up = p.z() - proc::z_on(room.floor_plane, p.head<2>());
     const double down = proc::z_on(room.ceiling_plane, p.head<2>()) - p.z();
-    if (up < kFloorMargin || down < 0.03) continue;
+    if (down < 0.03) continue;
     if (!proc::inside_outline(room.outline, p.head<2>())) continue;
-    // Near a wall: close to its plane within its extent (a room's outline need not be convex,
-    // so a wall's plane may cross the room elsewhere).
-    bool near_wall = false;
-    for (const int wi : room.walls) {
-      const proc::Wall& w = model.walls[static_cast<std::size_t>(wi)];
-      const double dist = std::abs(w.plane.head<3>().dot(p) + w.plane.w());
-      const V2 dir = (w.end - w.start).normalized();
-      const double u = dir.dot(p.head<2>() - w.start);
-      near_wall = near_wall || (dist < kWallMargin && u > -kWallMargin && u < (w.end - w.start).norm() + kWallMargin);
-    }
-    if (near_wall) continue;
+    // The floor's margin, and near a wall: close to its plane within its extent (a room's
+    // outline need not be convex, so a wall's plane may cross the room elsewhere).
+    if (rc.left_out(p)) continue;
     // A column is structure, not furniture (a round basket has a column's cross-section).
     bool on_column = false;
     for (const int ci : room.columns) {
@@ -415,8 +429,9 @@ class SelfShadow {
 // from a scanner stepping 1 degree falls between two lines as often as not. Those are left out
 // only while they are fewer than the samples with support, so a fit in empty space or on
 // a few stray points keeps the verdict of its misses.
-Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, const reg::KdTree& occluders, const std::vector<V3>& stations,
+Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, const reg::KdTree& occluders, const RoomCloud& rc,
                   double inlier_m, double step, double spacing, double angular_step_rad) {
+  const std::vector<V3>& stations = rc.stations;
   constexpr double kReach = 1.2;  // occluders this far along the ray toward the station
   constexpr double kCap = 0.05;
   // A surface the scanner sampled every `spacing` has a point within spacing / sqrt(2) of any
@@ -442,6 +457,7 @@ Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, co
   for (std::size_t k = 0; k < facing.size(); k += stride) {
     const std::size_t i = facing[k];
     const V3 pw = fit.T * s.p[i], nw = fit.T.linear() * s.n[i];
+    if (rc.left_out(pw)) continue;
     // Which station sees it matters only for the line spacing; whether one does, in any order.
     std::iota(nearest_first.begin(), nearest_first.end(), std::size_t{0});
     if (angular_step_rad > 0.0) {
@@ -976,7 +992,7 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
       near.push_back(rc.points[i].cast<float>());
     }
     const reg::KdTree occluders(std::move(near)), cloud_near(std::move(alive_near));
-    const Fit scored = visible_score(samples, t.fit, cloud_near, occluders, rc.stations, config.fit_inlier_m, pixel,
+    const Fit scored = visible_score(samples, t.fit, cloud_near, occluders, rc, config.fit_inlier_m, pixel,
                                      spacing, config.angular_step_rad);
     spdlog::debug("  {} at ({:.2f}, {:.2f}) yaw {:.1f} deg: fit d {:.2f} cm P {:.1f} % on its facing surface, d {:.2f} cm P {:.1f} % on what the stations saw",
                   c.item.fm_id, at.x(), at.y(), yaw_of(t.fit.T) * 180.0 / M_PI, 100 * t.fit.d, t.fit.p, 100 * scored.d, scored.p);
