@@ -65,8 +65,8 @@ struct RoomCloud {
   std::vector<Band> wall_bands;  // every wall of the room, whose points are left out near it
 
   // Where the room's cloud was left out (the floor's margin, a wall's band): a model's surface
-  // there has no point near it whatever the fit, so it is no evidence either way (a basket in
-  // a corner, 1-2 cm off both walls).
+  // there has no point near it whatever the fit, so it is no evidence either way (the noisy
+  // school's round basket B03 in a corner, near both walls).
   bool left_out(const V3& p) const {
     if (p.z() - proc::z_on(floor, p.head<2>()) < kFloorMargin) return true;
     for (const Band& w : wall_bands) {
@@ -278,7 +278,7 @@ Fit refine(const Samples& s, const reg::KdTree& tree, const std::vector<V3>& tar
       // the weight, the model's samples to their nearest points and the points near the model
       // to their nearest samples. Most samples then have no point near and the few points
       // pair with many samples each; every point of the item, though, lies on the model
-      // (noisy living room through the devices: mean d 0.31 -> 0.22 cm, worst 1.04 -> 0.68 cm).
+      // (noisy living room through the devices: mean d 0.31 -> 0.23 cm, worst 1.04 -> 0.86 cm).
       Eigen::Matrix4d A = Eigen::Matrix4d::Zero(), A_back = Eigen::Matrix4d::Zero();
       Eigen::Vector4d b = Eigen::Vector4d::Zero(), b_back = Eigen::Vector4d::Zero();
       int pairs = 0, back_pairs = 0;
