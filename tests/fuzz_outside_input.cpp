@@ -230,9 +230,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     auto client = dev::tls::TcpSocket::connect("127.0.0.1", port, std::chrono::milliseconds(1000));
     if (!client) __builtin_trap();
     (void)client->write_all({data, size}, std::chrono::milliseconds(100));
+    // Half-closed: a request cut short ends at once (the server reads EOF, not its request
+    // timeout), and the server's own close ends the read below. A short poll here would cost
+    // its whole timeout on every input that draws no answer (5 ms: 200 inputs/s at most).
+    ::shutdown(client->fd(), SHUT_WR);
     pollfd p{client->fd(), POLLIN, 0};
     std::uint8_t sink[4096];
-    while (::poll(&p, 1, 5) > 0 && ::recv(client->fd(), sink, sizeof sink, 0) > 0) {
+    while (::poll(&p, 1, 1000) > 0 && ::recv(client->fd(), sink, sizeof sink, 0) > 0) {
     }
   }
   auto client = dev::tls::TcpSocket::connect("127.0.0.1", port, std::chrono::milliseconds(1000));

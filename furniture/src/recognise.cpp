@@ -194,7 +194,7 @@ std::vector<Region> slice_regions(const RoomCloud& rc, double z0, double z1, dou
 struct Samples {
   std::vector<V3> p, n;
   std::shared_ptr<const reg::KdTree> tree;  // of p, in the model's frame
-  V3 lo = V3::Zero(), hi = V3::Zero();       // p's bounds
+  V3 lo = V3::Zero(), hi = V3::Zero();       // p's bounds: the model's box
 };
 
 Samples sample_surface(const TriangleMesh& mesh) {
@@ -384,24 +384,15 @@ std::optional<double> support_distance(const reg::KdTree& cloud, const V3& p, co
 // Per station, a range image of the item's own placed surface (azimuth x elevation cells).
 class SelfShadow {
  public:
-  SelfShadow(const Samples& s, const Eigen::Isometry3d& T, const std::vector<V3>& stations) : stations_(stations), cells_(stations.size()) {
-    const V3 centre = T.translation();
-    for (std::size_t k = 0; k < stations.size(); ++k) {
-      const double range = std::max(0.5, (centre - stations[k]).norm());
-      cell_rad_.push_back(kCell / range);
-      for (const V3& p : s.p) {
-        const V3 w = T * p;
-        const auto [key, r] = key_of(k, w);
-        auto [it, inserted] = cells_[k].try_emplace(key, r);
-        if (!inserted) it->second = std::min(it->second, r);
-      }
-    }
-  }
-  // `cos_incidence`: the sample's normal against the ray to the station.
-  bool hidden(std::size_t k, const V3& w, double cos_incidence) const {
+  SelfShadow(const Samples& s, const Eigen::Isometry3d& T, const std::vector<V3>& stations)
+      : samples_(s), T_world_item_(T), stations_(stations), cell_rad_(stations.size(), 0.0), cells_(stations.size()) {}
+  // `cos_incidence`: the sample's normal against the ray to the station. A station's image is
+  // made when it is first asked for: most samples are decided by their nearest station.
+  bool hidden(std::size_t k, const V3& w, double cos_incidence) {
+    if (!cells_[k]) build(k);
     const auto [key, r] = key_of(k, w);
-    const auto it = cells_[k].find(key);
-    if (it == cells_[k].end()) return false;
+    const auto it = cells_[k]->find(key);
+    if (it == cells_[k]->end()) return false;
     const double c = std::clamp(cos_incidence, 0.05, 1.0);
     const double depth = 0.01 + kCell * std::sqrt(1.0 - c * c) / c;  // its own surface across one cell
     return r - it->second > std::min(depth, 0.10);
@@ -409,6 +400,16 @@ class SelfShadow {
 
  private:
   static constexpr double kCell = 0.02;
+  void build(std::size_t k) {
+    const double range = std::max(0.5, (T_world_item_.translation() - stations_[k]).norm());
+    cell_rad_[k] = kCell / range;
+    auto& cells = cells_[k].emplace();
+    for (const V3& p : samples_.p) {
+      const auto [key, r] = key_of(k, T_world_item_ * p);
+      auto [it, inserted] = cells.try_emplace(key, r);
+      if (!inserted) it->second = std::min(it->second, r);
+    }
+  }
   std::pair<std::int64_t, double> key_of(std::size_t k, const V3& w) const {
     const V3 d = w - stations_[k];
     const double r = d.norm();
@@ -416,9 +417,11 @@ class SelfShadow {
     const auto el = static_cast<std::int64_t>(std::floor((std::atan2(d.z(), std::hypot(d.x(), d.y())) + M_PI) / cell_rad_[k]));
     return {az * 1000003 + el, r};
   }
+  const Samples& samples_;
+  const Eigen::Isometry3d T_world_item_;
   const std::vector<V3>& stations_;
   std::vector<double> cell_rad_;
-  std::vector<std::unordered_map<std::int64_t, double>> cells_;
+  std::vector<std::optional<std::unordered_map<std::int64_t, double>>> cells_;
 };
 
 // The fit's scores over the surface the stations could see: a sample facing a station counts
@@ -450,7 +453,7 @@ Fit visible_score(const Samples& s, const Fit& fit, const reg::KdTree& cloud, co
   // item's distance; a sample farther than that by more than its own surface's depth across
   // a cell at its incidence is behind its own front, no evidence against the fit (two more
   // four-leg chairs found on the noisy school).
-  const SelfShadow shadow(s, fit.T, stations);
+  SelfShadow shadow(s, fit.T, stations);
   std::vector<std::size_t> nearest_first(stations.size());
   double sum = 0.0;
   int within = 0, counted = 0, unresolved = 0;
@@ -809,7 +812,6 @@ double shape_yaw_period(const fmdb::ModelRecord& m) {
 struct ItemShape {
   Signature sig;
   Samples samples;
-  V3 lo = V3::Constant(1e30), hi = V3::Constant(-1e30);  // the model's box (item frame)
   V2 extent{0, 0};
   double size_tolerance = 0.0;
 };
@@ -836,9 +838,7 @@ ItemShape item_shape(const fmdb::ModelRecord& m, double tolerance) {
   }
   // The slice's extents carry the sampling and the edges' mixed pixels: a share of the size.
   shape.size_tolerance = std::max(tolerance, kSizeShare * std::max(sig.length, sig.width));
-  // The points inside the model's box are the item's once it is placed.
-  for (const V3& p : samples.p) shape.lo = shape.lo.cwiseMin(p), shape.hi = shape.hi.cwiseMax(p);
-  shape.extent = (shape.hi - shape.lo).head<2>();
+  shape.extent = (samples.hi - samples.lo).head<2>();
   return shape;
 }
 
@@ -856,8 +856,8 @@ std::vector<PlaceFit> fit_places(const Candidate& c, const ItemShape& shape, con
                                  const FurnitureConfig& config, double pixel, double spacing) {
   const Samples& samples = shape.samples;
   const V2 extent = shape.extent;
-  const V3& model_lo = shape.lo;
-  const V3& model_hi = shape.hi;
+  const V3& model_lo = samples.lo;
+  const V3& model_hi = samples.hi;
   auto tp = std::chrono::steady_clock::now();
   std::vector<PlaceFit> tried;
   // Every proposal's starts in one batch on the threads given, then every refinement in one:
@@ -1067,8 +1067,8 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
     const ItemShape& shape = shapes.at(c->model.name);
     const Signature& sig = shape.sig;
     const Samples& samples = shape.samples;
-    const V3& model_lo = shape.lo;
-    const V3& model_hi = shape.hi;
+    const V3& model_lo = samples.lo;  // the points inside the model's box are the item's once it is placed
+    const V3& model_hi = samples.hi;
     bool placed = false;
     for (const std::string& room_id : c->rooms) {
       auto rit = std::find_if(rooms.begin(), rooms.end(), [&](const RoomCloud& r) { return r.id == room_id; });

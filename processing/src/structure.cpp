@@ -423,6 +423,15 @@ struct RoomLines {
 
   std::size_t size() const { return room.candidates.size(); }
   double length(std::size_t k) const { return room.candidates[k].u1 - room.candidates[k].u0; }
+  // A line's two ends in the top view, in the outline's order.
+  Eigen::Vector2d start_of(std::size_t k) const {
+    const WallCandidate& c = room.candidates[k];
+    return c.point + c.u0 * c.direction;
+  }
+  Eigen::Vector2d end_of(std::size_t k) const {
+    const WallCandidate& c = room.candidates[k];
+    return c.point + c.u1 * c.direction;
+  }
   Eigen::Vector4d plane(std::size_t k) const {
     const WallCandidate& c = room.candidates[k];
     Eigen::Vector4d p;
@@ -567,9 +576,7 @@ void place_hidden_step(RoomLines& lines, std::size_t k) {
   const std::size_t m = lines.size();
   const std::size_t before = (k + m - 1) % m, after = (k + 1) % m;
   WallCandidate& step = lines.room.candidates[k];
-  const WallCandidate& a = lines.room.candidates[before];
-  const WallCandidate& b = lines.room.candidates[after];
-  const Eigen::Vector2d end_a = a.point + a.u1 * a.direction, start_b = b.point + b.u0 * b.direction;
+  const Eigen::Vector2d end_a = lines.end_of(before), start_b = lines.start_of(after);
   const bool after_in_front = (start_b - end_a).dot(lines.plane(before).head<2>().normalized()) > 0.0;
   const std::size_t front = after_in_front ? after : before;
   const Eigen::Vector2d along = lines.room.candidates[before].direction.normalized();
@@ -795,17 +802,14 @@ void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
       model.notes.push_back(room.id + ": wall line " + std::to_string(k) + " (" + fmt("%.2f m", lines.length(k)) +
                             ") has no fitted plane: " + lines.fits[k].why +
                             (observed(lines.fits[k]) ? "; kept at its top-view position"
-                                                     : "; the outline is closed there at its top-view position, an unobserved boundary "
-                                                       "rather than a wall"));
+                                                     : "; the outline is closed there by an unobserved boundary rather than a wall"));
     }
     const std::size_t next = (k + 1) % lines.size();
     Eigen::Vector2d corner;
     const Eigen::Vector4d a = lines.plane(k), b = lines.plane(next);
     const Eigen::Vector2d mid = 0.5 * (work.candidates[k].point + work.candidates[next].point);
     if (lines.size() < 3 || intersect(line_at(a, z_mid_at(mid)), line_at(b, z_mid_at(mid)), lines.w.config.min_corner_angle_deg, corner)) continue;
-    const WallCandidate& ca = work.candidates[k];
-    const WallCandidate& cb = work.candidates[next];
-    const Eigen::Vector2d end_a = ca.point + ca.u1 * ca.direction, start_b = cb.point + cb.u0 * cb.direction;
+    const Eigen::Vector2d end_a = lines.end_of(k), start_b = lines.start_of(next);
     const Eigen::Vector2d na = a.head<2>().normalized();
     const double step = (start_b - end_a).dot(na);  // positive into the room
     const Eigen::Vector2d along = step >= 0.0 ? na : Eigen::Vector2d(-na);
