@@ -480,6 +480,36 @@ TEST(Cli, NoisyLivingRoomThroughTheDevicesFindsWallsOpeningsAndFurniture) {
   fs::remove_all(out);
 }
 
+// Rougher still (15 mm + 0.3 mm/m at 1 degree, 2 degree tilt), through the devices: the open
+// door D1 came out a passage (its leaf's points near the hinge lie farther off its line than
+// 0.06 rad at that noise), the closed door D2 was missed (its 2 cm set-back within a 7 cm
+// cell's noise) and the square basket B2 too (its region 0.40 x 0.33 m with the points
+// scattered past its faces). Measured now: 3/3 with type and state, d_c 0.41 / 0.77 / 2.76 cm;
+// 12/12 items, worst d 0.94 cm; 16/16 walls.
+TEST(Cli, RoughLivingRoomThroughTheDevices) {
+  const fs::path out = fresh_dir("rough-living");
+  const CliRun demo = run("--quiet demo --scene living-room --scanner-profile rough --out " + out.string());
+  ASSERT_EQ(demo.exit_code, 0) << demo.output;
+  auto metrics = read_json(out / "metrics.json");
+  ASSERT_TRUE(metrics.ok()) << metrics.error().message;
+  EXPECT_EQ((*metrics)["walls"].value("matched", 0), 16);
+  EXPECT_EQ((*metrics)["walls"].value("false", -1), 0);
+  const auto& openings = (*metrics)["openings"];
+  EXPECT_EQ(openings.value("matched", 0), 3);
+  EXPECT_EQ(openings.value("false", -1), 0);
+  for (const auto& o : openings["per_opening"]) {
+    const std::string id = o.value("gt", std::string());
+    EXPECT_EQ(o.value("type", std::string()), o.value("gt_type", std::string("?"))) << id;
+    EXPECT_EQ(o.value("state", std::string()), o.value("gt_state", std::string("?"))) << id;
+    EXPECT_LE(o.value("dc_cm", 1e9), 3.0) << id;
+  }
+  const auto& furniture = (*metrics)["furniture"];
+  EXPECT_EQ(furniture.value("matched", 0), 12);
+  EXPECT_EQ(furniture.value("false", -1), 0);
+  for (const auto& item : furniture["per_item"]) EXPECT_LE(item.value("d_cm", 1e9), 1.5) << item.value("fm_id", std::string("?"));
+  fs::remove_all(out);
+}
+
 // The built-in scenes end to end: 5 scans for the living room at the default density, 30
 // for the school floor (at a coarser step to keep the suite quick).
 TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
@@ -538,13 +568,14 @@ TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
     EXPECT_EQ((*metrics)["walls"].value("false", -1), 0) << name << ": " << (*metrics)["walls"]["false_ids"].dump();
     EXPECT_EQ((*metrics)["walls"].value("missed", -1), 0) << name << ": " << (*metrics)["walls"]["missed_ids"].dump();
     EXPECT_LE((*metrics)["walls"].value("dw_cm_mean", 1e9), 2.0) << name;
-    // Issue 13's noisy target on the school, not reached: measured 40 of 54, 0 false, worst d
+    // Issue 13's noisy target on the school, not reached: measured 41 of 54, 0 false, worst d
     // 1.16 cm (37 of 54 and the round basket B03 false on the square B02's place, worst 2.45 cm,
-    // before the two-way ICP, the self-shadow and the cloud's left-out bands in the score).
+    // before the two-way ICP, the self-shadow and the cloud's left-out bands in the score; 40
+    // before a basket's region was looked at again without its pixels of one point: B02).
     if (name == "noisy") {
       const auto& f = (*metrics)["furniture"];
       EXPECT_EQ(f.value("false", -1), 0) << f["false_ids"].dump();
-      EXPECT_GE(f.value("matched", 0), 40);
+      EXPECT_GE(f.value("matched", 0), 41);
       for (const auto& item : f["per_item"]) EXPECT_LE(item.value("d_cm", 1e9), 1.5) << item.dump();
     }
   }

@@ -70,10 +70,15 @@ TEST(FurnitureAccuracy, LivingRoom) {
 // poses): never a false placement. The noisy target is every item; asserted is what is
 // reached. On the sparse profile the round basket B1 fitted the square basket B2's place better
 // than its own and took it (B2 then missed) until a tagged model of the same class, not yet
-// placed, could claim a place it fits better.
+// placed, could claim a place it fits better. On the rough profile (15 mm, 1 degree) the
+// square basket B2's slice region was 0.40 x 0.33 m with the scattered points past its faces
+// (no proposal for a 0.26 m basket): its pixels of one point are left out for a second look;
+// the round basket, offered that place too and leaving it to B2, then fits its own. The
+// chair C1 takes another chair's place there (11 of 12; 12 of 12 through the devices).
 TEST(FurnitureAccuracy, LivingRoomOnSparserAndNoisierProfiles) {
   if (std::getenv("TLSBIM_TEST_DEBUG") != nullptr) spdlog::set_level(spdlog::level::debug);
-  for (const auto& [profile, at_least] : {std::pair{std::string("sparse"), 11u}, std::pair{std::string("noisy"), 11u}}) {
+  for (const auto& [profile, at_least] :
+       {std::pair{std::string("sparse"), 12u}, std::pair{std::string("noisy"), 12u}, std::pair{std::string("rough"), 11u}}) {
     auto session = test::simulate_session(std::string(TLSBIM_SCENE_DIR) + "/living-room.yaml", std::nullopt, profile);
     ASSERT_TRUE(session.ok()) << session.error().message;
     const auto [cloud_world, stations] = test::merge_at_true_poses(*session);

@@ -183,6 +183,22 @@ TEST(OpeningsNoisy, SchoolFloor) {
   expect_found_within(m, 3.0);
 }
 
+// Rougher than the noisy profile (15 mm at 1 degree, 2 degree tilt): a closed leaf 2 cm
+// behind the face is within a cell's noise there (the set-back test pools the cells around),
+// and an open leaf's points near its hinge lie farther off its line than the angle allows
+// (the noise across it counts). The living room's doors were a passage and a miss.
+TEST(OpeningsRough, EveryOpeningWithItsTypeAndState) {
+  for (const std::string& scene : {kScene, std::string("living-room")}) {
+    const Modelled m = model_of("rough", scene);
+    EXPECT_EQ(m.metrics.gt, scene == kScene ? 5u : 3u) << scene;
+    EXPECT_EQ(m.metrics.matched, m.metrics.gt) << scene;
+    EXPECT_EQ(m.metrics.false_positive, 0u) << scene;
+    EXPECT_EQ(m.metrics.type_wrong, 0u) << scene;
+    EXPECT_EQ(m.metrics.state_wrong, 0u) << scene;
+    for (const auto& r : m.metrics.rows) EXPECT_LE(r.dc_cm, 3.0) << scene << " " << r.gt;
+  }
+}
+
 // A synthetic wall (4 m x 2.5 m, points every 5 mm) with a gap through its whole height,
 // framed by reveals on both sides: an opening there would cut the wall in two, so it is
 // explained in the notes and not modelled; the same gap stopping 0.5 m under the ceiling

@@ -134,6 +134,34 @@ struct Region {
   double length = 0.0, width = 0.0;  // extents along major and minor axes (2nd..98th percentile)
 };
 
+// A region's principal frame from its points: the scatter's axes, the extents along them
+// (2nd..98th percentile) and their centre.
+void measure(const RoomCloud& rc, Region& r) {
+  V2 mean = V2::Zero();
+  for (const auto i : r.points) mean += rc.points[i].head<2>();
+  mean /= static_cast<double>(r.points.size());
+  Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  for (const auto i : r.points) {
+    const V2 d = rc.points[i].head<2>() - mean;
+    scatter += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(scatter);
+  r.major = eig.eigenvectors().col(1).normalized();
+  const V2 minor(-r.major.y(), r.major.x());
+  std::vector<double> a, b;
+  for (const auto i : r.points) {
+    const V2 d = rc.points[i].head<2>() - mean;
+    a.push_back(d.dot(r.major));
+    b.push_back(d.dot(minor));
+  }
+  std::sort(a.begin(), a.end());
+  std::sort(b.begin(), b.end());
+  const auto q = [](const std::vector<double>& v, double f) { return v[static_cast<std::size_t>(f * static_cast<double>(v.size() - 1))]; };
+  r.length = q(a, 0.98) - q(a, 0.02);
+  r.width = q(b, 0.98) - q(b, 0.02);
+  r.centre = mean + 0.5 * (q(a, 0.98) + q(a, 0.02)) * r.major + 0.5 * (q(b, 0.98) + q(b, 0.02)) * minor;
+}
+
 // Compact regions of the alive points whose height lies in [z0, z1]: a binary image at
 // `pixel`, closed over `close` pixels, 8-connected.
 std::vector<Region> slice_regions(const RoomCloud& rc, double z0, double z1, double pixel, int close, const std::vector<char>* exclude = nullptr) {
@@ -162,31 +190,28 @@ std::vector<Region> slice_regions(const RoomCloud& rc, double z0, double z1, dou
   }
   for (auto& r : regions) {
     if (r.points.size() < 10) continue;
-    V2 mean = V2::Zero();
-    for (const auto i : r.points) mean += rc.points[i].head<2>();
-    mean /= static_cast<double>(r.points.size());
-    Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
-    for (const auto i : r.points) {
-      const V2 d = rc.points[i].head<2>() - mean;
-      scatter += d * d.transpose();
-    }
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(scatter);
-    r.major = eig.eigenvectors().col(1).normalized();
-    const V2 minor(-r.major.y(), r.major.x());
-    std::vector<double> a, b;
-    for (const auto i : r.points) {
-      const V2 d = rc.points[i].head<2>() - mean;
-      a.push_back(d.dot(r.major));
-      b.push_back(d.dot(minor));
-    }
-    std::sort(a.begin(), a.end());
-    std::sort(b.begin(), b.end());
-    const auto q = [](const std::vector<double>& v, double f) { return v[static_cast<std::size_t>(f * static_cast<double>(v.size() - 1))]; };
-    r.length = q(a, 0.98) - q(a, 0.02);
-    r.width = q(b, 0.98) - q(b, 0.02);
-    r.centre = mean + 0.5 * (q(a, 0.98) + q(a, 0.02)) * r.major + 0.5 * (q(b, 0.98) + q(b, 0.02)) * minor;
+    measure(rc, r);
     out.push_back(std::move(r));
   }
+  return out;
+}
+
+// The region without its pixels of a single point: a vertical face stacks the slice's scan
+// lines in one pixel, while mixed pixels and range noise past an edge scatter one by one
+// (the square basket beside the living room's sofa on the rough profile: 0.40 x 0.33 m with
+// them, 0.27 x 0.26 m without). Empty when too little is left.
+std::optional<Region> stacked_part(const RoomCloud& rc, const Region& r, double pixel) {
+  std::unordered_map<std::int64_t, int> count;
+  const auto key = [&](std::size_t i) {
+    return static_cast<std::int64_t>(std::floor(rc.points[i].x() / pixel)) * 1000003 + static_cast<std::int64_t>(std::floor(rc.points[i].y() / pixel));
+  };
+  for (const auto i : r.points) ++count[key(i)];
+  Region out;
+  for (const auto i : r.points) {
+    if (count[key(i)] >= 2) out.points.push_back(i);
+  }
+  if (out.points.size() < 10 || out.points.size() == r.points.size()) return std::nullopt;
+  measure(rc, out);
   return out;
 }
 
@@ -587,7 +612,14 @@ Region along(const RoomCloud& rc, const Region& r, V2 dir) {
 std::vector<Proposal> region_proposals(const RoomCloud& rc, const fmdb::ModelRecord& model, const Signature& sig, double pixel, int close,
                                        double size_tolerance) {
   std::vector<Proposal> out;
-  for (const Region& found : slice_regions(rc, sig.z0, sig.z1, pixel, close)) {
+  std::vector<Region> regions = slice_regions(rc, sig.z0, sig.z1, pixel, close);
+  const std::size_t sliced = regions.size();
+  for (std::size_t at = 0; at < sliced && sig.partial; ++at) {  // seen by their vertical faces (a table by its top)
+    if (regions[at].length <= sig.length + size_tolerance && regions[at].width <= sig.width + size_tolerance) continue;
+    if (auto part = stacked_part(rc, regions[at], pixel)) regions.push_back(std::move(*part));
+  }
+  for (std::size_t at = 0; at < regions.size(); ++at) {
+    const Region& found = regions[at];
     // Its scatter axes; and for a box that may stand in a corner (a wardrobe, a basket), the
     // nearest wall's axes: two faces seen in a corner make an L whose scatter axis is its diagonal.
     std::vector<Region> frames = {found};
@@ -636,7 +668,8 @@ std::vector<Proposal> region_proposals(const RoomCloud& rc, const fmdb::ModelRec
       p.centre = r.centre;
       p.err = err;
       p.how = model.cls + " from slice " + std::to_string(static_cast<int>(100 * sig.z0)) + ".." + std::to_string(static_cast<int>(100 * sig.z1)) + " cm" +
-              (&r == &frames.front() ? "" : sig.partial ? ", along its wall" : ", one of identical items side by side");
+              (&r == &frames.front() ? "" : sig.partial ? ", along its wall" : ", one of identical items side by side") +
+              (at < sliced ? "" : ", its pixels of one point left out");
       // The region's centre is the footprint's only when the whole of it was seen; a partial
       // view (a wardrobe's front) puts the box behind what was seen: both sides are tried.
       std::vector<V2> centres = {r.centre};
@@ -1081,23 +1114,38 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
       spdlog::debug("furniture: {} ({}) in {}: {} proposals in {:.3f} s", c->item.fm_id, c->model.name, rc.id, proposals.size(),
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
       tp = std::chrono::steady_clock::now();
-      const std::vector<PlaceFit> places = fit_places(*c, shape, rc, proposals, config, pixel, model.point_spacing_p90);
       // The best place, unless another tagged model of its class, still to be looked for, fits
-      // it better: a round basket fits a square basket's place nearly as well as its own.
+      // it better: a round basket fits a square basket's place nearly as well as its own. The
+      // places left to rivals go, and the rest are fitted again: only the places near the best
+      // are scored, and the item's own may be among the others (the rough living room's round
+      // basket, once the square one's place was proposed to it too).
+      std::vector<Proposal> remaining = proposals;
+      std::vector<PlaceFit> places;
       const PlaceFit* chosen = nullptr;
       const PlaceFit* poor = nullptr;
-      for (const PlaceFit& place : places) {
-        if (!fits_well(place.fit, model)) {
-          poor = &place;
-          break;
+      constexpr int kRivalRounds = 3;
+      for (int round = 0; round < kRivalRounds && chosen == nullptr && poor == nullptr && !remaining.empty(); ++round) {
+        places = fit_places(*c, shape, rc, remaining, config, pixel, model.point_spacing_p90);
+        std::vector<V2> left_to_rivals;
+        for (const PlaceFit& place : places) {
+          if (!fits_well(place.fit, model)) {
+            poor = &place;
+            break;
+          }
+          const Candidate* owner = better_rival(*c, shape, place, candidates, looked_for, shapes, rc, config, pixel, model);
+          if (owner == nullptr) {
+            chosen = &place;
+            break;
+          }
+          left_to_rivals.push_back(place.fit.T.translation().head<2>());
+          result.notes.push_back("item " + c->item.fm_id + " (" + c->model.name + "): the place at (" + fmt_xy(place.fit.T) + ") fits " +
+                                 owner->item.fm_id + " (" + owner->model.name + ") better; left to it");
         }
-        const Candidate* owner = better_rival(*c, shape, place, candidates, looked_for, shapes, rc, config, pixel, model);
-        if (owner == nullptr) {
-          chosen = &place;
-          break;
-        }
-        result.notes.push_back("item " + c->item.fm_id + " (" + c->model.name + "): the place at (" + fmt_xy(place.fit.T) + ") fits " +
-                               owner->item.fm_id + " (" + owner->model.name + ") better; left to it");
+        if (left_to_rivals.empty()) break;
+        const double apart = 0.5 * std::max(sig.length, sig.width);
+        std::erase_if(remaining, [&](const Proposal& pr) {
+          return std::any_of(left_to_rivals.begin(), left_to_rivals.end(), [&](const V2& q) { return (pr.centre - q).norm() < apart; });
+        });
       }
       if (chosen == nullptr) {
         if (poor != nullptr) {

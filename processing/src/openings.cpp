@@ -515,14 +515,14 @@ std::optional<double> closed_leaf(const std::vector<Eigen::Vector3d>& near, cons
 
 // A leaf standing open into the room: points on a vertical plane through one of the hinges,
 // reaching out over most of the opening's width. The hinge's side (a SideName), -1 for none.
-int leaf_at(const std::vector<Eigen::Vector3d>& near, const Opening& o, double hinge, double toward);
+int leaf_at(const std::vector<Eigen::Vector3d>& near, const Opening& o, double hinge, double toward, double sigma);
 
-int leaf_hinge(const std::vector<Eigen::Vector3d>& near, const Opening& o) {
+int leaf_hinge(const std::vector<Eigen::Vector3d>& near, const Opening& o, double sigma) {
   // The candidate's sides are a few cells off where a leaf stands: try hinges near each.
   for (int k = 0; k < 2 * kHingeSteps + 1; ++k) {
     for (const bool at_start : {true, false}) {
       const double shift = (k % 2 ? 1.0 : -1.0) * ((k + 1) / 2) * kHingeStep;
-      const int side = leaf_at(near, o, (at_start ? o.u0 : o.u1) + shift, at_start ? 1.0 : -1.0);
+      const int side = leaf_at(near, o, (at_start ? o.u0 : o.u1) + shift, at_start ? 1.0 : -1.0, sigma);
       if (side >= 0) return static_cast<int>(at_start ? SideName::left : SideName::right);
     }
   }
@@ -530,7 +530,9 @@ int leaf_hinge(const std::vector<Eigen::Vector3d>& near, const Opening& o) {
 }
 
 // A leaf hinged at `hinge`, opening `toward` (+1: towards larger u): 0 when found, -1 not.
-int leaf_at(const std::vector<Eigen::Vector3d>& near, const Opening& o, double hinge, double toward) {
+// A point is on the leaf within an angle of its line or, near the hinge, within the range
+// noise across it (2.5 sigma: at 15 mm noise a point 0.2 m out lies 0.075 rad off).
+int leaf_at(const std::vector<Eigen::Vector3d>& near, const Opening& o, double hinge, double toward, double sigma) {
   {
     std::vector<std::pair<double, double>> polar;  // (angle from the wall, distance from the hinge)
     for (const auto& p : near) {
@@ -547,7 +549,7 @@ int leaf_at(const std::vector<Eigen::Vector3d>& near, const Opening& o, double h
     std::vector<int> filled(bins, 0);
     std::size_t on_line = 0;
     for (const auto& [a, r] : polar) {
-      if (std::abs(a - angle) > kLeafAngleTolerance) continue;
+      if (std::abs(a - angle) > kLeafAngleTolerance && r * std::abs(std::sin(a - angle)) > 2.5 * sigma) continue;
       ++on_line;
       filled[static_cast<std::size_t>(std::min(bins - 1, static_cast<int>(r / o.width() * bins)))] = 1;
     }
@@ -608,15 +610,40 @@ std::vector<Opening> recessed_leaves(const std::vector<Eigen::Vector3d>& near, c
     const int c = static_cast<int>(std::floor(p.x() / cell)), r = static_cast<int>(std::floor(p.y() / cell));
     if (c >= 0 && r >= 0 && c < cols && r < rows) depth[static_cast<std::size_t>(r * cols + c)].push_back(p.z());
   }
+  // A cell's test pools the cells around it until 3 standard errors of the median (1.25 sigma
+  // / sqrt(n)) come down to the 1 cm set-back it must resolve: at 15 mm noise and 1 degree
+  // steps a 7 cm cell holds 2-4 points, and the 2 cm leaf of a closed door stayed within its
+  // own cells' noise. Where the cells hold enough (the default profile) nothing is pooled.
+  constexpr double kResolvedSetBack = 0.01;
+  const std::size_t wanted = static_cast<std::size_t>(std::ceil(std::pow(3.0 * 1.25 * s.sigma / kResolvedSetBack, 2)));
+  std::vector<std::size_t> filled;
+  for (const auto& d : depth) {
+    if (!d.empty()) filled.push_back(d.size());
+  }
+  int pool = 0;  // cells on each side
+  if (!filled.empty()) {
+    std::nth_element(filled.begin(), filled.begin() + static_cast<std::ptrdiff_t>(filled.size() / 2), filled.end());
+    const double typical = static_cast<double>(filled[filled.size() / 2]);
+    while (pool < 3 && std::pow(2 * pool + 1, 2) * typical < static_cast<double>(wanted)) ++pool;
+  }
   cv::Mat behind(rows, cols, CV_8U, cv::Scalar(0));
+  std::vector<double> pooled;
   for (int r = 0; r < rows; ++r) {
     for (int c = 0; c < cols; ++c) {
-      const auto& d = depth[static_cast<std::size_t>(r * cols + c)];
-      if (d.size() < 3) continue;
-      const double limit = std::max(0.01, 3.0 * 1.25 * s.sigma / std::sqrt(static_cast<double>(d.size())));
-      if (median(d) < -limit) behind.at<std::uint8_t>(r, c) = 255;
+      if (depth[static_cast<std::size_t>(r * cols + c)].empty()) continue;
+      pooled.clear();
+      for (int rr = std::max(0, r - pool); rr <= std::min(rows - 1, r + pool); ++rr) {
+        for (int cc = std::max(0, c - pool); cc <= std::min(cols - 1, c + pool); ++cc) {
+          const auto& d = depth[static_cast<std::size_t>(rr * cols + cc)];
+          pooled.insert(pooled.end(), d.begin(), d.end());
+        }
+      }
+      if (pooled.size() < 3) continue;
+      const double limit = std::max(kResolvedSetBack, 3.0 * 1.25 * s.sigma / std::sqrt(static_cast<double>(pooled.size())));
+      if (median(pooled) < -limit) behind.at<std::uint8_t>(r, c) = 255;
     }
   }
+  if (pool > 0) spdlog::debug("openings: {} set-back cells pooled {} around ({} points wanted)", wall.id, pool, wanted);
   cv::morphologyEx(behind, behind, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
   cv::morphologyEx(behind, behind, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
   cv::Mat labels, stats, centroids;
@@ -757,7 +784,7 @@ WallResult openings_of_wall(const BuildingModel& model, std::size_t wall_index, 
     }
     // An open leaf stands on its hinge at one side: that side's wall points are the leaf's,
     // so the jamb behind the face gives the edge there.
-    const int hinge = reaches_floor ? leaf_hinge(pts.near, o) : -1;  // a SideName, or -1
+    const int hinge = reaches_floor ? leaf_hinge(pts.near, o, s.sigma) : -1;  // a SideName, or -1
     int framed = 0;
     std::vector<double> molding_widths;
     std::vector<std::pair<SideName, double>> hidden_sides;  // and the width of its molding seen past the occluder
