@@ -510,6 +510,41 @@ TEST(Cli, RoughLivingRoomThroughTheDevices) {
   fs::remove_all(out);
 }
 
+// Sparser than the default (0.5 deg, 10 mm, 1 deg tilt, dropouts), through the devices. The
+// school's corridor north face at its east end lies 30 m from the nearest corridor station
+// and holds fewer points than classroom 5's face 0.15 m behind it: a ragged 0.61 m top-view
+// line fitted that face, a false wall that cut the corridor's north wall in three (24/24 and
+// 2 false, d_w 24.8 cm), until a line on another room's face behind a wall line of its own
+// room was left unfitted (measured now 0 false, d_w 0.15 cm). The living room's closed door D2
+// was missed: its left side's profile fell at the corner 0.5 m beyond it, where the wall turns
+// away, and that split won over the rise from the leaf (now d_c 0.20 cm). Neither shows at
+// the true poses without the scans' conditioning.
+TEST(Cli, SparseProfileThroughTheDevices) {
+  const fs::path out = fresh_dir("sparse");
+  for (const std::string scene : {"living-room", "school-floor"}) {
+    const CliRun demo = run("--quiet demo --scene " + scene + " --scanner-profile sparse --out " + (out / scene).string());
+    ASSERT_EQ(demo.exit_code, 0) << demo.output;
+    auto metrics = read_json(out / scene / "metrics.json");
+    ASSERT_TRUE(metrics.ok()) << metrics.error().message;
+    const auto& r = (*metrics)["registration"];
+    EXPECT_EQ(r.value("registered", 0), r.value("stations", -1)) << scene;
+    EXPECT_LT(r.value("trans_err_mm_max", 1e9), 10.0) << scene;
+    EXPECT_LT(r.value("rot_err_deg_max", 1e9), 0.1) << scene;
+    const auto& walls = (*metrics)["walls"];
+    EXPECT_EQ(walls.value("missed", -1), 0) << scene << ": " << walls["missed_ids"].dump();
+    EXPECT_EQ(walls.value("false", -1), 0) << scene << ": " << walls["false_ids"].dump();
+    EXPECT_LE(walls.value("dw_cm_mean", 1e9), 1.0) << scene;
+    const auto& openings = (*metrics)["openings"];
+    EXPECT_EQ(openings.value("missed", -1), 0) << scene << ": " << openings["missed_ids"].dump();
+    EXPECT_EQ(openings.value("false", -1), 0) << scene;
+    for (const auto& o : openings["per_opening"]) EXPECT_LE(o.value("dc_cm", 1e9), 3.0) << scene << " " << o.value("gt", std::string());
+    const auto& furniture = (*metrics)["furniture"];
+    EXPECT_EQ(furniture.value("missed", -1), 0) << scene << ": " << furniture["missed_ids"].dump();
+    EXPECT_EQ(furniture.value("false", -1), 0) << scene;
+  }
+  fs::remove_all(out);
+}
+
 // The built-in scenes end to end: 5 scans for the living room at the default density, 30
 // for the school floor (at a coarser step to keep the suite quick).
 TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {

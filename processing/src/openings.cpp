@@ -559,7 +559,8 @@ int leaf_at(const std::vector<Eigen::Vector3d>& near, const Opening& o, double h
 }
 
 // A step profile (position, depth) split into two constant levels, inside before `at` and
-// outside after it, at the split of least squared error; at least `min_points` on each side.
+// outside after it, at the split of least squared error of those rising outward; at least
+// `min_points` on each side.
 struct StepSplit {
   double at = 0.0;
   double inside = 0.0, outside = 0.0;
@@ -583,10 +584,12 @@ std::optional<StepSplit> step_split(std::vector<std::pair<double, double>> profi
   for (std::size_t k = min_points; k <= n - min_points; ++k) {
     if (profile[k].first == profile[k - 1].first) continue;
     const double e = sse(0, k) + sse(k, n);
-    if (e < best_sse) {
+    // Only a rise outward: a fall is something behind the face beyond the side (the corner
+    // where the wall turns away: the sparse living room's D2, 0.5 m from it).
+    const double inside = sum[k] / static_cast<double>(k), outside = (sum[n] - sum[k]) / static_cast<double>(n - k);
+    if (e < best_sse && outside > inside) {
       best_sse = e;
-      best = StepSplit{0.5 * (profile[k - 1].first + profile[k].first), sum[k] / static_cast<double>(k),
-                       (sum[n] - sum[k]) / static_cast<double>(n - k)};
+      best = StepSplit{0.5 * (profile[k - 1].first + profile[k].first), inside, outside};
     }
   }
   return best;
@@ -712,6 +715,10 @@ std::vector<Opening> recessed_leaves(const std::vector<Eigen::Vector3d>& near, c
       }
       const auto split = step_split(profile, kMinStepPoints);
       if (!split || split->outside - split->inside < std::max(0.5 * std::abs(leaf), 2.0 * s.sigma / std::sqrt(static_cast<double>(kMinStepPoints)))) {
+        if (split) {
+          spdlog::debug("openings: {} no step {} at {:.3f} m: {:.4f} inside, {:.4f} outside, {} points", wall.id, vertical ? (sign < 0 ? "left" : "right") : "top",
+                        middle + sign * split->at, split->inside, split->outside, profile.size());
+        }
         return std::nullopt;
       }
       return middle + sign * split->at;

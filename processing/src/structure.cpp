@@ -329,13 +329,37 @@ void assign_points(Work& w) {
   }
 }
 
+// A plane (normal into `room`) on which another room's wall line lies, facing the other way,
+// where that line passes `at` (a plane fitted on a short stretch runs askew over a long one):
+// the far face of a wall between rooms.
+bool is_face_of_another_room(const Work& w, const RoomWork& room, const Eigen::Vector4d& plane, const Eigen::Vector2d& at) {
+  const Eigen::Vector2d n = plane.head<2>().normalized();
+  const double tolerance = std::max(w.config.collinear_offset_pixels * w.grid.pixel, w.config.collinear_offset_sigmas * w.scale.noise_m);
+  for (const RoomWork& other : w.rooms) {
+    if (&other == &room) continue;
+    for (const WallCandidate& c : other.candidates) {
+      if (c.inward.normalized().dot(n) > -std::cos(deg(w.config.collinear_angle_deg))) continue;
+      const Eigen::Vector2d d = c.direction.normalized();
+      const double along = d.dot(at - c.point);
+      if (along < c.u0 - w.config.max_wall_thickness || along > c.u1 + w.config.max_wall_thickness) continue;  // not beside `at`
+      const Eigen::Vector2d q = c.point + std::clamp(along, c.u0, c.u1) * d;
+      if (std::abs(n.dot(q) + plane.w() / plane.head<2>().norm()) > tolerance) continue;
+      spdlog::debug("structure: a plane through ({:.2f}, {:.2f}) holds another room's wall line at ({:.2f}, {:.2f})", at.x(), at.y(), q.x(), q.y());
+      return true;
+    }
+  }
+  return false;
+}
+
 // 6a'. A line whose band holds no wall surface at all may lie short of its wall: far from the
 // stations the ceiling is sampled in rings farther apart than its closing bridges, so the top
 // view stops short of the wall (rooms.cpp; at 1 deg steps a ceiling 6 m from the nearest
 // station is sampled in rings 0.45 m apart). Such a line is fitted again on bands reaching one
 // ceiling gap further out at a time (the nearest surface first), up to
 // StructureConfig::wall_search_beyond_m, without the points of another room's region (the far
-// face of a shared wall).
+// face of a shared wall), and never onto another room's wall face: the sparse school's
+// corridor north face, 30 m from its nearest stations, holds fewer points than classroom 5's
+// face 0.15 m behind it, whose points lie outside both rooms' regions.
 void refit_beyond_the_top_view(const Work& w, std::vector<std::vector<WallFit>>& room_fits) {
   struct Retry {
     std::size_t room, line;
@@ -389,7 +413,12 @@ void refit_beyond_the_top_view(const Work& w, std::vector<std::vector<WallFit>>&
       }
       WallFit whole = detail::fit_wall(w.cloud, about, c, zf, zc, c.u1 - c.u0, w.config, w.scale,
                                        derive_seed(w.config.seed, retry.room, retry.line));
-      room_fits[retry.room][retry.line] = whole.ok && whole.inliers >= fit.inliers ? whole : fit;
+      const WallFit& found = whole.ok && whole.inliers >= fit.inliers ? whole : fit;
+      if (is_face_of_another_room(w, room, found.plane, c.point)) {
+        spdlog::debug("structure: room-{} line {}: that plane is another room's wall face; the line stays unfitted", retry.room + 1, retry.line);
+        break;
+      }
+      room_fits[retry.room][retry.line] = found;
       break;
     }
   });
@@ -542,20 +571,7 @@ struct RoomLines {
   // Line k's plane is a face of another room's wall, turned the other way: the far face of a
   // wall between rooms, which a ragged top view reaches through at its end (the school's
   // corridor west end at 1 deg, its last 1.8 m 0.15 m behind the corridor's face).
-  bool face_of_another_room(std::size_t k) const {
-    const Eigen::Vector4d p = plane(k);
-    const Eigen::Vector2d n = p.head<2>().normalized();
-    const double tolerance = std::max(w.config.collinear_offset_pixels * w.grid.pixel, w.config.collinear_offset_sigmas * w.scale.noise_m);
-    for (const RoomWork& other : w.rooms) {
-      if (&other == &room) continue;
-      for (const WallCandidate& c : other.candidates) {
-        if (c.inward.normalized().dot(n) > -std::cos(deg(w.config.collinear_angle_deg))) continue;
-        if (std::abs(n.dot(c.point) + p.w() / p.head<2>().norm()) > tolerance) continue;
-        return true;
-      }
-    }
-    return false;
-  }
+  bool face_of_another_room(std::size_t k) const { return is_face_of_another_room(w, room, plane(k), on_plane(k)); }
   void erase(std::size_t k) {
     room.candidates.erase(room.candidates.begin() + static_cast<std::ptrdiff_t>(k));
     room.wall_index.erase(room.wall_index.begin() + static_cast<std::ptrdiff_t>(k));
@@ -567,6 +583,38 @@ struct RoomLines {
 // stretch seen at a grazing angle is still a wall). With no planar patch near it, or none
 // along it, nothing was seen there: the outline only closes where the data ends.
 bool observed(const WallFit& fit) { return fit.ok || fit.inliers > 0; }
+
+// A fitted line on the face of another room's wall, behind a parallel wall line of this room
+// (by more than that one's threshold, less than a wall's thickness), is that wall's far face
+// seen through a sparse near face: the sparse school's corridor, its north face 30 m from the
+// nearest stations, whose ragged top view drew a 0.61 m line 12 deg askew into the wall and
+// fitted classroom 5's face 0.12 m behind (a false wall, and the corridor's wall in three).
+// Such a line is left unfitted and goes with the lines no surface backs. A wall thinner than
+// the collinear tolerance (6 cm there) between this room and the next would look the same.
+void unfit_far_faces(RoomLines& lines) {
+  const double parallel = std::cos(deg(lines.w.config.collinear_angle_deg));
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    if (!lines.fits[k].ok || !lines.face_of_another_room(k)) continue;
+    const Eigen::Vector2d n = lines.plane(k).head<2>().normalized(), mid = lines.on_plane(k);
+    for (std::size_t j = 0; j < lines.size(); ++j) {
+      if (j == k || !lines.fits[j].ok) continue;
+      const Eigen::Vector4d b = lines.plane(j);
+      if (b.head<2>().normalized().dot(n) < parallel) continue;
+      // Behind j where j is: a short line's plane drawn 30 m on is askew by centimetres.
+      const WallCandidate& cj = lines.room.candidates[j];
+      const double along = cj.direction.normalized().dot(mid - cj.point);
+      if (along < cj.u0 - lines.w.config.max_wall_thickness || along > cj.u1 + lines.w.config.max_wall_thickness) continue;
+      const double behind = -(b.head<2>().dot(mid) + b.w()) / b.head<2>().norm();
+      if (behind <= lines.fits[j].threshold || behind >= lines.w.config.max_wall_thickness) continue;
+      spdlog::debug("structure: line {} ({:.2f} m) is another room's wall face, {:.3f} m behind line {}; unfitted", k, lines.length(k), behind, j);
+      lines.fits[k].ok = false;
+      lines.fits[k].inliers = 0;
+      lines.fits[k].why = "its plane is the far face of the wall, another room's face, " + fmt("%.2f m", behind) + " behind this room's wall line " +
+                          std::to_string(j);
+      break;
+    }
+  }
+}
 
 // A step no station saw stands where the wall on the room's side of it ends: that end is the
 // corner the room wraps around, in every station's view, where the other wall's start lies in
@@ -883,6 +931,7 @@ void model_rooms(Work& w) {
                     lines.fits[k].ok ? "fit" : "no fit", lines.fits[k].inliers, lines.fits[k].sigma, plane.x(), plane.y(), plane.w(),
                     lines.fits[k].why);
     }
+    unfit_far_faces(lines);
     drop_unbacked_steps(lines);
     drop_unbacked_lines(lines, room.id, w.model.notes);
     merge_collinear_lines(lines);

@@ -97,8 +97,13 @@ struct Work {
 class Registrar {
  public:
   Registrar(const std::vector<StationInput>& stations, const RegistrationConfig& config) : in_(stations), config_(config) {
-    config_.conditioning.mixed_pixels.threads = config.threads;
-    config_.conditioning.statistics.threads = config.threads;
+    // Scans are conditioned several at once: each gets its share of the threads, so that the
+    // workers times their own threads stay within the session's (2 x 2 on 2 cores before).
+    // Thread counts the caller set for conditioning are theirs.
+    const int workers = std::max(1, std::min(resolve_threads(config.threads), static_cast<int>(stations.size())));
+    condition_threads_ = std::max(1, resolve_threads(config.threads) / workers);
+    if (config_.conditioning.mixed_pixels.threads == 0) config_.conditioning.mixed_pixels.threads = condition_threads_;
+    if (config_.conditioning.statistics.threads == 0) config_.conditioning.statistics.threads = condition_threads_;
     work_.resize(stations.size());
     statistics_.resize(stations.size());
     parent_.resize(stations.size());
@@ -142,7 +147,7 @@ class Registrar {
     r.notes = c.notes;
     s.R_level_scan = c.R_level_scan;
     statistics_[k] = c.statistics;
-    auto kept = voxel_downsample_weighted(c.cloud_level, nullptr, keep_voxel, work_[k].kept.counts, config_.threads);
+    auto kept = voxel_downsample_weighted(c.cloud_level, nullptr, keep_voxel, work_[k].kept.counts, condition_threads_);
     if (!kept) {
       s.reason = s.name + ": " + kept.error().message;
       return;
@@ -1091,6 +1096,7 @@ class Registrar {
 
   const std::vector<StationInput>& in_;
   RegistrationConfig config_;
+  int condition_threads_ = 1;  // per scan while several are conditioned at once
   DataThresholds thresholds_;
   IcpConfig icp_;
   OverlapConfig overlap_;
