@@ -545,6 +545,31 @@ TEST(Cli, SparseProfileThroughTheDevices) {
   fs::remove_all(out);
 }
 
+// Issue 13's own furniture scene (tests/data/furniture-room.yaml) through the devices on
+// profiles noisier and sparser than the default: every item, none false, d <= 1.5 cm (the
+// issue's noisy target; 2.5 cm on the rough profile, 15 mm against 10 mm: measured T2 1.89). The
+// chair C1 drawn up to the table T1 showed one leg spot of at least 3 points on the noisy
+// and rough profiles (1 deg steps), so it had no proposal (6 of 7) until a chair whose legs
+// show too few spots was looked for by its seat.
+TEST(Cli, OwnFurnitureSceneOnNoisierAndSparserProfiles) {
+  const fs::path out = fresh_dir("furniture-profiles");
+  for (const std::string profile : {"noisy", "rough", "sparse"}) {
+    const CliRun demo = run("--quiet demo --scene " + std::string(TLSBIM_TEST_DATA) + "/furniture-room.yaml --scanner-profile " + profile +
+                            " --out " + (out / profile).string());
+    ASSERT_EQ(demo.exit_code, 0) << demo.output;
+    auto metrics = read_json(out / profile / "metrics.json");
+    ASSERT_TRUE(metrics.ok()) << metrics.error().message;
+    const auto& f = (*metrics)["furniture"];
+    EXPECT_EQ(f.value("matched", 0), 7) << profile << ": missed " << f["missed_ids"].dump();
+    EXPECT_EQ(f.value("false", -1), 0) << profile << ": " << f["false_ids"].dump();
+    for (const auto& item : f["per_item"]) {
+      EXPECT_LE(item.value("d_cm", 1e9), profile == "rough" ? 2.5 : 1.5) << profile << " " << item.value("fm_id", std::string("?"));
+      EXPECT_LT(item.value("mu_deg", 1e9), 10.0) << profile << " " << item.value("fm_id", std::string("?")) << ": flipped";
+    }
+  }
+  fs::remove_all(out);
+}
+
 // The built-in scenes end to end: 5 scans for the living room at the default density, 30
 // for the school floor (at a coarser step to keep the suite quick).
 TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
@@ -603,14 +628,15 @@ TEST(Cli, DemoScansEveryPlannedStationOfTheBuiltInScenes) {
     EXPECT_EQ((*metrics)["walls"].value("false", -1), 0) << name << ": " << (*metrics)["walls"]["false_ids"].dump();
     EXPECT_EQ((*metrics)["walls"].value("missed", -1), 0) << name << ": " << (*metrics)["walls"]["missed_ids"].dump();
     EXPECT_LE((*metrics)["walls"].value("dw_cm_mean", 1e9), 2.0) << name;
-    // Issue 13's noisy target on the school, not reached: measured 41 of 54, 0 false, worst d
+    // Issue 13's noisy target on the school, not reached: measured 42 of 54, 0 false, worst d
     // 1.16 cm (37 of 54 and the round basket B03 false on the square B02's place, worst 2.45 cm,
     // before the two-way ICP, the self-shadow and the cloud's left-out bands in the score; 40
-    // before a basket's region was looked at again without its pixels of one point: B02).
+    // before a basket's region was looked at again without its pixels of one point: B02; 41
+    // before a chair whose legs show too few spots was looked for by its seat: C23).
     if (name == "noisy") {
       const auto& f = (*metrics)["furniture"];
       EXPECT_EQ(f.value("false", -1), 0) << f["false_ids"].dump();
-      EXPECT_GE(f.value("matched", 0), 41);
+      EXPECT_GE(f.value("matched", 0), 42);
       for (const auto& item : f["per_item"]) EXPECT_LE(item.value("d_cm", 1e9), 1.5) << item.dump();
     }
   }

@@ -591,8 +591,12 @@ FurnitureResult recognise_furniture(const PointCloud& cloud_world, const proc::B
       RoomCloud& rc = *rit;
       const int close = std::max(1, static_cast<int>(std::round(0.03 / pixel)));
       auto tp = std::chrono::steady_clock::now();
-      const std::vector<Proposal> proposals = c->model.cls == "chair" ? chair_proposals(rc, c->model, samples, pixel, model.point_spacing_p90)
-                                                                      : region_proposals(rc, c->model, sig, pixel, close, shape.size_tolerance);
+      std::vector<Proposal> proposals = c->model.cls == "chair" ? chair_proposals(rc, c->model, samples, pixel, model.point_spacing_p90)
+                                                                : region_proposals(rc, c->model, sig, pixel, close, shape.size_tolerance);
+      // A chair whose legs show too few spots (at 1 deg steps a 3 cm leg 3 m off is hit by
+      // every other column, and one drawn up to a table hides some) is looked for by its seat,
+      // as a table by its top: the own scene's chair at a table on the noisy profile.
+      if (proposals.empty() && c->model.cls == "chair") proposals = region_proposals(rc, c->model, sig, pixel, close, shape.size_tolerance);
       spdlog::debug("furniture: {} ({}) in {}: {} proposals in {:.3f} s", c->item.fm_id, c->model.name, rc.id, proposals.size(),
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count());
       tp = std::chrono::steady_clock::now();
