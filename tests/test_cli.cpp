@@ -434,6 +434,19 @@ TEST(Cli, SimServesEveryDeviceOnItsEndpoint) {
   EXPECT_EQ(WEXITSTATUS(status), 0);
 }
 
+// The living room's three openings in a metrics.json `openings` block: each found with its
+// type and state, its centre within max_dc_cm, none false.
+void expect_living_room_openings(const nlohmann::json& openings, double max_dc_cm) {
+  EXPECT_EQ(openings.value("matched", 0), 3);
+  EXPECT_EQ(openings.value("false", -1), 0);
+  for (const auto& o : openings["per_opening"]) {
+    const std::string id = o.value("gt", std::string());
+    EXPECT_EQ(o.value("type", std::string()), o.value("gt_type", std::string("?"))) << id;
+    EXPECT_EQ(o.value("state", std::string()), o.value("gt_state", std::string("?"))) << id;
+    EXPECT_LE(o.value("dc_cm", 1e9), max_dc_cm) << id;
+  }
+}
+
 // The living room on the noisy profile (10 mm, 1 deg steps, 1 deg tilt, self-returns) through
 // the devices, the way a user runs it: every wall and every opening found, none false, and
 // the furniture without a false placement. The closed door D2's leaf stands 12.5 mm behind
@@ -452,15 +465,10 @@ TEST(Cli, NoisyLivingRoomThroughTheDevicesFindsWallsOpeningsAndFurniture) {
   EXPECT_EQ(walls.value("matched", 0), 16);
   EXPECT_EQ(walls.value("false", -1), 0);
   const auto& openings = (*metrics)["openings"];
-  EXPECT_EQ(openings.value("matched", 0), 3);
-  EXPECT_EQ(openings.value("false", -1), 0);
+  expect_living_room_openings(openings, 3.0);
   for (const auto& o : openings["per_opening"]) {
-    const std::string id = o.value("gt", std::string());
-    EXPECT_EQ(o.value("type", std::string()), o.value("gt_type", std::string("?"))) << id;
-    EXPECT_EQ(o.value("state", std::string()), o.value("gt_state", std::string("?"))) << id;
-    EXPECT_LE(o.value("dc_cm", 1e9), 3.0) << id;
-    if (id == "D2") {
-      EXPECT_LE(o.value("dw_cm", 1e9), 3.0) << id;
+    if (o.value("gt", std::string()) == "D2") {
+      EXPECT_LE(o.value("dw_cm", 1e9), 3.0);
     }
   }
   // Issue 13 on the same run, its noisy target: every item, d <= 1.5 cm, no flips (12: the
@@ -494,15 +502,7 @@ TEST(Cli, RoughLivingRoomThroughTheDevices) {
   ASSERT_TRUE(metrics.ok()) << metrics.error().message;
   EXPECT_EQ((*metrics)["walls"].value("matched", 0), 16);
   EXPECT_EQ((*metrics)["walls"].value("false", -1), 0);
-  const auto& openings = (*metrics)["openings"];
-  EXPECT_EQ(openings.value("matched", 0), 3);
-  EXPECT_EQ(openings.value("false", -1), 0);
-  for (const auto& o : openings["per_opening"]) {
-    const std::string id = o.value("gt", std::string());
-    EXPECT_EQ(o.value("type", std::string()), o.value("gt_type", std::string("?"))) << id;
-    EXPECT_EQ(o.value("state", std::string()), o.value("gt_state", std::string("?"))) << id;
-    EXPECT_LE(o.value("dc_cm", 1e9), 3.0) << id;
-  }
+  expect_living_room_openings((*metrics)["openings"], 3.0);
   const auto& furniture = (*metrics)["furniture"];
   EXPECT_EQ(furniture.value("matched", 0), 12);
   EXPECT_EQ(furniture.value("false", -1), 0);
