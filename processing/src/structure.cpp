@@ -452,12 +452,12 @@ struct RoomLines {
 
   std::size_t size() const { return room.candidates.size(); }
   double length(std::size_t k) const { return room.candidates[k].u1 - room.candidates[k].u0; }
-  // A line's two ends in the top view, in the outline's order.
-  Eigen::Vector2d start_of(std::size_t k) const {
+  // A line's first and last top-view points, in the outline's order.
+  Eigen::Vector2d first_point(std::size_t k) const {
     const WallCandidate& c = room.candidates[k];
     return c.point + c.u0 * c.direction;
   }
-  Eigen::Vector2d end_of(std::size_t k) const {
+  Eigen::Vector2d last_point(std::size_t k) const {
     const WallCandidate& c = room.candidates[k];
     return c.point + c.u1 * c.direction;
   }
@@ -624,7 +624,7 @@ void place_hidden_step(RoomLines& lines, std::size_t k) {
   const std::size_t m = lines.size();
   const std::size_t before = (k + m - 1) % m, after = (k + 1) % m;
   WallCandidate& step = lines.room.candidates[k];
-  const Eigen::Vector2d end_a = lines.end_of(before), start_b = lines.start_of(after);
+  const Eigen::Vector2d end_a = lines.last_point(before), start_b = lines.first_point(after);
   const bool after_in_front = (start_b - end_a).dot(lines.plane(before).head<2>().normalized()) > 0.0;
   const std::size_t front = after_in_front ? after : before;
   const Eigen::Vector2d along = lines.room.candidates[before].direction.normalized();
@@ -857,7 +857,7 @@ void close_outline(const RoomLines& lines, Room& room, BuildingModel& model) {
     const Eigen::Vector4d a = lines.plane(k), b = lines.plane(next);
     const Eigen::Vector2d mid = 0.5 * (work.candidates[k].point + work.candidates[next].point);
     if (lines.size() < 3 || intersect(line_at(a, z_mid_at(mid)), line_at(b, z_mid_at(mid)), lines.w.config.min_corner_angle_deg, corner)) continue;
-    const Eigen::Vector2d end_a = lines.end_of(k), start_b = lines.start_of(next);
+    const Eigen::Vector2d end_a = lines.last_point(k), start_b = lines.first_point(next);
     const Eigen::Vector2d na = a.head<2>().normalized();
     const double step = (start_b - end_a).dot(na);  // positive into the room
     const Eigen::Vector2d along = step >= 0.0 ? na : Eigen::Vector2d(-na);
